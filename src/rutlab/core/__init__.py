@@ -1,0 +1,1 @@
+"""Core: errors, validated configuration, atomic I/O, progress reporting."""

@@ -1,0 +1,2 @@
+"""Multi-sphere discrete elements: clump templates, mass properties, neighbour search,
+sphere-sphere and sphere-wall contacts, rigid-body integration."""

@@ -1,0 +1,1 @@
+"""Test rigs: soil-bin preparation, tire test protocol, triaxial and angle-of-repose tests."""
