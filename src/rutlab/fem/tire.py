@@ -1,0 +1,459 @@
+"""Parametric hexahedral mesh of the smooth off-road tire 37x12.5R16.5 (Guo et al.'s AR117).
+
+Geometry (all in the meridian half-plane (y, r), r = distance from the axle, y = axial):
+
+* The *inner contour* (inside of the carcass, i.e. the cavity wall) is built from four
+  tangent-continuous pieces per side, mirrored about y = 0:
+
+  1. crown: flat, r = r_ci = outer_radius - t_crown, 0 <= y <= crown_flat_width/2;
+  2. shoulder + upper sidewall: quarter ellipse from (crown_flat_width/2, r_ci) (horizontal
+     tangent) to the maximum-width point (y_mw, r_mw) (vertical tangent), with
+     y_mw = section_width/2 - t_side and r_mw = rim_radius + max_width_height_ratio (outer_radius -
+     rim_radius);
+  3. lower sidewall: cubic Hermite from (y_mw, r_mw) to the top of the rim flange
+     (y_toe, rim_radius + flange_height), vertical tangents at both ends;
+  4. bead: vertical segment down to the bead seat (y_toe, rim_radius),
+     y_toe = rim_width/2 - bead_width.
+
+* The wall is built *outward* from that contour along its unit normal n(s) with a thickness
+  t(s): t_crown = carcass + 2 belts + tread on the crown, blended by a C1 smoothstep to
+  t_side = carcass + sidewall over the shoulder, and to bead_width towards the rim flange.
+  Offsetting outward keeps the convex crown/shoulder free of fold-over.  The outer crown radius
+  is exactly ``outer_radius``, the maximum outer width is ``section_width`` and the bead heel sits
+  at y = +-rim_width/2, r = rim_radius.
+
+* Through the thickness (index j, from the cavity outward): one carcass layer, two belt layers,
+  then ``rubber_layers`` layers of tread / sidewall / bead rubber.  The belt layers exist all
+  round the section (the mesh is structured); outside the belt width they are rubber.
+
+* The section is swept about the y axis (x = r sin(theta), z = r cos(theta); theta = pi is the
+  bottom, the ground lies towards -z) with ``circumferential_elements`` elements.
+
+Element sets: "tread", "sidewall", "bead", "carcass", "belt1", "belt2" (a partition).
+Node sets: "bead" (bead seat + rim-flange contact nodes, held by the rigid rim), "bead_left",
+"bead_right", "crown_line" (outer nodes on the mid-plane y = 0, for the radial growth).
+Surfaces: "inner" (cavity wall, normals into the cavity, for the inflation pressure) and "outer"
+(tread and sidewall outside, the DE-FE contact segments; faces on the rim flange excluded).
+
+Fibre frames (``TireMesh.element_frame``, (element_count, 3, 3)): row a of ``element_frame[e]``
+is local axis a in global coordinates (a = 0 cord direction, 1 in-plane normal to the cords,
+2 = 0 x 1, the layer normal).  Carcass cords are radial (along the meridian); belt1 cords at
++belt_angle and belt2 at -belt_angle from the circumferential direction (towards +meridian);
+rubber elements get the (meridian, circumferential, normal) frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numba import njit
+
+from rutlab.core.errors import InputError, require
+from rutlab.fem.mesh import HexMesh
+from rutlab.fem.tire_materials import DEFAULT_MATERIALS, TireMaterials
+
+MATERIAL_SETS = ("tread", "sidewall", "bead", "carcass", "belt1", "belt2")
+"""Element-set names of the generated tire, each mapped to one material."""
+
+# natural coordinates of the 8 hex nodes (mesh.py ordering) and the 2x2x2 Gauss points
+_XI = np.array([-1, 1, 1, -1, -1, 1, 1, -1], dtype=np.float64)
+_ETA = np.array([-1, -1, 1, 1, -1, -1, 1, 1], dtype=np.float64)
+_ZETA = np.array([-1, -1, -1, -1, 1, 1, 1, 1], dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class TireParameters:
+    """Geometry, layup and resolution of the generated tire.  SI units (m, rad).
+
+    Defaults: 37x12.5R16.5 smooth tire of Guo et al. (outer radius 445 mm, section width 310 mm,
+    paper-data.md §2, [B]); rim 16.5 in (radius 209.55 mm) and rim width 0.254 m
+    ([T] Chrono HMMWV ANCF tire).  Wall thicknesses, flange height and profile shape are
+    [I] assumptions typical of a light-truck radial tire; they give a tire mass of ~31 kg against
+    37.6 kg for the Chrono HMMWV tire models ([T], checked in tests).
+    """
+
+    outer_radius: float = 0.445
+    section_width: float = 0.310
+    rim_radius: float = 0.20955
+    rim_width: float = 0.254
+    flange_height: float = 0.020
+    max_width_height_ratio: float = 0.55
+    crown_flat_width: float = 0.160
+    tread_thickness: float = 0.012
+    sidewall_thickness: float = 0.008
+    bead_width: float = 0.030
+    carcass_thickness: float = 0.002
+    belt_thickness: float = 0.002
+    belt_width: float = 0.240
+    belt_angle: float = np.deg2rad(20.0)
+    circumferential_elements: int = 48
+    crown_elements: int = 3
+    shoulder_elements: int = 3
+    lower_sidewall_elements: int = 2
+    bead_elements: int = 1
+    rubber_layers: int = 2
+
+    def __post_init__(self) -> None:
+        p = self
+        for name in ("outer_radius", "section_width", "rim_radius", "rim_width", "flange_height",
+                     "crown_flat_width", "tread_thickness", "sidewall_thickness", "bead_width",
+                     "carcass_thickness", "belt_thickness", "belt_width"):
+            require(getattr(p, name) > 0.0, f"tire.{name}", getattr(p, name), "> 0")
+        require(p.circumferential_elements >= 12, "tire.circumferential_elements",
+                p.circumferential_elements, "integer >= 12")
+        for name in ("crown_elements", "shoulder_elements", "lower_sidewall_elements",
+                     "bead_elements", "rubber_layers"):
+            require(int(getattr(p, name)) == getattr(p, name) and getattr(p, name) >= 1,
+                    f"tire.{name}", getattr(p, name), "integer >= 1")
+        require(0.2 <= p.max_width_height_ratio <= 0.8, "tire.max_width_height_ratio",
+                p.max_width_height_ratio, "in [0.2, 0.8]")
+        require(0.0 < p.belt_angle < np.pi / 2, "tire.belt_angle", p.belt_angle, "in (0, pi/2) rad")
+        require(p.rim_radius < p.outer_radius - 0.05, "tire.rim_radius", p.rim_radius,
+                f"< outer_radius - 0.05 = {p.outer_radius - 0.05:.4f} m")
+        require(p.rim_width < p.section_width, "tire.rim_width", p.rim_width,
+                f"< section_width = {p.section_width} m")
+        require(p.sidewall_thickness > 2.0 * p.belt_thickness + 1e-4 * p.rubber_layers,
+                "tire.sidewall_thickness", p.sidewall_thickness,
+                f"> 2 belt_thickness = {2 * p.belt_thickness} m (belt layers run through the sidewall)")
+        require(p.bead_width > p.carcass_thickness + 2 * p.belt_thickness, "tire.bead_width",
+                p.bead_width, f"> carcass + 2 belts = {p.carcass_thickness + 2 * p.belt_thickness} m")
+        r_ci = p.outer_radius - self.crown_thickness
+        r_mw = p.rim_radius + p.max_width_height_ratio * (p.outer_radius - p.rim_radius)
+        r_f = p.rim_radius + p.flange_height
+        require(r_f < r_mw - 0.02, "tire.flange_height", p.flange_height,
+                f"< {r_mw - 0.02 - p.rim_radius:.4f} m (below the maximum-width point)")
+        require(r_ci > r_mw + 0.02, "tire.tread_thickness", p.tread_thickness,
+                "small enough that the inner crown lies 20 mm above the maximum-width point")
+        y_mw = p.section_width / 2 - self.side_thickness
+        require(p.crown_flat_width / 2 < y_mw - 0.01, "tire.crown_flat_width", p.crown_flat_width,
+                f"< {2 * (y_mw - 0.01):.4f} m (2 x (inner maximum half-width - 10 mm))")
+        y_toe = p.rim_width / 2 - p.bead_width
+        require(y_toe > 0.02, "tire.bead_width", p.bead_width, f"< rim_width/2 - 0.02 = {p.rim_width / 2 - 0.02:.4f} m")
+
+    @property
+    def crown_thickness(self) -> float:
+        return self.carcass_thickness + 2.0 * self.belt_thickness + self.tread_thickness
+
+    @property
+    def side_thickness(self) -> float:
+        return self.carcass_thickness + self.sidewall_thickness
+
+    @property
+    def section_count(self) -> int:
+        """Elements across the section (bead to bead)."""
+        return 2 * (self.crown_elements + self.shoulder_elements + self.lower_sidewall_elements
+                    + self.bead_elements)
+
+    @property
+    def layer_count(self) -> int:
+        """Elements through the wall thickness."""
+        return 3 + self.rubber_layers
+
+    @property
+    def element_count(self) -> int:
+        return self.circumferential_elements * self.section_count * self.layer_count
+
+    @classmethod
+    def for_element_count(cls, elements: int, **overrides) -> "TireParameters":
+        """Parameters whose mesh has about ``elements`` hexahedra (section and circumferential
+        counts scaled together from the default 48 x 18 x 5 = 4320 mesh)."""
+        require(elements >= 500, "elements", elements, "integer >= 500")
+        base = cls(**overrides)
+        rubber = 2 if elements < 30000 else 3
+        base_count = base.circumferential_elements * base.section_count
+        scale = np.sqrt(elements / (3 + rubber) / base_count)
+        counts = np.array([base.crown_elements, base.shoulder_elements, base.lower_sidewall_elements,
+                           base.bead_elements], dtype=float) * scale
+        counts = np.maximum(1, np.round(counts)).astype(int)
+        n_sec = 2 * counts.sum()
+        n_circ = max(12, int(round(elements / (3 + rubber) / n_sec)))
+        return replace(base, circumferential_elements=n_circ, crown_elements=int(counts[0]),
+                       shoulder_elements=int(counts[1]), lower_sidewall_elements=int(counts[2]),
+                       bead_elements=int(counts[3]), rubber_layers=rubber)
+
+
+@dataclass
+class TireMesh:
+    """Generated tire: the mesh, fibre frames and the material of every element set.
+
+    Attributes
+    ----------
+    mesh : HexMesh
+        Nodes (m), hexahedra, element sets ``MATERIAL_SETS``, node sets, surfaces (module doc).
+    element_frame : (element_count, 3, 3) float64
+        Row a = local material axis a in global coordinates (orthonormal, right-handed).
+    materials : dict set name -> material parameters (``tire_materials``)
+    parameters : TireParameters
+    """
+
+    mesh: HexMesh
+    element_frame: np.ndarray
+    materials: dict
+    parameters: TireParameters
+    section_index: np.ndarray = field(repr=False, default=None)  # (element_count, 3) i, j, k
+
+    def mass(self) -> float:
+        """Total mass, kg (element volumes x set densities)."""
+        vol = element_volume(self.mesh.node_position, self.mesh.element_nodes)
+        return float(sum(vol[idx].sum() * self.materials[name].density
+                         for name, idx in self.mesh.element_sets.items()))
+
+
+# --------------------------------------------------------------------------------------------
+# meridian profile
+# --------------------------------------------------------------------------------------------
+
+def _smoothstep(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def _resample(points: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """``count + 1`` points equally spaced in arc length along a dense polyline, and their
+    arc lengths from the polyline start."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    target = np.linspace(0.0, s[-1], count + 1)
+    out = np.column_stack([np.interp(target, s, points[:, 0]), np.interp(target, s, points[:, 1])])
+    return out, target
+
+
+def inner_contour(p: TireParameters, dense: int = 400) -> dict[str, np.ndarray]:
+    """Right half (y >= 0) of the inner contour, resampled at the element boundaries.
+
+    Returns ``yr`` (m+1, 2) points from the crown centre to the bead seat, ``s`` their arc
+    length from the centre, ``tangent`` (m+1, 2) unit tangents (y, r), ``breaks`` arc lengths
+    at the piece ends (crown, shoulder, lower sidewall, bead)."""
+    r_ci = p.outer_radius - p.crown_thickness
+    r_mw = p.rim_radius + p.max_width_height_ratio * (p.outer_radius - p.rim_radius)
+    y_mw = p.section_width / 2 - p.side_thickness
+    y_cf = p.crown_flat_width / 2
+    y_toe = p.rim_width / 2 - p.bead_width
+    r_f = p.rim_radius + p.flange_height
+    u = np.linspace(0.0, 1.0, dense)
+    phi = np.pi / 2 * (1.0 - u)
+    pieces = [
+        (np.column_stack([u * y_cf, np.full_like(u, r_ci)]),
+         np.column_stack([np.ones_like(u), np.zeros_like(u)]), p.crown_elements),
+        (np.column_stack([y_cf + (y_mw - y_cf) * np.cos(phi), r_mw + (r_ci - r_mw) * np.sin(phi)]),
+         np.column_stack([(y_mw - y_cf) * np.sin(phi), -(r_ci - r_mw) * np.cos(phi)]), p.shoulder_elements),
+        (np.column_stack([y_mw + (y_toe - y_mw) * (3 * u**2 - 2 * u**3), r_mw + (r_f - r_mw) * u]),
+         np.column_stack([(y_toe - y_mw) * (6 * u - 6 * u**2), np.full_like(u, r_f - r_mw)]),
+         p.lower_sidewall_elements),
+        (np.column_stack([np.full_like(u, y_toe), r_f + (p.rim_radius - r_f) * u]),
+         np.column_stack([np.zeros_like(u), -np.ones_like(u)]), p.bead_elements),
+    ]
+    pts, tans, ss, breaks = [], [], [], []
+    s0 = 0.0
+    for k, (dense_pts, dense_tan, count) in enumerate(pieces):
+        seg = np.linalg.norm(np.diff(dense_pts, axis=0), axis=1)
+        sd = np.concatenate([[0.0], np.cumsum(seg)])
+        res, sl = _resample(dense_pts, count)
+        tan = np.column_stack([np.interp(sl, sd, dense_tan[:, 0]), np.interp(sl, sd, dense_tan[:, 1])])
+        tan /= np.linalg.norm(tan, axis=1)[:, None]
+        start = 0 if k == 0 else 1
+        pts.append(res[start:])
+        tans.append(tan[start:])
+        ss.append(s0 + sl[start:])
+        s0 += sd[-1]
+        breaks.append(s0)
+    return {"yr": np.vstack(pts), "s": np.concatenate(ss), "tangent": np.vstack(tans),
+            "breaks": np.array(breaks)}
+
+
+def wall_thickness(p: TireParameters, s: np.ndarray, breaks: np.ndarray) -> np.ndarray:
+    """Wall thickness t(s), m, at arc length |s| from the crown centre along the inner contour."""
+    s = np.abs(s)
+    belt_half = p.belt_width / 2
+    s_a = min(belt_half, 0.5 * (breaks[0] + breaks[1]))
+    s_b = breaks[1]
+    s_c = breaks[1] + 0.4 * (breaks[2] - breaks[1])
+    s_d = breaks[2]
+    t = p.crown_thickness + (p.side_thickness - p.crown_thickness) * _smoothstep((s - s_a) / (s_b - s_a))
+    t = t + (p.bead_width - p.side_thickness) * _smoothstep((s - s_c) / (s_d - s_c))
+    return t
+
+
+def _zones(p: TireParameters, breaks: np.ndarray) -> dict[str, float]:
+    s_a = min(p.belt_width / 2, 0.5 * (breaks[0] + breaks[1]))
+    return {"belt_half": p.belt_width / 2, "tread_end": 0.5 * (s_a + breaks[1]),
+            "bead_start": breaks[1] + 0.4 * (breaks[2] - breaks[1])}
+
+
+# --------------------------------------------------------------------------------------------
+# generator
+# --------------------------------------------------------------------------------------------
+
+def generate_tire(parameters: TireParameters | None = None,
+                  materials: TireMaterials | None = None) -> TireMesh:
+    """Build the hexahedral tire mesh (see module docstring); vectorised NumPy, no Python loop
+    over nodes or elements.  Raises ``InputError`` for bad parameters, including parameters whose
+    mesh would have an element with a non-positive Jacobian."""
+    p = TireParameters() if parameters is None else parameters
+    mats = (DEFAULT_MATERIALS if materials is None else materials).by_set()
+    half = inner_contour(p)
+    # full contour, left bead -> crown -> right bead
+    yr_r, s_r, tan_r = half["yr"], half["s"], half["tangent"]
+    yr = np.vstack([yr_r[:0:-1] * [-1.0, 1.0], yr_r])
+    s = np.concatenate([-s_r[:0:-1], s_r])
+    tan = np.vstack([tan_r[:0:-1] * [1.0, -1.0], tan_r])  # mirrored and reversed: (ty, tr) -> (ty, -tr)
+    normal = np.column_stack([-tan[:, 1], tan[:, 0]])  # outward of the cavity, into the wall
+    n_s = yr.shape[0] - 1
+    n_t = p.layer_count
+    n_c = p.circumferential_elements
+    t_wall = wall_thickness(p, s, half["breaks"])
+    cord = np.array([0.0, p.carcass_thickness, p.carcass_thickness + p.belt_thickness,
+                     p.carcass_thickness + 2 * p.belt_thickness])
+    frac = np.linspace(0.0, 1.0, p.rubber_layers + 1)[1:]
+    level = np.concatenate([np.broadcast_to(cord, (n_s + 1, 4)),
+                            cord[-1] + np.outer(t_wall - cord[-1], frac)], axis=1)  # (n_s+1, n_t+1)
+    sec = yr[:, None, :] + level[:, :, None] * normal[:, None, :]  # (n_s+1, n_t+1, 2) (y, r)
+    theta = 2.0 * np.pi * np.arange(n_c) / n_c
+    # node id = (k (n_t + 1) + j) (n_s + 1) + i  -> arrays indexed [k, j, i]
+    y = np.ascontiguousarray(sec[:, :, 0].T)[None].repeat(n_c, axis=0)
+    r = np.ascontiguousarray(sec[:, :, 1].T)[None].repeat(n_c, axis=0)
+    x = r * np.sin(theta)[:, None, None]
+    z = r * np.cos(theta)[:, None, None]
+    node_position = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+
+    def nid(k, j, i):
+        return ((k % n_c) * (n_t + 1) + j) * (n_s + 1) + i
+
+    k, j, i = np.meshgrid(np.arange(n_c), np.arange(n_t), np.arange(n_s), indexing="ij")
+    k, j, i = k.ravel(), j.ravel(), i.ravel()
+    element_nodes = np.column_stack([
+        nid(k, j, i), nid(k, j, i + 1), nid(k, j + 1, i + 1), nid(k, j + 1, i),
+        nid(k + 1, j, i), nid(k + 1, j, i + 1), nid(k + 1, j + 1, i + 1), nid(k + 1, j + 1, i),
+    ])
+    # materials by the element's section position
+    zones = _zones(p, half["breaks"])
+    s_mid = np.abs(0.5 * (s[i] + s[i + 1]))
+    rubber_name = np.where(s_mid < zones["tread_end"], 0, np.where(s_mid > zones["bead_start"], 2, 1))
+    code = np.where(j >= 3, rubber_name, 0)
+    code = np.where(j == 0, 3, code)
+    in_belt = s_mid < zones["belt_half"]
+    code = np.where((j == 1) & in_belt, 4, np.where(j == 1, rubber_name, code))
+    code = np.where((j == 2) & in_belt, 5, np.where(j == 2, rubber_name, code))
+    element_sets = {name: np.flatnonzero(code == c) for c, name in
+                    enumerate(("tread", "sidewall", "bead", "carcass", "belt1", "belt2"))}
+    # node sets
+    kk, jj = np.meshgrid(np.arange(n_c), np.arange(n_t + 1), indexing="ij")
+    bead_left = [nid(kk, jj, 0).ravel()]
+    bead_right = [nid(kk, jj, n_s).ravel()]
+    for b in range(1, p.bead_elements + 1):  # rim-flange contact nodes on the outer surface
+        bead_left.append(nid(np.arange(n_c), n_t, b))
+        bead_right.append(nid(np.arange(n_c), n_t, n_s - b))
+    bead_left = np.unique(np.concatenate(bead_left))
+    bead_right = np.unique(np.concatenate(bead_right))
+    node_sets = {
+        "bead": np.union1d(bead_left, bead_right), "bead_left": bead_left, "bead_right": bead_right,
+        "crown_line": nid(np.arange(n_c), n_t, n_s // 2),
+    }
+    # surfaces: eta = -1 face (local 0,1,5,4) inner; eta = +1 face (local 2,3,7,6) outer
+    inner = element_nodes[j == 0][:, [0, 1, 5, 4]]
+    keep = (j == n_t - 1) & (i >= p.bead_elements) & (i < n_s - p.bead_elements)
+    outer = element_nodes[keep][:, [2, 3, 7, 6]]
+    mesh = HexMesh(node_position, element_nodes, element_sets=element_sets, node_sets=node_sets,
+                   surfaces={"inner": inner, "outer": outer})
+    detj = element_jacobians(mesh.node_position, mesh.element_nodes)
+    if detj.min() <= 0.0:
+        bad = int(np.argmin(detj.min(axis=1)))
+        raise InputError("tire.parameters", p, f"a valid mesh (element {bad} at section index "
+                         f"{i[bad]}, layer {j[bad]} has non-positive Jacobian {detj.min():.3e})")
+    frame = _fibre_frames(mesh, code, p.belt_angle)
+    return TireMesh(mesh=mesh, element_frame=frame, materials={n: mats[n] for n in MATERIAL_SETS},
+                    parameters=p, section_index=np.column_stack([i, j, k]))
+
+
+def _fibre_frames(mesh: HexMesh, code: np.ndarray, belt_angle: float) -> np.ndarray:
+    """Local material frames (rows = axes) from the element's meridian (xi) and circumferential
+    (zeta) edge directions; code 3 carcass, 4 belt1 (+angle), 5 belt2 (-angle)."""
+    x = mesh.node_position[mesh.element_nodes]  # (e, 8, 3)
+    g_m = (x[:, 1] - x[:, 0] + x[:, 2] - x[:, 3] + x[:, 5] - x[:, 4] + x[:, 6] - x[:, 7])
+    g_c = (x[:, 4] - x[:, 0] + x[:, 5] - x[:, 1] + x[:, 6] - x[:, 2] + x[:, 7] - x[:, 3])
+    e_c = g_c / np.linalg.norm(g_c, axis=1)[:, None]
+    e_m = g_m - np.sum(g_m * e_c, axis=1)[:, None] * e_c
+    e_m /= np.linalg.norm(e_m, axis=1)[:, None]
+    ang = np.where(code == 4, belt_angle, np.where(code == 5, -belt_angle, 0.0))[:, None]
+    belt = (code == 4) | (code == 5)
+    a0 = np.where(belt[:, None], np.cos(ang) * e_c + np.sin(ang) * e_m, e_m)
+    a1 = np.where(belt[:, None], -np.sin(ang) * e_c + np.cos(ang) * e_m, e_c)
+    a2 = np.cross(a0, a1)
+    return np.ascontiguousarray(np.stack([a0, a1, a2], axis=1))
+
+
+# --------------------------------------------------------------------------------------------
+# element geometry checks
+# --------------------------------------------------------------------------------------------
+
+def element_jacobians(node_position: np.ndarray, element_nodes: np.ndarray) -> np.ndarray:
+    """det(dx/dxi) at the 2x2x2 Gauss points, (element_count, 8); positive for a valid hex."""
+    g = 1.0 / np.sqrt(3.0)
+    gp = np.array([[a, b, c] for c in (-g, g) for b in (-g, g) for a in (-g, g)])
+    x = node_position[element_nodes]  # (e, 8, 3)
+    out = np.empty((element_nodes.shape[0], 8))
+    for q, (a, b, c) in enumerate(gp):  # 8 Gauss points, vectorised over elements
+        dxi = 0.125 * _XI * (1 + _ETA * b) * (1 + _ZETA * c)
+        deta = 0.125 * _ETA * (1 + _XI * a) * (1 + _ZETA * c)
+        dzeta = 0.125 * _ZETA * (1 + _XI * a) * (1 + _ETA * b)
+        jac = np.stack([np.einsum("n,enc->ec", dxi, x), np.einsum("n,enc->ec", deta, x),
+                        np.einsum("n,enc->ec", dzeta, x)], axis=1)
+        out[:, q] = np.linalg.det(jac)
+    return out
+
+
+def element_volume(node_position: np.ndarray, element_nodes: np.ndarray) -> np.ndarray:
+    """Element volumes by 2x2x2 Gauss quadrature (exact for trilinear hexes), m^3."""
+    return element_jacobians(node_position, element_nodes).sum(axis=1)
+
+
+# --------------------------------------------------------------------------------------------
+# contact segments
+# --------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def segment_normals_kernel(node_position, segment_nodes, normal, centre, area):
+    """Unit normal, centroid and area of bilinear quadrilateral segments.
+
+    n = (x2 - x0) x (x3 - x1) / |.|  (the bilinear surface normal at the segment centre; for a
+    planar quad it equals the right-hand normal (x1 - x0) x (x3 - x0) direction), area =
+    |(x2 - x0) x (x3 - x1)|/2 (exact for planar quads).  Outputs (f, 3), (f, 3), (f,).
+    """
+    for f in range(segment_nodes.shape[0]):
+        a = segment_nodes[f, 0]
+        b = segment_nodes[f, 1]
+        c = segment_nodes[f, 2]
+        d = segment_nodes[f, 3]
+        d1x = node_position[c, 0] - node_position[a, 0]
+        d1y = node_position[c, 1] - node_position[a, 1]
+        d1z = node_position[c, 2] - node_position[a, 2]
+        d2x = node_position[d, 0] - node_position[b, 0]
+        d2y = node_position[d, 1] - node_position[b, 1]
+        d2z = node_position[d, 2] - node_position[b, 2]
+        nx = d1y * d2z - d1z * d2y
+        ny = d1z * d2x - d1x * d2z
+        nz = d1x * d2y - d1y * d2x
+        norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+        area[f] = 0.5 * norm
+        normal[f, 0] = nx / norm
+        normal[f, 1] = ny / norm
+        normal[f, 2] = nz / norm
+        for q in range(3):
+            centre[f, q] = 0.25 * (node_position[a, q] + node_position[b, q]
+                                   + node_position[c, q] + node_position[d, q])
+
+
+def outer_segments(mesh: HexMesh, node_position: np.ndarray | None = None,
+                   surface: str = "outer") -> tuple[np.ndarray, np.ndarray]:
+    """Contact segments of ``surface``: node indices (f, 4) and unit outward normals (f, 3) from
+    the current coordinates ``node_position`` (default: reference coordinates)."""
+    if surface not in mesh.surfaces:
+        raise InputError("surface", surface, f"one of {sorted(mesh.surfaces)}")
+    seg = mesh.surfaces[surface]
+    x = mesh.node_position if node_position is None else np.ascontiguousarray(node_position, dtype=np.float64)
+    normal = np.empty((seg.shape[0], 3))
+    centre = np.empty((seg.shape[0], 3))
+    area = np.empty(seg.shape[0])
+    segment_normals_kernel(x, seg, normal, centre, area)
+    return seg, normal
