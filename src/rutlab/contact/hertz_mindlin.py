@@ -1,0 +1,146 @@
+"""Hertz-Mindlin contact law with tangential history, restitution damping and Coulomb friction.
+
+Scalar Numba functions of one contact; loop kernels in ``dem`` (and later ``coupling``) compose
+them.  Sources: ``reference/verification.md`` sections 2.2-2.4, LIGGGHTS ``normal_model_hertz.h``
+and ``tangential_model_history.h``, LAMMPS ``gran_sub_mod_tangential.cpp`` (``rotate_rescale_vec``,
+Luding 2008 Gran. Matter 10:235 eq. 17), Yade ``ScGeom::rotate`` (twist of the history).
+
+Conventions.  ``n`` is the unit normal pointing from body j to body i; ``delta > 0`` the overlap;
+``v`` = (v_i + w_i x r_ic) - (v_j + w_j x r_jc) the relative velocity of the contact point, with
+lever arms r from each body's centre of mass; v_n = v . n (< 0 when approaching).  Forces are
+those acting on body i (body j receives the opposite).
+
+Normal:      a = sqrt(R* delta),  S_n = 2 E* a,
+             F_n = max(0, (4/3) E* a delta - gamma_n v_n),   gamma_n = 2 sqrt(5/6) b sqrt(S_n m*)
+             (clipped at zero; ``b`` is mapped so that the clipped law returns the requested
+             restitution, see ``rutlab.contact.restitution``).
+Tangential:  "total spring" history xi (m), S_t = 8 G* a, gamma_t = 2 sqrt(5/6) b sqrt(S_t m*):
+             1. carry xi to the current tangent plane: project, rotate by the mean twist
+                (dt/2) n.(w_i + w_j) about n, and rescale to its previous length;
+             2. xi += v_t dt;
+             3. F_t = -S_t xi - gamma_t v_t;
+             4. if |F_t| > mu F_n: F_t <- mu F_n F_t/|F_t| and xi <- -(F_t + gamma_t v_t)/S_t
+                (history reset to the elastic part of the truncated force, LAMMPS).
+Rolling (EPSD2, LIGGGHTS ``rolling_model_epsd2.h``, Ai et al. 2011): M_r (on i) incremental,
+             M_r <- P_n(M_r) - k_r w_r dt,  k_r = S_t R*^2,  w_r = tangential part of (w_i - w_j),
+             |M_r| <= mu_r R* F_n.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+DAMPING_SCALE = 2.0 * math.sqrt(5.0 / 6.0)
+
+
+@njit(cache=True, inline="always")
+def hertz_normal(delta, vn, e_star, r_star, m_star, b):
+    """Normal force magnitude (clipped >= 0) and the tangential stiffness inputs.
+
+    Returns (F_n, a) with a = sqrt(R* delta) the contact radius.  Units: N, m.
+    """
+    a = math.sqrt(r_star * delta)
+    s_n = 2.0 * e_star * a
+    gamma_n = DAMPING_SCALE * b * math.sqrt(s_n * m_star)
+    fn = (4.0 / 3.0) * e_star * a * delta - gamma_n * vn
+    if fn < 0.0:
+        fn = 0.0
+    return fn, a
+
+
+@njit(cache=True, inline="always")
+def carry_history(hx, hy, hz, nx, ny, nz, twist):
+    """Carry a tangential vector to the current tangent plane (project, twist, rescale).
+
+    ``twist`` is the rotation angle about n (rad), (dt/2) n.(w_i + w_j).  The length is kept
+    (rotate-and-rescale, LAMMPS/Luding 2008), so a rigid rotation of the pair keeps |xi|.
+    """
+    old2 = hx * hx + hy * hy + hz * hz
+    if old2 == 0.0:
+        return 0.0, 0.0, 0.0
+    dot = hx * nx + hy * ny + hz * nz
+    px = hx - dot * nx
+    py = hy - dot * ny
+    pz = hz - dot * nz
+    if twist != 0.0:
+        # first-order rotation about n; the rescale below restores the length exactly
+        cx = ny * pz - nz * py
+        cy = nz * px - nx * pz
+        cz = nx * py - ny * px
+        px += twist * cx
+        py += twist * cy
+        pz += twist * cz
+    new2 = px * px + py * py + pz * pz
+    if new2 > 0.0 and (dot != 0.0 or twist != 0.0):
+        s = math.sqrt(old2 / new2)
+        px *= s
+        py *= s
+        pz *= s
+    return px, py, pz
+
+
+@njit(cache=True, inline="always")
+def mindlin_tangential(hx, hy, hz, vtx, vty, vtz, a, fn, g_star, m_star, b, mu, dt):
+    """Tangential force on body i and the updated history (already carried to the plane).
+
+    Returns (ftx, fty, ftz, hx, hy, hz).
+    """
+    hx += vtx * dt
+    hy += vty * dt
+    hz += vtz * dt
+    s_t = 8.0 * g_star * a
+    gamma_t = DAMPING_SCALE * b * math.sqrt(s_t * m_star)
+    ftx = -s_t * hx - gamma_t * vtx
+    fty = -s_t * hy - gamma_t * vty
+    ftz = -s_t * hz - gamma_t * vtz
+    ft2 = ftx * ftx + fty * fty + ftz * ftz
+    fcrit = mu * fn
+    if ft2 > fcrit * fcrit:
+        if ft2 > 0.0 and s_t > 0.0:
+            s = fcrit / math.sqrt(ft2)
+            ftx *= s
+            fty *= s
+            ftz *= s
+            hx = -(ftx + gamma_t * vtx) / s_t
+            hy = -(fty + gamma_t * vty) / s_t
+            hz = -(ftz + gamma_t * vtz) / s_t
+        else:
+            ftx = 0.0
+            fty = 0.0
+            ftz = 0.0
+            hx = 0.0
+            hy = 0.0
+            hz = 0.0
+    return ftx, fty, ftz, hx, hy, hz
+
+
+@njit(cache=True, inline="always")
+def epsd2_rolling(mx, my, mz, wrx, wry, wrz, nx, ny, nz, a, fn, g_star, r_star, mu_r, dt):
+    """EPSD2 rolling-resistance torque on body i (N m), incremental and capped.
+
+    ``(mx, my, mz)`` is the previous torque (the history); ``w_r`` the relative angular velocity
+    w_i - w_j.  Both are reduced to their parts perpendicular to n (no twisting resistance).
+    """
+    dot = mx * nx + my * ny + mz * nz
+    mx -= dot * nx
+    my -= dot * ny
+    mz -= dot * nz
+    dw = wrx * nx + wry * ny + wrz * nz
+    wrx -= dw * nx
+    wry -= dw * ny
+    wrz -= dw * nz
+    k_r = 8.0 * g_star * a * r_star * r_star
+    mx -= k_r * wrx * dt
+    my -= k_r * wry * dt
+    mz -= k_r * wrz * dt
+    m2 = mx * mx + my * my + mz * mz
+    mmax = mu_r * r_star * fn
+    if m2 > mmax * mmax:
+        if m2 > 0.0:
+            s = mmax / math.sqrt(m2)
+            mx *= s
+            my *= s
+            mz *= s
+    return mx, my, mz

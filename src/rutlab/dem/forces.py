@@ -1,0 +1,334 @@
+"""Contact force kernels: sphere-sphere pairs, sphere-wall contacts, gather onto clumps.
+
+Stages (each a Numba kernel, all deterministic and independent of the thread count):
+1. ``pair_forces``: for every listed pair (i, j) of spheres of different clumps, the Hertz-Mindlin
+   force on i (``rutlab.contact.hertz_mindlin``) from the relative velocity of the contact point
+   with lever arms from each *clump's* centre of mass; history updated in place.
+2. ``wall_forces``: the same law for listed sphere-plane contacts (R* = r, m* = clump mass).
+3. ``gather``: per clump, in a fixed order, the sum of its spheres' pair forces (+ for row i,
+   - for the reverse entries), wall forces, torques about the clump centre of mass, and gravity.
+   Wall reactions are summed per fixed block of clumps and then over blocks, so they too are
+   independent of the thread count.
+
+Geometry: n = (x_i - x_j)/|x_i - x_j| (j -> i), overlap delta = r_i + r_j - |x_i - x_j|,
+contact point c = x_j + (r_j - delta/2) n (middle of the overlap).  Plane: n = wall normal
+(into the domain), gap g = (x - p).n, delta = r - g, contact point c = x - g n (on the plane).
+Effective mass m* uses the clump masses (the usual choice for multi-sphere DEM; the exact
+eccentric effective mass differs for off-centre impacts, see verification.md 2.1).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from rutlab.contact.effective import reduced
+from rutlab.contact.hertz_mindlin import carry_history, epsd2_rolling, hertz_normal, mindlin_tangential
+
+GATHER_BLOCK = 1024
+"""Clumps per block in the wall-reaction reduction (fixed, so results do not depend on threads)."""
+
+
+@njit(cache=True, parallel=True)
+def pair_forces(spheres, bodies, table, start, col, hist, roll, force, dt, rolling):
+    """Hertz-Mindlin forces of all listed sphere pairs.
+
+    spheres = (position (ns,3), radius (ns,), body (ns,) int, material (ns,) int)
+    bodies  = (position (nb,3), velocity (nb,3), angular_velocity (nb,3), mass (nb,))
+    table   = (e_star, g_star, damping, friction, rolling_friction), each (nm, nm)
+    start, col : CSR half list;  hist (p,3) tangential history (m);  roll (p,3) rolling torque
+    on i (N m) when ``rolling``;  force (p,3) output, force on sphere i (N); ``dt`` the history
+    increment time (0 for an evaluation that must not advance the history).
+    """
+    xs, rad, sbody, smat = spheres
+    xb, vb, wb, mb = bodies
+    e_tab, g_tab, d_tab, mu_tab, mur_tab = table
+    n = xs.shape[0]
+    for i in prange(n):
+        xi = xs[i, 0]
+        yi = xs[i, 1]
+        zi = xs[i, 2]
+        ri = rad[i]
+        bi = sbody[i]
+        mi = smat[i]
+        for k in range(start[i], start[i + 1]):
+            j = col[k]
+            dx = xi - xs[j, 0]
+            dy = yi - xs[j, 1]
+            dz = zi - xs[j, 2]
+            rj = rad[j]
+            rsum = ri + rj
+            d2 = dx * dx + dy * dy + dz * dz
+            if d2 >= rsum * rsum:
+                if hist[k, 0] != 0.0 or hist[k, 1] != 0.0 or hist[k, 2] != 0.0:
+                    hist[k, 0] = 0.0
+                    hist[k, 1] = 0.0
+                    hist[k, 2] = 0.0
+                force[k, 0] = 0.0
+                force[k, 1] = 0.0
+                force[k, 2] = 0.0
+                if rolling:
+                    roll[k, 0] = 0.0
+                    roll[k, 1] = 0.0
+                    roll[k, 2] = 0.0
+                continue
+            dist = math.sqrt(d2)
+            inv = 1.0 / dist
+            nx = dx * inv
+            ny = dy * inv
+            nz = dz * inv
+            delta = rsum - dist
+            arm_j = rj - 0.5 * delta
+            cx = xs[j, 0] + arm_j * nx
+            cy = xs[j, 1] + arm_j * ny
+            cz = xs[j, 2] + arm_j * nz
+            bj = sbody[j]
+            # contact-point velocity of i relative to j, lever arms from the clump centres
+            aix = cx - xb[bi, 0]
+            aiy = cy - xb[bi, 1]
+            aiz = cz - xb[bi, 2]
+            ajx = cx - xb[bj, 0]
+            ajy = cy - xb[bj, 1]
+            ajz = cz - xb[bj, 2]
+            wix = wb[bi, 0]
+            wiy = wb[bi, 1]
+            wiz = wb[bi, 2]
+            wjx = wb[bj, 0]
+            wjy = wb[bj, 1]
+            wjz = wb[bj, 2]
+            vx = (vb[bi, 0] + wiy * aiz - wiz * aiy) - (vb[bj, 0] + wjy * ajz - wjz * ajy)
+            vy = (vb[bi, 1] + wiz * aix - wix * aiz) - (vb[bj, 1] + wjz * ajx - wjx * ajz)
+            vz = (vb[bi, 2] + wix * aiy - wiy * aix) - (vb[bj, 2] + wjx * ajy - wjy * ajx)
+            vn = vx * nx + vy * ny + vz * nz
+            vtx = vx - vn * nx
+            vty = vy - vn * ny
+            vtz = vz - vn * nz
+            mj = smat[j]
+            m_star = reduced(mb[bi], mb[bj])
+            r_star = reduced(ri, rj)
+            e_star = e_tab[mi, mj]
+            b = d_tab[mi, mj]
+            fn, a = hertz_normal(delta, vn, e_star, r_star, m_star, b)
+            twist = 0.5 * dt * (nx * (wix + wjx) + ny * (wiy + wjy) + nz * (wiz + wjz))
+            hx, hy, hz = carry_history(hist[k, 0], hist[k, 1], hist[k, 2], nx, ny, nz, twist)
+            ftx, fty, ftz, hx, hy, hz = mindlin_tangential(hx, hy, hz, vtx, vty, vtz, a, fn,
+                                                           g_tab[mi, mj], m_star, b,
+                                                           mu_tab[mi, mj], dt)
+            hist[k, 0] = hx
+            hist[k, 1] = hy
+            hist[k, 2] = hz
+            force[k, 0] = fn * nx + ftx
+            force[k, 1] = fn * ny + fty
+            force[k, 2] = fn * nz + ftz
+            if rolling:
+                mx, my, mz = epsd2_rolling(roll[k, 0], roll[k, 1], roll[k, 2], wix - wjx,
+                                           wiy - wjy, wiz - wjz, nx, ny, nz, a, fn,
+                                           g_tab[mi, mj], r_star, mur_tab[mi, mj], dt)
+                roll[k, 0] = mx
+                roll[k, 1] = my
+                roll[k, 2] = mz
+
+
+@njit(cache=True, parallel=True)
+def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt, rolling):
+    """Hertz-Mindlin forces of all listed sphere-plane contacts.
+
+    walls = (point (nw,3), normal (nw,3), velocity (nw,3), material (nw,) int).  ``force``
+    (p,3) is the force on the sphere.  Other arguments as in :func:`pair_forces`.
+    """
+    xs, rad, sbody, smat = spheres
+    xb, vb, wb, mb = bodies
+    e_tab, g_tab, d_tab, mu_tab, mur_tab = table
+    wp, wn, wv, wm = walls
+    n = xs.shape[0]
+    for i in prange(n):
+        ri = rad[i]
+        bi = sbody[i]
+        mi = smat[i]
+        for k in range(start[i], start[i + 1]):
+            w = col[k]
+            nx = wn[w, 0]
+            ny = wn[w, 1]
+            nz = wn[w, 2]
+            gap = (xs[i, 0] - wp[w, 0]) * nx + (xs[i, 1] - wp[w, 1]) * ny + (xs[i, 2] - wp[w, 2]) * nz
+            delta = ri - gap
+            if delta <= 0.0 or gap <= -ri:
+                hist[k, 0] = 0.0
+                hist[k, 1] = 0.0
+                hist[k, 2] = 0.0
+                force[k, 0] = 0.0
+                force[k, 1] = 0.0
+                force[k, 2] = 0.0
+                if rolling:
+                    roll[k, 0] = 0.0
+                    roll[k, 1] = 0.0
+                    roll[k, 2] = 0.0
+                continue
+            aix = xs[i, 0] - gap * nx - xb[bi, 0]
+            aiy = xs[i, 1] - gap * ny - xb[bi, 1]
+            aiz = xs[i, 2] - gap * nz - xb[bi, 2]
+            wix = wb[bi, 0]
+            wiy = wb[bi, 1]
+            wiz = wb[bi, 2]
+            vx = vb[bi, 0] + wiy * aiz - wiz * aiy - wv[w, 0]
+            vy = vb[bi, 1] + wiz * aix - wix * aiz - wv[w, 1]
+            vz = vb[bi, 2] + wix * aiy - wiy * aix - wv[w, 2]
+            vn = vx * nx + vy * ny + vz * nz
+            vtx = vx - vn * nx
+            vty = vy - vn * ny
+            vtz = vz - vn * nz
+            mw = wm[w]
+            m_star = mb[bi]
+            b = d_tab[mi, mw]
+            fn, a = hertz_normal(delta, vn, e_tab[mi, mw], ri, m_star, b)
+            twist = 0.5 * dt * (nx * wix + ny * wiy + nz * wiz)
+            hx, hy, hz = carry_history(hist[k, 0], hist[k, 1], hist[k, 2], nx, ny, nz, twist)
+            ftx, fty, ftz, hx, hy, hz = mindlin_tangential(hx, hy, hz, vtx, vty, vtz, a, fn,
+                                                           g_tab[mi, mw], m_star, b,
+                                                           mu_tab[mi, mw], dt)
+            hist[k, 0] = hx
+            hist[k, 1] = hy
+            hist[k, 2] = hz
+            force[k, 0] = fn * nx + ftx
+            force[k, 1] = fn * ny + fty
+            force[k, 2] = fn * nz + ftz
+            if rolling:
+                mx, my, mz = epsd2_rolling(roll[k, 0], roll[k, 1], roll[k, 2], wix, wiy, wiz,
+                                           nx, ny, nz, a, fn, g_tab[mi, mw], ri,
+                                           mur_tab[mi, mw], dt)
+                roll[k, 0] = mx
+                roll[k, 1] = my
+                roll[k, 2] = mz
+
+
+@njit(cache=True, inline="always")
+def _sphere_sum(s, xs, rad, pairs, walls, rolling):
+    """Force and torque (about the sphere centre) on sphere s from all its contacts."""
+    start, col, rstart, rk, ri, pforce, proll = pairs
+    wstart, wcol, wforce, wroll, wp, wn = walls
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    tx = 0.0
+    ty = 0.0
+    tz = 0.0
+    x = xs[s, 0]
+    y = xs[s, 1]
+    z = xs[s, 2]
+    r = rad[s]
+    # pairs where s is the first sphere (force as stored) and the second (opposite force);
+    # torque about the sphere centre: (c - x_s) x F = -(r_s - delta/2) n x F in both cases
+    for m in range(start[s] + 0, start[s + 1] + rstart[s + 1] - rstart[s]):
+        if m < start[s + 1]:
+            k = m
+            o = col[k]
+            sign = 1.0
+        else:
+            q = rstart[s] + (m - start[s + 1])
+            k = rk[q]
+            o = ri[q]
+            sign = -1.0
+        gx = pforce[k, 0]
+        gy = pforce[k, 1]
+        gz = pforce[k, 2]
+        if gx == 0.0 and gy == 0.0 and gz == 0.0:
+            continue
+        # n from the other sphere to s, times sign -> n of the pair (j -> i)
+        dx = x - xs[o, 0]
+        dy = y - xs[o, 1]
+        dz = z - xs[o, 2]
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        arm = r - 0.5 * (r + rad[o] - dist)
+        h = arm / dist
+        # n_s = (x_s - x_o)/dist points from the other sphere to s; (c - x_s) = -arm n_s
+        gx *= sign
+        gy *= sign
+        gz *= sign
+        fx += gx
+        fy += gy
+        fz += gz
+        tx -= h * (dy * gz - dz * gy)
+        ty -= h * (dz * gx - dx * gz)
+        tz -= h * (dx * gy - dy * gx)
+        if rolling:
+            tx += sign * proll[k, 0]
+            ty += sign * proll[k, 1]
+            tz += sign * proll[k, 2]
+    for k in range(wstart[s], wstart[s + 1]):
+        gx = wforce[k, 0]
+        gy = wforce[k, 1]
+        gz = wforce[k, 2]
+        if gx == 0.0 and gy == 0.0 and gz == 0.0:
+            continue
+        w = wcol[k]
+        nx = wn[w, 0]
+        ny = wn[w, 1]
+        nz = wn[w, 2]
+        # lever arm to the contact point on the plane: (c - x_s) = -g n
+        g = (x - wp[w, 0]) * nx + (y - wp[w, 1]) * ny + (z - wp[w, 2]) * nz
+        fx += gx
+        fy += gy
+        fz += gz
+        tx -= g * (ny * gz - nz * gy)
+        ty -= g * (nz * gx - nx * gz)
+        tz -= g * (nx * gy - ny * gx)
+        if rolling:
+            tx += wroll[k, 0]
+            ty += wroll[k, 1]
+            tz += wroll[k, 2]
+    return fx, fy, fz, tx, ty, tz
+
+
+@njit(cache=True, parallel=True)
+def gather(xs, rad, body_sphere_start, xb, mb, gravity, pairs, walls, rolling, body_force,
+           body_torque, wall_reaction_blocks):
+    """Clump force (contacts + m g) and torque about the clump centre of mass.
+
+    pairs = (start, col, rstart, rk, ri, force, roll);  walls = (start, col, force, roll,
+    point, normal).  ``wall_reaction_blocks`` (nblock, nw, 3) receives, per block of
+    ``GATHER_BLOCK`` clumps, the force the spheres exert on each wall.
+    """
+    wstart, wcol, wforce, wroll, wp, wn = walls
+    nb = xb.shape[0]
+    nblock = wall_reaction_blocks.shape[0]
+    nw = wall_reaction_blocks.shape[1]
+    for blk in prange(nblock):
+        for w in range(nw):
+            wall_reaction_blocks[blk, w, 0] = 0.0
+            wall_reaction_blocks[blk, w, 1] = 0.0
+            wall_reaction_blocks[blk, w, 2] = 0.0
+        for b in range(blk * GATHER_BLOCK, min(nb, (blk + 1) * GATHER_BLOCK)):
+            fx = mb[b] * gravity[0]
+            fy = mb[b] * gravity[1]
+            fz = mb[b] * gravity[2]
+            tx = 0.0
+            ty = 0.0
+            tz = 0.0
+            for s in range(body_sphere_start[b], body_sphere_start[b + 1]):
+                gx, gy, gz, ux, uy, uz = _sphere_sum(s, xs, rad, pairs, walls, rolling)
+                fx += gx
+                fy += gy
+                fz += gz
+                ax = xs[s, 0] - xb[b, 0]
+                ay = xs[s, 1] - xb[b, 1]
+                az = xs[s, 2] - xb[b, 2]
+                tx += ux + ay * gz - az * gy
+                ty += uy + az * gx - ax * gz
+                tz += uz + ax * gy - ay * gx
+                for k in range(wstart[s], wstart[s + 1]):
+                    w = wcol[k]
+                    wall_reaction_blocks[blk, w, 0] -= wforce[k, 0]
+                    wall_reaction_blocks[blk, w, 1] -= wforce[k, 1]
+                    wall_reaction_blocks[blk, w, 2] -= wforce[k, 2]
+            body_force[b, 0] = fx
+            body_force[b, 1] = fy
+            body_force[b, 2] = fz
+            body_torque[b, 0] = tx
+            body_torque[b, 1] = ty
+            body_torque[b, 2] = tz
+
+
+def block_count(body_count: int) -> int:
+    """Number of reduction blocks for ``body_count`` clumps."""
+    return max(1, -(-body_count // GATHER_BLOCK))

@@ -1,0 +1,154 @@
+"""Rigid-body time integration of clumps: velocity Verlet + NO_SQUISH free rotation.
+
+Translation (velocity Verlet, second order):
+    v(n+1/2) = v(n) + dt/2 F(n)/m;   x(n+1) = x(n) + dt v(n+1/2);   v(n+1) = v(n+1/2) + dt/2 F(n+1)/m
+Rotation: the state is the world-frame angular momentum L and the orientation quaternion q.
+    L(n+1/2) = L(n) + dt/2 T(n);   q(n+1) = free rotor(q(n), L(n+1/2), dt);   L(n+1) = L(n+1/2) + dt/2 T(n+1)
+The free rotor is the symmetric splitting of the rigid-body Hamiltonian into rotations about the
+principal axes, R3(dt/2) R2(dt/2) R1(dt) R2(dt/2) R3(dt/2) (NO_SQUISH, Miller, Eleftheriou,
+Pattnaik, Ndirango, Newns, Martyna, J. Chem. Phys. 116 (2002) 8649; the scheme of LAMMPS
+``fix rigid``).  Each sub-rotation is exact, so |q| = 1 to round-off (renormalised), the scheme is
+second-order and symplectic, and with zero torque L is not changed at all (conserved exactly).
+For an isotropic body (a sphere, cubic symmetry) the exact rotation about the fixed axis
+omega = L/I is used instead.  Gravity acts on the clump's centre of mass, not per member.
+The angular velocity used by the contacts is omega = R diag(1/I) R^T L.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from rutlab.dem.quaternion import multiply, normalise, rotate, rotate_inverse
+
+
+@njit(cache=True, inline="always")
+def _axis_rotation(q0, q1, q2, q3, p0, p1, p2, k, h, inertia_k):
+    """Rotate the body about its principal axis k by phi = h p_k / I_k.
+
+    q (body -> world) becomes q (cos(phi/2), sin(phi/2) e_k); the body-frame angular momentum p
+    becomes R_k(-phi) p, so that the world-frame L = R(q) p is unchanged.
+    """
+    if k == 0:
+        phi = h * p0 / inertia_k
+    elif k == 1:
+        phi = h * p1 / inertia_k
+    else:
+        phi = h * p2 / inertia_k
+    c = math.cos(0.5 * phi)
+    s = math.sin(0.5 * phi)
+    cp = math.cos(phi)
+    sp = math.sin(phi)
+    if k == 0:
+        q0, q1, q2, q3 = multiply(q0, q1, q2, q3, c, s, 0.0, 0.0)
+        p1, p2 = cp * p1 + sp * p2, -sp * p1 + cp * p2
+    elif k == 1:
+        q0, q1, q2, q3 = multiply(q0, q1, q2, q3, c, 0.0, s, 0.0)
+        p2, p0 = cp * p2 + sp * p0, -sp * p2 + cp * p0
+    else:
+        q0, q1, q2, q3 = multiply(q0, q1, q2, q3, c, 0.0, 0.0, s)
+        p0, p1 = cp * p0 + sp * p1, -sp * p0 + cp * p1
+    return q0, q1, q2, q3, p0, p1, p2
+
+
+@njit(cache=True, inline="always")
+def angular_velocity(q0, q1, q2, q3, lx, ly, lz, i1, i2, i3):
+    """omega = R diag(1/I) R^T L (rad/s)."""
+    bx, by, bz = rotate_inverse(q0, q1, q2, q3, lx, ly, lz)
+    return rotate(q0, q1, q2, q3, bx / i1, by / i2, bz / i3)
+
+
+@njit(cache=True, parallel=True)
+def kick(body_velocity, body_angular_momentum, body_angular_velocity, body_force, body_torque,
+         body_mass, body_inertia, body_quaternion, body_free, h):
+    """v += h F/m, L += h T, then omega from L (free bodies only)."""
+    for b in prange(body_velocity.shape[0]):
+        if not body_free[b]:
+            continue
+        inv_m = h / body_mass[b]
+        for d in range(3):
+            body_velocity[b, d] += inv_m * body_force[b, d]
+            body_angular_momentum[b, d] += h * body_torque[b, d]
+        q = body_quaternion[b]
+        wx, wy, wz = angular_velocity(q[0], q[1], q[2], q[3], body_angular_momentum[b, 0],
+                                      body_angular_momentum[b, 1], body_angular_momentum[b, 2],
+                                      body_inertia[b, 0], body_inertia[b, 1], body_inertia[b, 2])
+        body_angular_velocity[b, 0] = wx
+        body_angular_velocity[b, 1] = wy
+        body_angular_velocity[b, 2] = wz
+
+
+@njit(cache=True, parallel=True)
+def drift(body_position, body_quaternion, body_velocity, body_angular_momentum,
+          body_angular_velocity, body_inertia, body_isotropic, body_free, dt):
+    """x += dt v; q <- free rotation over dt (NO_SQUISH, exact for isotropic bodies)."""
+    half = 0.5 * dt
+    for b in prange(body_position.shape[0]):
+        if not body_free[b]:
+            continue
+        for d in range(3):
+            body_position[b, d] += dt * body_velocity[b, d]
+        lx = body_angular_momentum[b, 0]
+        ly = body_angular_momentum[b, 1]
+        lz = body_angular_momentum[b, 2]
+        if lx == 0.0 and ly == 0.0 and lz == 0.0:
+            continue
+        i1 = body_inertia[b, 0]
+        i2 = body_inertia[b, 1]
+        i3 = body_inertia[b, 2]
+        q0 = body_quaternion[b, 0]
+        q1 = body_quaternion[b, 1]
+        q2 = body_quaternion[b, 2]
+        q3 = body_quaternion[b, 3]
+        if body_isotropic[b]:
+            wx = lx / i1
+            wy = ly / i1
+            wz = lz / i1
+            w = math.sqrt(wx * wx + wy * wy + wz * wz)
+            s = math.sin(half * w) / w
+            q0, q1, q2, q3 = multiply(math.cos(half * w), s * wx, s * wy, s * wz, q0, q1, q2, q3)
+        else:
+            p0, p1, p2 = rotate_inverse(q0, q1, q2, q3, lx, ly, lz)
+            q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 2, half, i3)
+            q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 1, half, i2)
+            q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 0, dt, i1)
+            q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 1, half, i2)
+            q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 2, half, i3)
+        q0, q1, q2, q3 = normalise(q0, q1, q2, q3)
+        body_quaternion[b, 0] = q0
+        body_quaternion[b, 1] = q1
+        body_quaternion[b, 2] = q2
+        body_quaternion[b, 3] = q3
+        wx, wy, wz = angular_velocity(q0, q1, q2, q3, lx, ly, lz, i1, i2, i3)
+        body_angular_velocity[b, 0] = wx
+        body_angular_velocity[b, 1] = wy
+        body_angular_velocity[b, 2] = wz
+
+
+@njit(cache=True, parallel=True)
+def place_spheres(sphere_body, sphere_offset, body_position, body_quaternion, sphere_position,
+                  sphere_build_position, displacement2):
+    """x_s = X_b + R(q_b) o_s; also the squared displacement since the last neighbour build."""
+    for s in prange(sphere_body.shape[0]):
+        b = sphere_body[s]
+        ox = sphere_offset[s, 0]
+        oy = sphere_offset[s, 1]
+        oz = sphere_offset[s, 2]
+        if ox == 0.0 and oy == 0.0 and oz == 0.0:
+            rx = 0.0
+            ry = 0.0
+            rz = 0.0
+        else:
+            q = body_quaternion[b]
+            rx, ry, rz = rotate(q[0], q[1], q[2], q[3], ox, oy, oz)
+        x = body_position[b, 0] + rx
+        y = body_position[b, 1] + ry
+        z = body_position[b, 2] + rz
+        sphere_position[s, 0] = x
+        sphere_position[s, 1] = y
+        sphere_position[s, 2] = z
+        dx = x - sphere_build_position[s, 0]
+        dy = y - sphere_build_position[s, 1]
+        dz = z - sphere_build_position[s, 2]
+        displacement2[s] = dx * dx + dy * dy + dz * dz

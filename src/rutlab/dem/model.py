@@ -1,0 +1,320 @@
+"""DEM Model (what does not change during a run) and its builder.
+
+Struct-of-arrays, ``<entity>_<attr>``, SI units:
+
+bodies (clumps), ``body_count`` of them
+    body_mass (nb,) kg;  body_inertia (nb,3) principal moments kg m^2;  body_isotropic (nb,) bool
+    (equal moments: exact isotropic rotation);  body_free (nb,) bool (False: held fixed);
+    body_sphere_start (nb+1,) CSR into the sphere arrays (a clump's spheres are contiguous);
+    body_template (nb,) index into ``templates``;  body_material (nb,) index into ``materials``.
+spheres (elemental spheres), ``sphere_count``
+    sphere_body (ns,) int64;  sphere_offset (ns,3) m, centre in the clump's principal frame;
+    sphere_radius (ns,) m;  sphere_material (ns,) int64.
+walls (planes), ``wall_count``
+    wall_material (nw,) int64;  wall_name (nw,) names.  Their pose and velocity live in the State
+    (a wall may move, e.g. a compaction plate).
+materials, ``pairs`` (:class:`rutlab.contact.materials.PairTable`), gravity (3,) m/s^2,
+skin (m, Verlet skin of the neighbour list), overlap_tolerance (relative initial overlap allowed).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rutlab.contact.materials import Material, PairOverride, PairTable
+from rutlab.core.errors import InputError, require
+from rutlab.dem.templates import ClumpTemplate
+
+
+def _vector(field_name: str, value, shape=(3,)) -> np.ndarray:
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(field_name, value, f"a real array of shape {shape}") from None
+    if a.shape != shape or not np.all(np.isfinite(a)):
+        raise InputError(field_name, value, f"a finite real array of shape {shape}")
+    return a
+
+
+@dataclass(frozen=True)
+class Wall:
+    """An infinite plane through ``point`` with unit ``normal`` pointing into the domain."""
+
+    name: str
+    point: np.ndarray
+    normal: np.ndarray
+    material: str
+    velocity: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """Frozen DEM model; build it with :class:`ModelBuilder`."""
+
+    materials: tuple[Material, ...]
+    pairs: PairTable
+    templates: tuple[ClumpTemplate, ...]
+    body_mass: np.ndarray
+    body_inertia: np.ndarray
+    body_isotropic: np.ndarray
+    body_free: np.ndarray
+    body_sphere_start: np.ndarray
+    body_template: np.ndarray
+    body_material: np.ndarray
+    sphere_body: np.ndarray
+    sphere_offset: np.ndarray
+    sphere_radius: np.ndarray
+    sphere_material: np.ndarray
+    walls: tuple[Wall, ...]
+    wall_material: np.ndarray
+    gravity: np.ndarray
+    skin: float
+    overlap_tolerance: float
+    characteristic_speed: float
+
+    @property
+    def body_count(self) -> int:
+        return int(self.body_mass.shape[0])
+
+    @property
+    def sphere_count(self) -> int:
+        return int(self.sphere_radius.shape[0])
+
+    @property
+    def wall_count(self) -> int:
+        return len(self.walls)
+
+    @property
+    def rolling_enabled(self) -> bool:
+        return self.pairs.rolling_enabled
+
+    def material_index(self, name: str) -> int:
+        for k, m in enumerate(self.materials):
+            if m.name == name:
+                return k
+        raise InputError("material", name, f"one of {[m.name for m in self.materials]}")
+
+    def pair_arrays(self):
+        """The pair table as the tuple the kernels take."""
+        p = self.pairs
+        return (p.e_star, p.g_star, p.damping, p.friction, p.rolling_friction)
+
+
+@dataclass
+class _Particle:
+    template: int
+    material: str
+    position: np.ndarray
+    quaternion: np.ndarray
+    velocity: np.ndarray
+    angular_velocity: np.ndarray
+    free: bool
+
+
+@dataclass
+class ModelBuilder:
+    """Collects materials, walls and particles, then builds a frozen :class:`Model` and its
+    initial :class:`rutlab.dem.state.State`.
+
+    Example::
+
+        b = ModelBuilder(gravity=(0, 0, -9.81))
+        b.add_material(Material("glass", young=4.8e10, poisson=0.2, density=2800))
+        b.add_box((0, 0, 0), (1, 1, 1), material="glass")
+        b.add_particle(templates.sphere(0.01), "glass", position=(0.5, 0.5, 0.5))
+        model, state = b.build()
+    """
+
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    skin: float | None = None
+    overlap_tolerance: float = 1e-3
+    characteristic_speed: float = 1.0
+    _materials: list[Material] = field(default_factory=list)
+    _overrides: list[PairOverride] = field(default_factory=list)
+    _templates: list[ClumpTemplate] = field(default_factory=list)
+    _walls: list[Wall] = field(default_factory=list)
+    _particles: list[_Particle] = field(default_factory=list)
+    _bulk: list[tuple] = field(default_factory=list)
+
+    # -- materials ------------------------------------------------------------------------
+    def add_material(self, material: Material) -> str:
+        if not isinstance(material, Material):
+            raise InputError("material", material, "a rutlab.contact.materials.Material")
+        if any(m.name == material.name for m in self._materials):
+            raise InputError("material.name", material.name, "a name not used by another material")
+        self._materials.append(material)
+        return material.name
+
+    def set_pair(self, a: str, b: str, *, friction=None, restitution=None, rolling_friction=None) -> None:
+        """Explicit pair coefficients (otherwise geometric means of the two materials)."""
+        self._overrides.append(PairOverride(a, b, friction, restitution, rolling_friction))
+
+    def _check_material(self, name: str, field_name: str) -> None:
+        if not any(m.name == name for m in self._materials):
+            raise InputError(field_name, name, f"one of the added materials {[m.name for m in self._materials]}")
+
+    # -- walls ----------------------------------------------------------------------------
+    def add_wall(self, point, normal, material: str, *, name: str | None = None, velocity=(0, 0, 0)) -> int:
+        """An infinite plane; ``normal`` points into the domain (normalised here)."""
+        name = name or f"wall{len(self._walls)}"
+        self._check_material(material, f"wall[{name!r}].material")
+        p = _vector(f"wall[{name!r}].point", point)
+        n = _vector(f"wall[{name!r}].normal", normal)
+        norm = float(np.linalg.norm(n))
+        require(norm > 0.0, f"wall[{name!r}].normal", normal, "a non-zero vector")
+        self._walls.append(Wall(name, p, n / norm, material, _vector(f"wall[{name!r}].velocity", velocity)))
+        return len(self._walls) - 1
+
+    def add_box(self, lower, upper, material: str, *, open_top: bool = True, prefix: str = "") -> list[int]:
+        """Axis-aligned box [lower, upper] as planes facing inwards (floor, 4 sides, lid if closed)."""
+        lo = _vector("box.lower", lower)
+        hi = _vector("box.upper", upper)
+        require(bool(np.all(hi > lo)), "box.upper", upper, f"every component greater than box.lower {lower}")
+        ids = [
+            self.add_wall(lo, (0, 0, 1), material, name=f"{prefix}floor"),
+            self.add_wall(lo, (1, 0, 0), material, name=f"{prefix}x_min"),
+            self.add_wall(hi, (-1, 0, 0), material, name=f"{prefix}x_max"),
+            self.add_wall(lo, (0, 1, 0), material, name=f"{prefix}y_min"),
+            self.add_wall(hi, (0, -1, 0), material, name=f"{prefix}y_max"),
+        ]
+        if not open_top:
+            ids.append(self.add_wall(hi, (0, 0, -1), material, name=f"{prefix}lid"))
+        return ids
+
+    # -- particles ------------------------------------------------------------------------
+    def _template_index(self, template: ClumpTemplate) -> int:
+        if not isinstance(template, ClumpTemplate):
+            raise InputError("template", template, "a rutlab.dem.templates.ClumpTemplate")
+        for k, t in enumerate(self._templates):
+            if t is template:
+                return k
+        self._templates.append(template)
+        return len(self._templates) - 1
+
+    def add_particle(self, template: ClumpTemplate, material: str, position, *, quaternion=(1, 0, 0, 0),
+                     velocity=(0, 0, 0), angular_velocity=(0, 0, 0), fixed: bool = False) -> int:
+        """One clump with its centre of mass at ``position``; returns its body index."""
+        k = len(self._particles) + sum(len(b[2]) for b in self._bulk)
+        f = f"particle[{k}]"
+        self._check_material(material, f"{f}.material")
+        q = _vector(f"{f}.quaternion", quaternion, (4,))
+        nq = float(np.linalg.norm(q))
+        require(abs(nq - 1.0) < 1e-6, f"{f}.quaternion", quaternion, "a unit quaternion (w, x, y, z)")
+        self._particles.append(_Particle(self._template_index(template), material,
+                                         _vector(f"{f}.position", position), q / nq,
+                                         _vector(f"{f}.velocity", velocity),
+                                         _vector(f"{f}.angular_velocity", angular_velocity), not fixed))
+        return k
+
+    def add_particles(self, templates, material: str, position, *, quaternion=None, velocity=None,
+                      angular_velocity=None) -> None:
+        """Many clumps at once: ``templates`` one template or a list of one per particle."""
+        pos = np.asarray(position, dtype=np.float64)
+        if pos.ndim != 2 or pos.shape[1] != 3 or not np.all(np.isfinite(pos)):
+            raise InputError("particles.position", pos.shape, "a finite array of shape (n, 3)")
+        n = pos.shape[0]
+        self._check_material(material, "particles.material")
+        if isinstance(templates, ClumpTemplate):
+            tid = np.full(n, self._template_index(templates), np.int64)
+        else:
+            if len(templates) != n:
+                raise InputError("particles.templates", len(templates), f"one template per particle ({n})")
+            tid = np.array([self._template_index(t) for t in templates], np.int64)
+
+        def arr(v, width, default):
+            if v is None:
+                a = np.tile(np.asarray(default, float), (n, 1))
+            else:
+                a = np.asarray(v, dtype=np.float64)
+            if a.shape != (n, width) or not np.all(np.isfinite(a)):
+                raise InputError("particles", a.shape, f"arrays of shape ({n}, {width})")
+            return a
+
+        q = arr(quaternion, 4, (1, 0, 0, 0))
+        nq = np.linalg.norm(q, axis=1)
+        bad = np.flatnonzero(np.abs(nq - 1) > 1e-6)
+        if bad.size:
+            raise InputError(f"particles.quaternion[{bad[0]}]", q[bad[0]].tolist(), "a unit quaternion")
+        self._bulk.append((tid, material, pos, q / nq[:, None], arr(velocity, 3, (0, 0, 0)),
+                           arr(angular_velocity, 3, (0, 0, 0))))
+
+    # -- build ------------------------------------------------------------------------------
+    def build(self):
+        """Freeze the Model and create the initial State (checked for overlaps and walls)."""
+        from rutlab.dem.state import State  # state imports model types
+
+        if not self._materials:
+            raise InputError("materials", [], "at least one material")
+        grav = _vector("gravity", self.gravity)
+        pairs = PairTable.build(self._materials, self._overrides)
+        mat_index = {m.name: k for k, m in enumerate(self._materials)}
+        # concatenate single and bulk particles in insertion order (singles first, then bulk)
+        tid = [np.array([p.template for p in self._particles], np.int64)]
+        mat = [np.array([mat_index[p.material] for p in self._particles], np.int64)]
+        pos = [np.array([p.position for p in self._particles]).reshape(-1, 3)]
+        quat = [np.array([p.quaternion for p in self._particles]).reshape(-1, 4)]
+        vel = [np.array([p.velocity for p in self._particles]).reshape(-1, 3)]
+        omg = [np.array([p.angular_velocity for p in self._particles]).reshape(-1, 3)]
+        free = [np.array([p.free for p in self._particles], bool)]
+        for t, m, x, q, v, w in self._bulk:
+            tid.append(t)
+            mat.append(np.full(len(t), mat_index[m], np.int64))
+            pos.append(x)
+            quat.append(q)
+            vel.append(v)
+            omg.append(w)
+            free.append(np.ones(len(t), bool))
+        tid = np.concatenate(tid)
+        body_material = np.concatenate(mat)
+        nb = tid.shape[0]
+        density = np.array([m.density for m in self._materials])
+        counts = np.array([t.sphere_count for t in self._templates], np.int64)
+        per_body = counts[tid] if nb else np.zeros(0, np.int64)
+        start = np.zeros(nb + 1, np.int64)
+        np.cumsum(per_body, out=start[1:])
+        vol = np.array([t.volume for t in self._templates])
+        ine = np.array([t.inertia_principal for t in self._templates]).reshape(-1, 3)
+        body_mass = density[body_material] * vol[tid] if nb else np.zeros(0)
+        body_inertia = density[body_material][:, None] * ine[tid] if nb else np.zeros((0, 3))
+        iso = (np.abs(body_inertia[:, 2] - body_inertia[:, 0]) <= 1e-12 * body_inertia[:, 2]) if nb else np.zeros(0, bool)
+        sphere_body = np.repeat(np.arange(nb, dtype=np.int64), per_body)
+        off_t = [np.asarray(t.sphere_offset) for t in self._templates]
+        rad_t = [np.asarray(t.sphere_radius) for t in self._templates]
+        ns = int(start[-1])
+        sphere_offset = np.empty((ns, 3))
+        sphere_radius = np.empty(ns)
+        for k in range(len(self._templates)):
+            sel = np.flatnonzero(tid == k)
+            if sel.size == 0:
+                continue
+            idx = (start[sel][:, None] + np.arange(counts[k])[None, :]).ravel()
+            sphere_offset[idx] = np.tile(off_t[k], (sel.size, 1))
+            sphere_radius[idx] = np.tile(rad_t[k], sel.size)
+        skin = self.skin
+        if skin is None:
+            skin = 0.2 * float(sphere_radius.min()) if ns else 0.0
+        require(skin >= 0.0 and math.isfinite(skin), "skin", skin, "a Verlet skin >= 0 m")
+        require(self.overlap_tolerance >= 0.0, "overlap_tolerance", self.overlap_tolerance, ">= 0")
+        require(self.characteristic_speed > 0.0, "characteristic_speed", self.characteristic_speed,
+                "an impact speed > 0 m/s used for the Hertz time-step estimate")
+        model = Model(
+            materials=tuple(self._materials), pairs=pairs, templates=tuple(self._templates),
+            body_mass=body_mass, body_inertia=body_inertia, body_isotropic=iso,
+            body_free=np.concatenate(free), body_sphere_start=start, body_template=tid,
+            body_material=body_material, sphere_body=sphere_body, sphere_offset=sphere_offset,
+            sphere_radius=sphere_radius, sphere_material=body_material[sphere_body],
+            walls=tuple(self._walls),
+            wall_material=np.array([mat_index[w.material] for w in self._walls], np.int64),
+            gravity=grav, skin=float(skin), overlap_tolerance=float(self.overlap_tolerance),
+            characteristic_speed=float(self.characteristic_speed),
+        )
+        for a in (model.body_mass, model.body_inertia, model.body_isotropic, model.body_free,
+                  model.body_sphere_start, model.body_template, model.body_material, model.sphere_body,
+                  model.sphere_offset, model.sphere_radius, model.sphere_material, model.wall_material):
+            a.setflags(write=False)
+        state = State.create(model, np.concatenate(pos), np.concatenate(quat), np.concatenate(vel),
+                             np.concatenate(omg))
+        return model, state

@@ -1,0 +1,225 @@
+"""Neighbour search: a cell grid with a Verlet skin, rebuilt when a sphere has moved half the skin.
+
+Sphere-sphere list: a half list in CSR form.  Row i holds the spheres j > i of *other* clumps
+whose centres are closer than r_i + r_j + skin; rows are filled in a fixed cell-stencil order,
+so the list (and everything computed from it) does not depend on the thread count.  A reverse
+index (for every sphere, the pairs in which it is the second member) lets the force gather run
+per sphere without scatter-adds.  Sphere-wall list: the same CSR form for planes closer than
+r + skin.  Cost: O(N) per build (counting sort into cells, 27-cell stencil), builds are rare.
+
+Contact history survives a rebuild: each new pair looks up its (i, j) in the old row i (rows
+are short) and inherits the tangential and rolling history; new pairs start at zero.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True)
+def _grid(position, cell):
+    """Counting sort of spheres into cells of size ``cell``; returns the grid description."""
+    n = position.shape[0]
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for d in range(3):
+        lo[d] = position[0, d]
+        hi[d] = position[0, d]
+    for i in range(n):
+        for d in range(3):
+            v = position[i, d]
+            if v < lo[d]:
+                lo[d] = v
+            if v > hi[d]:
+                hi[d] = v
+    # bound the number of cells (a stray particle must not allocate a huge grid)
+    while True:
+        dims = np.empty(3, np.int64)
+        total = 1
+        for d in range(3):
+            dims[d] = int((hi[d] - lo[d]) / cell) + 1
+            total *= dims[d]
+        if total <= 4 * n + 64:
+            break
+        cell *= 1.26
+    cell_of = np.empty(n, np.int64)
+    count = np.zeros(total + 1, np.int64)
+    inv = 1.0 / cell
+    for i in range(n):
+        cx = min(int((position[i, 0] - lo[0]) * inv), dims[0] - 1)
+        cy = min(int((position[i, 1] - lo[1]) * inv), dims[1] - 1)
+        cz = min(int((position[i, 2] - lo[2]) * inv), dims[2] - 1)
+        c = (cz * dims[1] + cy) * dims[0] + cx
+        cell_of[i] = c
+        count[c + 1] += 1
+    for c in range(total):
+        count[c + 1] += count[c]
+    items = np.empty(n, np.int64)
+    fill = count[:-1].copy()
+    for i in range(n):
+        c = cell_of[i]
+        items[fill[c]] = i
+        fill[c] += 1
+    return cell_of, count, items, dims
+
+
+@njit(cache=True, parallel=True)
+def _pairs(position, radius, body, skin, cell_of, cell_start, cell_items, dims, row_count, out_j, fill):
+    """Count (fill=False) or fill (fill=True) the half list."""
+    n = position.shape[0]
+    nx = dims[0]
+    ny = dims[1]
+    nz = dims[2]
+    for i in prange(n):
+        c = cell_of[i]
+        cx = c % nx
+        cy = (c // nx) % ny
+        cz = c // (nx * ny)
+        xi = position[i, 0]
+        yi = position[i, 1]
+        zi = position[i, 2]
+        ri = radius[i] + skin
+        bi = body[i]
+        k = 0
+        base = 0
+        if fill:
+            base = row_count[i]
+        for dz in range(-1, 2):
+            z = cz + dz
+            if z < 0 or z >= nz:
+                continue
+            for dy in range(-1, 2):
+                y = cy + dy
+                if y < 0 or y >= ny:
+                    continue
+                for dx in range(-1, 2):
+                    x = cx + dx
+                    if x < 0 or x >= nx:
+                        continue
+                    cc = (z * ny + y) * nx + x
+                    for m in range(cell_start[cc], cell_start[cc + 1]):
+                        j = cell_items[m]
+                        if j <= i or body[j] == bi:
+                            continue
+                        ddx = position[j, 0] - xi
+                        ddy = position[j, 1] - yi
+                        ddz = position[j, 2] - zi
+                        cut = ri + radius[j]
+                        if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
+                            if fill:
+                                out_j[base + k] = j
+                            k += 1
+        if not fill:
+            row_count[i] = k
+
+
+@njit(cache=True)
+def _prefix(row_count):
+    n = row_count.shape[0]
+    start = np.empty(n + 1, np.int64)
+    start[0] = 0
+    for i in range(n):
+        start[i + 1] = start[i] + row_count[i]
+    return start
+
+
+@njit(cache=True)
+def _reverse(start, col, n):
+    """For each sphere j, the pair indices k (ascending) with col[k] == j, and their rows."""
+    npair = col.shape[0]
+    rstart = np.zeros(n + 1, np.int64)
+    for k in range(npair):
+        rstart[col[k] + 1] += 1
+    for j in range(n):
+        rstart[j + 1] += rstart[j]
+    rk = np.empty(npair, np.int64)
+    ri = np.empty(npair, np.int32)
+    fill = rstart[:-1].copy()
+    for i in range(n):
+        for k in range(start[i], start[i + 1]):
+            j = col[k]
+            rk[fill[j]] = k
+            ri[fill[j]] = i
+            fill[j] += 1
+    return rstart, rk, ri
+
+
+@njit(cache=True, parallel=True)
+def _inherit(old_start, old_col, old_hist, new_start, new_col, new_hist):
+    """Copy the history of every pair that was already in the old list."""
+    n = new_start.shape[0] - 1
+    width = new_hist.shape[1]
+    for i in prange(n):
+        a = old_start[i]
+        b = old_start[i + 1]
+        for k in range(new_start[i], new_start[i + 1]):
+            j = new_col[k]
+            found = -1
+            for m in range(a, b):
+                if old_col[m] == j:
+                    found = m
+                    break
+            if found >= 0:
+                for d in range(width):
+                    new_hist[k, d] = old_hist[found, d]
+            else:
+                for d in range(width):
+                    new_hist[k, d] = 0.0
+
+
+@njit(cache=True, parallel=True)
+def _walls(position, radius, skin, wall_point, wall_normal, row_count, out_w, start, fill):
+    n = position.shape[0]
+    nw = wall_point.shape[0]
+    for i in prange(n):
+        k = 0
+        for w in range(nw):
+            gap = ((position[i, 0] - wall_point[w, 0]) * wall_normal[w, 0]
+                   + (position[i, 1] - wall_point[w, 1]) * wall_normal[w, 1]
+                   + (position[i, 2] - wall_point[w, 2]) * wall_normal[w, 2])
+            if gap < radius[i] + skin and gap > -radius[i]:
+                if fill:
+                    out_w[start[i] + k] = w
+                k += 1
+        if not fill:
+            row_count[i] = k
+
+
+def build_pairs(position, radius, body, skin):
+    """Sphere-sphere half list: (start (n+1,), col (p,) int32, rstart, rk, ri)."""
+    n = position.shape[0]
+    if n == 0:
+        z = np.zeros(1, np.int64)
+        return z, np.zeros(0, np.int32), z.copy(), np.zeros(0, np.int64), np.zeros(0, np.int32)
+    cell = 2.0 * float(radius.max()) + skin
+    cell_of, cell_start, cell_items, dims = _grid(position, cell)
+    row_count = np.zeros(n, np.int64)
+    dummy = np.zeros(0, np.int32)
+    _pairs(position, radius, body, skin, cell_of, cell_start, cell_items, dims, row_count, dummy, False)
+    start = _prefix(row_count)
+    col = np.empty(start[-1], np.int32)
+    _pairs(position, radius, body, skin, cell_of, cell_start, cell_items, dims, start[:-1].copy(), col, True)
+    rstart, rk, ri = _reverse(start, col, n)
+    return start, col, rstart, rk, ri
+
+
+def build_walls(position, radius, skin, wall_point, wall_normal):
+    """Sphere-wall list: (start (n+1,), wall index (p,) int32)."""
+    n = position.shape[0]
+    row_count = np.zeros(n, np.int64)
+    dummy = np.zeros(0, np.int32)
+    start0 = np.zeros(n + 1, np.int64)
+    _walls(position, radius, skin, wall_point, wall_normal, row_count, dummy, start0, False)
+    start = _prefix(row_count)
+    col = np.empty(start[-1], np.int32)
+    _walls(position, radius, skin, wall_point, wall_normal, row_count, col, start, True)
+    return start, col
+
+
+def inherit(old_start, old_col, old_hist, new_start, new_col):
+    """History array for a new list, inheriting from the old one (width = old_hist.shape[1])."""
+    new_hist = np.zeros((new_col.shape[0], old_hist.shape[1]))
+    if old_hist.shape[0] and new_col.shape[0]:
+        _inherit(old_start, old_col, old_hist, new_start, new_col, new_hist)
+    return new_hist

@@ -1,0 +1,105 @@
+"""Advancing a DEM State: ``step(model, state, dt)`` and ``run(model, state, t_end, dt)``.
+
+One step (velocity Verlet, see ``rutlab.dem.integrate``), in named, timed stages:
+
+1. ``kick``       v += dt/2 F/m,  L += dt/2 T           (forces of the previous step)
+2. ``drift``      x += dt v,  q <- free rotation(dt)
+3. ``place``      sphere positions from the clump poses; walls move with their velocity
+4. ``neighbours`` rebuild the lists if a sphere (or wall) moved more than skin/2
+5. ``contacts``   sphere-sphere and sphere-wall Hertz-Mindlin forces (history advanced by dt)
+6. ``gather``     per clump: force, torque about the COM, gravity; wall reactions
+7. ``kick``       v += dt/2 F/m,  L += dt/2 T
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from rutlab.dem import forces, timestep
+from rutlab.dem.integrate import drift, kick
+
+
+def _tic(state, name, t0):
+    t1 = time.perf_counter()
+    state.stage_seconds[name] = state.stage_seconds.get(name, 0.0) + (t1 - t0)
+    return t1
+
+
+def compute_forces(model, state, dt_history: float) -> None:
+    """Contact forces and clump forces/torques at the current positions and velocities.
+
+    ``dt_history`` is the time over which the tangential history advances (0 for an evaluation
+    that must not change it, e.g. at start-up).
+    """
+    t0 = time.perf_counter()
+    rolling = model.rolling_enabled
+    spheres = (state.sphere_position, model.sphere_radius, model.sphere_body, model.sphere_material)
+    bodies = (state.body_position, state.body_velocity, state.body_angular_velocity, model.body_mass)
+    table = model.pair_arrays()
+    forces.pair_forces(spheres, bodies, table, state.pair_start, state.pair_col, state.pair_history,
+                       state.pair_rolling, state.pair_force, dt_history, rolling)
+    if model.wall_count:
+        walls = (state.wall_point, state.wall_normal, state.wall_velocity, model.wall_material)
+        forces.wall_forces(spheres, bodies, table, walls, state.wall_start, state.wall_col,
+                           state.wall_history, state.wall_rolling, state.wall_force, dt_history, rolling)
+    t0 = _tic(state, "contacts", t0)
+    pairs = (state.pair_start, state.pair_col, state.pair_rstart, state.pair_rk, state.pair_ri,
+             state.pair_force, state.pair_rolling)
+    wl = (state.wall_start, state.wall_col, state.wall_force, state.wall_rolling, state.wall_point,
+          state.wall_normal)
+    forces.gather(state.sphere_position, model.sphere_radius, model.body_sphere_start,
+                  state.body_position, model.body_mass, model.gravity, pairs, wl, rolling,
+                  state.body_force, state.body_torque, state.wall_reaction_blocks)
+    state.wall_reaction[:] = state.wall_reaction_blocks.sum(axis=0)
+    _tic(state, "gather", t0)
+    state.forces_current = True
+
+
+def step(model, state, dt: float, *, allow_unsafe_dt: bool = False) -> None:
+    """Advance ``state`` by one time step ``dt`` (s) in place."""
+    if getattr(state, "_checked_dt", None) != dt:
+        timestep.check(model, dt, allow_unsafe_dt)
+        state._checked_dt = dt
+    if not state.forces_current:
+        compute_forces(model, state, 0.0)
+    h = 0.5 * dt
+    t0 = time.perf_counter()
+    kick(state.body_velocity, state.body_angular_momentum, state.body_angular_velocity,
+         state.body_force, state.body_torque, model.body_mass, model.body_inertia,
+         state.body_quaternion, model.body_free, h)
+    drift(state.body_position, state.body_quaternion, state.body_velocity,
+          state.body_angular_momentum, state.body_angular_velocity, model.body_inertia,
+          model.body_isotropic, model.body_free, dt)
+    t0 = _tic(state, "integrate", t0)
+    if model.wall_count:
+        state.wall_point += dt * state.wall_velocity
+    state.place_spheres(model)
+    t0 = _tic(state, "place", t0)
+    if state.needs_rebuild(model):
+        state.rebuild_neighbours(model)
+    t0 = _tic(state, "neighbours", t0)
+    compute_forces(model, state, dt)
+    t0 = time.perf_counter()
+    kick(state.body_velocity, state.body_angular_momentum, state.body_angular_velocity,
+         state.body_force, state.body_torque, model.body_mass, model.body_inertia,
+         state.body_quaternion, model.body_free, h)
+    _tic(state, "integrate", t0)
+    state.time += dt
+    state.step_count += 1
+
+
+def run(model, state, t_end: float, dt: float, callback: Callable | None = None, every: int = 1,
+        *, allow_unsafe_dt: bool = False) -> None:
+    """Step until ``state.time`` reaches ``t_end``; ``callback(model, state)`` every ``every`` steps.
+
+    The callback may return ``False`` to stop early.
+    """
+    n = int(np.ceil((t_end - state.time) / dt - 1e-9))
+    for k in range(n):
+        step(model, state, dt, allow_unsafe_dt=allow_unsafe_dt)
+        if callback is not None and (k + 1) % every == 0:
+            if callback(model, state) is False:
+                break
