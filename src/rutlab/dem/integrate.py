@@ -61,7 +61,7 @@ def angular_velocity(q0, q1, q2, q3, lx, ly, lz, i1, i2, i3):
 
 @njit(cache=True, parallel=True)
 def kick(body_velocity, body_angular_momentum, body_angular_velocity, body_force, body_torque,
-         body_mass, body_inertia, body_quaternion, body_free, h):
+         body_mass, body_inertia, body_isotropic, body_quaternion, body_free, h):
     """v += h F/m, L += h T, then omega from L (free bodies only)."""
     for b in prange(body_velocity.shape[0]):
         if not body_free[b]:
@@ -70,10 +70,16 @@ def kick(body_velocity, body_angular_momentum, body_angular_velocity, body_force
         for d in range(3):
             body_velocity[b, d] += inv_m * body_force[b, d]
             body_angular_momentum[b, d] += h * body_torque[b, d]
-        q = body_quaternion[b]
-        wx, wy, wz = angular_velocity(q[0], q[1], q[2], q[3], body_angular_momentum[b, 0],
-                                      body_angular_momentum[b, 1], body_angular_momentum[b, 2],
-                                      body_inertia[b, 0], body_inertia[b, 1], body_inertia[b, 2])
+        if body_isotropic[b]:
+            inv_i = 1.0 / body_inertia[b, 0]
+            wx = body_angular_momentum[b, 0] * inv_i
+            wy = body_angular_momentum[b, 1] * inv_i
+            wz = body_angular_momentum[b, 2] * inv_i
+        else:
+            q = body_quaternion[b]
+            wx, wy, wz = angular_velocity(q[0], q[1], q[2], q[3], body_angular_momentum[b, 0],
+                                          body_angular_momentum[b, 1], body_angular_momentum[b, 2],
+                                          body_inertia[b, 0], body_inertia[b, 1], body_inertia[b, 2])
         body_angular_velocity[b, 0] = wx
         body_angular_velocity[b, 1] = wy
         body_angular_velocity[b, 2] = wz

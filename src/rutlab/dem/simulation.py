@@ -69,7 +69,7 @@ def step(model, state, dt: float, *, allow_unsafe_dt: bool = False) -> None:
     t0 = time.perf_counter()
     kick(state.body_velocity, state.body_angular_momentum, state.body_angular_velocity,
          state.body_force, state.body_torque, model.body_mass, model.body_inertia,
-         state.body_quaternion, model.body_free, h)
+         model.body_isotropic, state.body_quaternion, model.body_free, h)
     drift(state.body_position, state.body_quaternion, state.body_velocity,
           state.body_angular_momentum, state.body_angular_velocity, model.body_inertia,
           model.body_isotropic, model.body_free, dt)
@@ -85,7 +85,7 @@ def step(model, state, dt: float, *, allow_unsafe_dt: bool = False) -> None:
     t0 = time.perf_counter()
     kick(state.body_velocity, state.body_angular_momentum, state.body_angular_velocity,
          state.body_force, state.body_torque, model.body_mass, model.body_inertia,
-         state.body_quaternion, model.body_free, h)
+         model.body_isotropic, state.body_quaternion, model.body_free, h)
     _tic(state, "integrate", t0)
     state.time += dt
     state.step_count += 1

@@ -1,0 +1,90 @@
+"""``rutlab`` command line: a thin layer over the scripting API.
+
+    rutlab bench dem [--problem settle|clumps] [--n N] [--steps S] [--threads T] [--data FILE]
+                     [--peers DIR] [--json]
+    rutlab bench fem [--elements N] [--steps S] [--threads T] [--json]
+
+User errors (:class:`rutlab.core.errors.InputError`) print one line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from rutlab.core.errors import InputError, NumericalError
+
+
+def _bench_dem(args) -> dict:
+    from rutlab.benchmarks import dem
+
+    data = Path(args.data) if args.data else None
+    if data is None and (args.peers or args.problem == "clumps"):
+        peers = Path(args.peers) if args.peers else Path(__file__).resolve().parents[4] / "shared" / "peers"
+        data = dem.generate_peer_data(args.problem, args.n, peers.resolve(), Path(args.workdir))
+    return dem.run(args.problem, args.n, args.steps, args.threads, data)
+
+
+def _bench_fem(args) -> dict:
+    from rutlab.benchmarks import fem
+
+    return fem.run(args.elements, args.steps, args.threads)
+
+
+def _print(result: dict, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(result))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title="rutlab bench")
+    table.add_column("figure")
+    table.add_column("value", justify="right")
+    for k, v in result.items():
+        table.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
+    Console().print(table)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rutlab", description="rutlab: virtual soil-bin lab (DE-FE tire on gravel)")
+    sub = p.add_subparsers(dest="command", required=True)
+    bench = sub.add_parser("bench", help="time the standard problems")
+    bsub = bench.add_subparsers(dest="what", required=True)
+    d = bsub.add_parser("dem", help="DEM problems of shared/peers (settle, clumps)")
+    d.add_argument("--problem", default="settle", choices=["settle", "clumps"])
+    d.add_argument("--n", type=int, default=10000, help="spheres (settle) or clumps (clumps)")
+    d.add_argument("--steps", type=int, default=2000)
+    d.add_argument("--threads", type=int, default=None)
+    d.add_argument("--data", default=None, help="peers' LAMMPS data file to read the initial state from")
+    d.add_argument("--peers", default=None, help="folder of peers/gen_pack.py to generate the data file")
+    d.add_argument("--workdir", default="bench-work", help="where generated data files go")
+    d.add_argument("--json", action="store_true", help="print one JSON object")
+    d.set_defaults(func=_bench_dem)
+    f = bsub.add_parser("fem", help="explicit FE tire mesh")
+    f.add_argument("--elements", type=int, default=None, help="approximate element count (default: two resolutions)")
+    f.add_argument("--steps", type=int, default=200)
+    f.add_argument("--threads", type=int, default=None)
+    f.add_argument("--json", action="store_true")
+    f.set_defaults(func=_bench_fem)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        result = args.func(args)
+    except InputError as exc:
+        print(f"rutlab: error: {exc}", file=sys.stderr)
+        return 2
+    except NumericalError as exc:
+        print(f"rutlab: numerical failure: {exc}", file=sys.stderr)
+        return 3
+    _print(result, getattr(args, "json", False))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
