@@ -51,15 +51,12 @@ from numba import njit
 
 from rutlab.core.errors import InputError, require
 from rutlab.fem.mesh import HexMesh
+from rutlab.fem.mesh_io import element_jacobians, element_volume
 from rutlab.fem.tire_materials import DEFAULT_MATERIALS, TireMaterials
 
 MATERIAL_SETS = ("tread", "sidewall", "bead", "carcass", "belt1", "belt2")
 """Element-set names of the generated tire, each mapped to one material."""
 
-# natural coordinates of the 8 hex nodes (mesh.py ordering) and the 2x2x2 Gauss points
-_XI = np.array([-1, 1, 1, -1, -1, 1, 1, -1], dtype=np.float64)
-_ETA = np.array([-1, -1, 1, 1, -1, -1, 1, 1], dtype=np.float64)
-_ZETA = np.array([-1, -1, -1, -1, 1, 1, 1, 1], dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -381,31 +378,6 @@ def _fibre_frames(mesh: HexMesh, code: np.ndarray, belt_angle: float) -> np.ndar
     a1 = np.where(belt[:, None], -np.sin(ang) * e_c + np.cos(ang) * e_m, e_c)
     a2 = np.cross(a0, a1)
     return np.ascontiguousarray(np.stack([a0, a1, a2], axis=1))
-
-
-# --------------------------------------------------------------------------------------------
-# element geometry checks
-# --------------------------------------------------------------------------------------------
-
-def element_jacobians(node_position: np.ndarray, element_nodes: np.ndarray) -> np.ndarray:
-    """det(dx/dxi) at the 2x2x2 Gauss points, (element_count, 8); positive for a valid hex."""
-    g = 1.0 / np.sqrt(3.0)
-    gp = np.array([[a, b, c] for c in (-g, g) for b in (-g, g) for a in (-g, g)])
-    x = node_position[element_nodes]  # (e, 8, 3)
-    out = np.empty((element_nodes.shape[0], 8))
-    for q, (a, b, c) in enumerate(gp):  # 8 Gauss points, vectorised over elements
-        dxi = 0.125 * _XI * (1 + _ETA * b) * (1 + _ZETA * c)
-        deta = 0.125 * _ETA * (1 + _XI * a) * (1 + _ZETA * c)
-        dzeta = 0.125 * _ZETA * (1 + _XI * a) * (1 + _ETA * b)
-        jac = np.stack([np.einsum("n,enc->ec", dxi, x), np.einsum("n,enc->ec", deta, x),
-                        np.einsum("n,enc->ec", dzeta, x)], axis=1)
-        out[:, q] = np.linalg.det(jac)
-    return out
-
-
-def element_volume(node_position: np.ndarray, element_nodes: np.ndarray) -> np.ndarray:
-    """Element volumes by 2x2x2 Gauss quadrature (exact for trilinear hexes), m^3."""
-    return element_jacobians(node_position, element_nodes).sum(axis=1)
 
 
 # --------------------------------------------------------------------------------------------
