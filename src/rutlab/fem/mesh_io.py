@@ -271,7 +271,7 @@ def write_hex_mesh(path: str | os.PathLike, mesh: HexMesh, file_format: str | No
     """Write ``mesh`` (nodes, hexahedra, element and node sets) with meshio, e.g. to ``.inp``."""
     import meshio
 
-    cell_sets = {n: [np.asarray(v)] for n, v in mesh.element_sets.items()}
+    cell_sets = {n: [np.asarray(v)] for n, v in mesh.element_sets.items() if len(v)}  # empty sets: not representable
     out = meshio.Mesh(mesh.node_position, [("hexahedron", mesh.element_nodes)], cell_sets=cell_sets,
                       point_sets=dict(mesh.node_sets))
     out.write(str(path), file_format=file_format)
