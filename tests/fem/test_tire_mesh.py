@@ -11,7 +11,8 @@ import pytest
 from rutlab.core.errors import InputError
 from rutlab.fem.mesh_io import element_jacobians
 from rutlab.fem.tire import MATERIAL_SETS, TireParameters, generate_tire, outer_segments
-from rutlab.fem.tire_materials import DEFAULT_MATERIALS, MooneyRivlinParameters, OrthotropicParameters
+from rutlab.fem.materials import MooneyRivlin, Orthotropic
+from rutlab.fem.tire_materials import DEFAULT_MATERIALS, SOURCES
 
 
 @pytest.fixture(scope="module")
@@ -150,14 +151,14 @@ def test_mass_against_chrono_hmmwv_tire(tire):
 def test_materials_are_documented_and_consistent():
     mats = DEFAULT_MATERIALS.by_set()
     assert set(mats) == set(MATERIAL_SETS)
-    for name, mat in mats.items():
-        assert mat.source, name
+    for name in mats:
+        assert SOURCES[name], name
     for name in ("tread", "sidewall", "bead"):
-        assert isinstance(mats[name], MooneyRivlinParameters)
+        assert isinstance(mats[name], MooneyRivlin)
         assert 1e6 <= mats[name].shear_modulus <= 5e6  # paper-data.md 3.2: 1-2 MPa, apex harder
         np.testing.assert_allclose(mats[name].bulk / mats[name].shear_modulus, 100.0)
     for name in ("carcass", "belt1", "belt2"):
-        assert isinstance(mats[name], OrthotropicParameters)
+        assert isinstance(mats[name], Orthotropic)
     # carcass keeps Chrono's membrane stiffness E1 t = 7.56 GPa x 0.5 mm over our 2 mm layer
     np.testing.assert_allclose(mats["carcass"].e1 * 2e-3, 7.56e9 * 0.5e-3, rtol=0.01)
 

@@ -35,9 +35,10 @@ Node sets: "bead" (bead seat + rim-flange contact nodes, held by the rigid rim),
 Surfaces: "inner" (cavity wall, normals into the cavity, for the inflation pressure) and "outer"
 (tread and sidewall outside, the DE-FE contact segments; faces on the rim flange excluded).
 
-Fibre frames (``TireMesh.element_frame``, (element_count, 3, 3)): row a of ``element_frame[e]``
-is local axis a in global coordinates (a = 0 cord direction, 1 in-plane normal to the cords,
-2 = 0 x 1, the layer normal).  Carcass cords are radial (along the meridian); belt1 cords at
+Fibre frames (``TireMesh.element_frame``, (element_count, 3, 3), the solver's convention of
+``rutlab.fem.materials.orthotropic``): row a of ``element_frame[e]`` is local axis a in global
+reference coordinates (a = 0 cord direction, 1 in-plane normal to the cords, 2 the outward layer
+normal).  Carcass cords are radial (along the meridian); belt1 cords at
 +belt_angle and belt2 at -belt_angle from the circumferential direction (towards +meridian);
 rubber elements get the (meridian, circumferential, normal) frame.
 """
@@ -50,6 +51,7 @@ import numpy as np
 from numba import njit
 
 from rutlab.core.errors import InputError, require
+from rutlab.fem.materials import fibre_frames
 from rutlab.fem.mesh import HexMesh
 from rutlab.fem.mesh_io import element_jacobians, element_volume
 from rutlab.fem.tire_materials import DEFAULT_MATERIALS, TireMaterials
@@ -364,20 +366,16 @@ def generate_tire(parameters: TireParameters | None = None,
 
 
 def _fibre_frames(mesh: HexMesh, code: np.ndarray, belt_angle: float) -> np.ndarray:
-    """Local material frames (rows = axes) from the element's meridian (xi) and circumferential
-    (zeta) edge directions; code 3 carcass, 4 belt1 (+angle), 5 belt2 (-angle)."""
+    """Local material frames (rows) from the element's circumferential (zeta) edge direction t
+    and its outward layer normal n (along eta): ``materials.fibre_frames(t, n, angle)`` with
+    angle pi/2 (radial carcass, cord along n x t = the meridian), +belt_angle (belt1, code 4),
+    -belt_angle (belt2, code 5), pi/2 for rubber (isotropic, frame unused)."""
     x = mesh.node_position[mesh.element_nodes]  # (e, 8, 3)
-    g_m = (x[:, 1] - x[:, 0] + x[:, 2] - x[:, 3] + x[:, 5] - x[:, 4] + x[:, 6] - x[:, 7])
-    g_c = (x[:, 4] - x[:, 0] + x[:, 5] - x[:, 1] + x[:, 6] - x[:, 2] + x[:, 7] - x[:, 3])
-    e_c = g_c / np.linalg.norm(g_c, axis=1)[:, None]
-    e_m = g_m - np.sum(g_m * e_c, axis=1)[:, None] * e_c
-    e_m /= np.linalg.norm(e_m, axis=1)[:, None]
-    ang = np.where(code == 4, belt_angle, np.where(code == 5, -belt_angle, 0.0))[:, None]
-    belt = (code == 4) | (code == 5)
-    a0 = np.where(belt[:, None], np.cos(ang) * e_c + np.sin(ang) * e_m, e_m)
-    a1 = np.where(belt[:, None], -np.sin(ang) * e_c + np.cos(ang) * e_m, e_c)
-    a2 = np.cross(a0, a1)
-    return np.ascontiguousarray(np.stack([a0, a1, a2], axis=1))
+    g_m = x[:, 1] - x[:, 0] + x[:, 2] - x[:, 3] + x[:, 5] - x[:, 4] + x[:, 6] - x[:, 7]
+    g_c = x[:, 4] - x[:, 0] + x[:, 5] - x[:, 1] + x[:, 6] - x[:, 2] + x[:, 7] - x[:, 3]
+    normal = np.cross(g_c, g_m)  # = +eta direction for a positive-volume element (xi x eta . zeta > 0)
+    angle = np.where(code == 4, belt_angle, np.where(code == 5, -belt_angle, 0.5 * np.pi))
+    return fibre_frames(g_c, normal, angle)
 
 
 # --------------------------------------------------------------------------------------------

@@ -56,84 +56,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from rutlab.core.errors import require
+from rutlab.fem.materials import MooneyRivlin, Orthotropic
 
 
-@dataclass(frozen=True)
-class MooneyRivlinParameters:
-    """Decoupled nearly incompressible Mooney-Rivlin rubber.
-
-    ``W = c10 (I1bar - 3) + c01 (I2bar - 3) + bulk/2 (J - 1)^2``; Pa, Pa, Pa, kg/m^3.
-    """
-
-    c10: float
-    c01: float
-    bulk: float
-    density: float
-    source: str = ""
-
-    def __post_init__(self) -> None:
-        require(self.c10 + self.c01 > 0.0, "material.c10+c01", self.c10 + self.c01, "> 0 (shear modulus 2(C10+C01) > 0)")
-        require(self.c10 >= 0.0, "material.c10", self.c10, ">= 0")
-        require(self.bulk > 0.0, "material.bulk", self.bulk, "> 0")
-        require(self.density > 0.0, "material.density", self.density, "> 0")
-
-    @property
-    def shear_modulus(self) -> float:
-        """Initial shear modulus mu = 2 (C10 + C01), Pa."""
-        return 2.0 * (self.c10 + self.c01)
-
-    @property
-    def wave_speed(self) -> float:
-        """Small-strain dilatational wave speed sqrt((K + 4 mu/3)/rho), m/s."""
-        return float(np.sqrt((self.bulk + 4.0 * self.shear_modulus / 3.0) / self.density))
-
-
-@dataclass(frozen=True)
-class OrthotropicParameters:
-    """Orthotropic linear elastic layer in its local frame (1 = cord, 2 = in-plane, 3 = normal).
-
-    Moduli in Pa, density in kg/m^3.  Poisson ratios are the major ones nu_ij = -eps_j/eps_i.
-    """
-
-    e1: float
-    e2: float
-    e3: float
-    nu12: float
-    nu13: float
-    nu23: float
-    g12: float
-    g13: float
-    g23: float
-    density: float
-    source: str = ""
-
-    def __post_init__(self) -> None:
-        for name in ("e1", "e2", "e3", "g12", "g13", "g23", "density"):
-            value = getattr(self, name)
-            require(value > 0.0, f"material.{name}", value, "> 0")
-        c = self.stiffness_matrix()
-        eig = np.linalg.eigvalsh(0.5 * (c + c.T))
-        require(bool(eig.min() > 0.0), "material.nu", (self.nu12, self.nu13, self.nu23),
-                "Poisson ratios giving a positive-definite stiffness matrix")
-
-    def compliance_matrix(self) -> np.ndarray:
-        """(6, 6) compliance in Voigt order (11, 22, 33, 23, 13, 12), engineering shear strains."""
-        s = np.zeros((6, 6))
-        s[0, 0], s[1, 1], s[2, 2] = 1.0 / self.e1, 1.0 / self.e2, 1.0 / self.e3
-        s[0, 1] = s[1, 0] = -self.nu12 / self.e1
-        s[0, 2] = s[2, 0] = -self.nu13 / self.e1
-        s[1, 2] = s[2, 1] = -self.nu23 / self.e2
-        s[3, 3], s[4, 4], s[5, 5] = 1.0 / self.g23, 1.0 / self.g13, 1.0 / self.g12
-        return s
-
-    def stiffness_matrix(self) -> np.ndarray:
-        """(6, 6) stiffness, inverse of :meth:`compliance_matrix`."""
-        return np.linalg.inv(self.compliance_matrix())
-
-    @property
-    def wave_speed(self) -> float:
-        """Largest dilatational wave speed sqrt(max diag C / rho), m/s."""
-        return float(np.sqrt(np.max(np.diag(self.stiffness_matrix())) / self.density))
+def wave_speed(material: MooneyRivlin | Orthotropic) -> float:
+    """Small-strain dilatational wave speed sqrt(wave_modulus / density), m/s."""
+    return float(np.sqrt(material.wave_modulus / material.density))
 
 
 def halpin_tsai(matrix_modulus: float, fibre_modulus: float, volume_fraction: float, xi: float) -> float:
@@ -152,15 +80,14 @@ def smeared_cord_layer(
     cord_density: float,
     cord_poisson: float,
     volume_fraction: float,
-    rubber: MooneyRivlinParameters,
+    rubber: MooneyRivlin,
     e1: float | None = None,
     nu23: float = 0.45,
-    source: str = "",
-) -> OrthotropicParameters:
+) -> Orthotropic:
     """Smeared cord-rubber ply: E1 by the rule of mixtures (or ``e1`` if given, for moderation),
-    E2 = E3 and G by Halpin-Tsai, nu12 by the rule of mixtures, density by the rule of mixtures.
-
-    The matrix modulus is the small-strain E = 3 mu of ``rubber`` (nearly incompressible)."""
+    E2 = E3 and G12 = G13 = G23 by Halpin-Tsai, nu12 = nu13 by the rule of mixtures (rubber
+    nu = 0.5), density by the rule of mixtures.  The matrix modulus is the small-strain
+    E = 3 mu of ``rubber`` (nearly incompressible)."""
     require(0.0 < volume_fraction < 1.0, "cord.volume_fraction", volume_fraction, "in (0, 1)")
     em = 3.0 * rubber.shear_modulus
     gm = rubber.shear_modulus
@@ -170,53 +97,52 @@ def smeared_cord_layer(
     g12 = halpin_tsai(gm, gc, volume_fraction, 1.0)
     nu12 = volume_fraction * cord_poisson + (1.0 - volume_fraction) * 0.5
     density = volume_fraction * cord_density + (1.0 - volume_fraction) * rubber.density
-    return OrthotropicParameters(
-        e1=float(e1_mix if e1 is None else e1), e2=e2, e3=e2, nu12=nu12, nu13=nu12, nu23=nu23,
-        g12=g12, g13=g12, g23=g12, density=density, source=source,
-    )
+    return Orthotropic(e1=float(e1_mix if e1 is None else e1), e2=e2, e3=e2, g12=g12, g13=g12,
+                       g23=g12, nu12=nu12, nu13=nu12, nu23=nu23, density=density)
 
 
-def _rubber(mu: float, source: str) -> MooneyRivlinParameters:
-    # C01/C10 = 0.25 -> C10 = 0.4 mu, C01 = 0.1 mu; K = 100 mu; rho = 1100 (see module docstring).
-    return MooneyRivlinParameters(c10=0.4 * mu, c01=0.1 * mu, bulk=100.0 * mu, density=1100.0, source=source)
+def _rubber(mu: float) -> MooneyRivlin:
+    # C01/C10 = 0.25 -> C10 = 0.4 mu, C01 = 0.1 mu; K = 100 mu; rho = 1100 (module docstring).
+    return MooneyRivlin(c10=0.4 * mu, c01=0.1 * mu, bulk=100.0 * mu, density=1100.0)
 
 
-TREAD = _rubber(1.5e6, "[I] mu = 1.5 MPa (paper-data.md 3.2: 2(C10+C01) ~ 1-2 MPa), C01/C10 = 0.25, K = 100 mu")
-SIDEWALL = _rubber(1.0e6, "[I] mu = 1.0 MPa (paper-data.md 3.2), C01/C10 = 0.25, K = 100 mu")
-BEAD = _rubber(5.0e6, "[I] hard apex filler, mu = 5 MPa, C01/C10 = 0.25, K = 100 mu")
-SKIM = _rubber(1.0e6, "[I] ply skim rubber, mu = 1.0 MPa (matrix of the cord layers)")
+TREAD = _rubber(1.5e6)
+SIDEWALL = _rubber(1.0e6)
+BEAD = _rubber(5.0e6)
+SKIM = _rubber(1.0e6)
+CARCASS = smeared_cord_layer(cord_modulus=7.5e9, cord_density=1380.0, cord_poisson=0.3,
+                             volume_fraction=0.25, rubber=SKIM)
+BELT = smeared_cord_layer(cord_modulus=180e9, cord_density=7850.0, cord_poisson=0.3,
+                          volume_fraction=0.2, rubber=SKIM, e1=10e9)
 
-CARCASS = smeared_cord_layer(
-    cord_modulus=7.5e9, cord_density=1380.0, cord_poisson=0.3, volume_fraction=0.25, rubber=SKIM,
-    source="[T] Chrono HMMWV ANCF carcass E1 t = 7.56 GPa x 0.5 mm smeared over 2 mm; "
-    "[I] polyester Ec = 7.5 GPa, rho_c = 1380, Vf = 0.25; Halpin-Tsai E2, G12",
-)
-BELT = smeared_cord_layer(
-    cord_modulus=180e9, cord_density=7850.0, cord_poisson=0.3, volume_fraction=0.2, rubber=SKIM,
-    e1=10e9,
-    source="[T] Chrono HMMWV ANCF steel belt Ec = 180 GPa; [I] Vf = 0.2 gives E1 = 36 GPa, "
-    "moderated to 10 GPa for the explicit step; Halpin-Tsai E2, G12",
-)
+SOURCES = {
+    "tread": "[I] mu = 1.5 MPa (paper-data.md 3.2: 2(C10+C01) ~ 1-2 MPa), C01/C10 = 0.25, K = 100 mu, rho 1100 [T Chrono]",
+    "sidewall": "[I] mu = 1.0 MPa (paper-data.md 3.2), C01/C10 = 0.25, K = 100 mu, rho 1100 [T Chrono]",
+    "bead": "[I] hard apex filler mu = 5 MPa, C01/C10 = 0.25, K = 100 mu, rho 1100",
+    "carcass": "[T] Chrono HMMWV ANCF carcass E1 t = 7.56 GPa x 0.5 mm smeared over 2 mm; [I] polyester "
+               "Ec = 7.5 GPa, rho_c = 1380, Vf = 0.25 in mu = 1 MPa skim; Halpin-Tsai E2, G12",
+    "belt1": "[T] Chrono HMMWV ANCF steel belt Ec = 180 GPa, +20 deg; [I] Vf = 0.2 (E1 = 36 GPa) "
+             "moderated to E1 = 10 GPa for the explicit step; Halpin-Tsai E2, G12",
+    "belt2": "as belt1, -20 deg",
+}
+"""Source / assumption of every default material (set name -> text)."""
 
 
 @dataclass(frozen=True)
 class TireMaterials:
-    """Material of each element set of the generated tire (set name -> parameters)."""
+    """Material of each element set of the generated tire (the solver's material classes)."""
 
-    tread: MooneyRivlinParameters = TREAD
-    sidewall: MooneyRivlinParameters = SIDEWALL
-    bead: MooneyRivlinParameters = BEAD
-    carcass: OrthotropicParameters = CARCASS
-    belt1: OrthotropicParameters = BELT
-    belt2: OrthotropicParameters = BELT
+    tread: MooneyRivlin = TREAD
+    sidewall: MooneyRivlin = SIDEWALL
+    bead: MooneyRivlin = BEAD
+    carcass: Orthotropic = CARCASS
+    belt1: Orthotropic = BELT
+    belt2: Orthotropic = BELT
 
-    def by_set(self) -> dict[str, MooneyRivlinParameters | OrthotropicParameters]:
-        """Mapping element-set name -> material parameters."""
-        out: dict[str, MooneyRivlinParameters | OrthotropicParameters] = {
-            "tread": self.tread, "sidewall": self.sidewall, "bead": self.bead,
-            "carcass": self.carcass, "belt1": self.belt1, "belt2": self.belt2,
-        }
-        return out
+    def by_set(self) -> dict[str, MooneyRivlin | Orthotropic]:
+        """Mapping element-set name -> material."""
+        return {"tread": self.tread, "sidewall": self.sidewall, "bead": self.bead,
+                "carcass": self.carcass, "belt1": self.belt1, "belt2": self.belt2}
 
 
 DEFAULT_MATERIALS = TireMaterials()
