@@ -279,7 +279,7 @@ def sphere(radius: float) -> ClumpTemplate:
     """A single sphere of radius ``radius`` [m]: V = 4/3 pi r^3, I = 2/5 V r^2 (exact)."""
     r = _check_length("radius", radius)
     vol = 4.0 / 3.0 * math.pi * r**3
-    return ClumpTemplate("sphere", np.zeros((1, 3)), np.array([r]), vol, np.full(3, 0.4 * vol * r * r))
+    return ClumpTemplate("sphere", np.zeros((1, 3)), np.array([r]), vol, np.full(3, 0.4 * vol * r**2))
 
 
 def cylinder(
