@@ -1,0 +1,525 @@
+"""Numba loop kernels of the explicit FE step (outputs last, run-time parameters as arguments).
+
+Stages of :func:`rutlab.fem.solver.step` and the kernel each one calls:
+
+1. element forces   :func:`element_forces`   prange over element chunks -> (E, 8, 3) buffer
+2. pressure         :func:`pressure_forces`  prange over faces -> (F, 4, 3) buffer
+3. assemble         :func:`assemble_forces`  prange over nodes, GATHER through node->element and
+                                             node->face CSR incidence (fixed order: deterministic,
+                                             bit-identical for any thread count)
+4. rigid bodies     :func:`rigid_body_update` serial over the tied nodes of each body
+5. integrate        :func:`integrate_nodes`  prange over node blocks, central difference, BCs
+6. energies         serial / fixed-block reductions (deterministic)
+
+Element formulation (see :mod:`rutlab.fem.hex8`): total Lagrangian one-point hexahedron with the
+Flanagan-Belytschko uniform gradient b0 (E, 8, 3) and exact volume V0::
+
+    F      = (1/V0) sum_a x_a (x) b0_a                      (mean deformation gradient)
+    f_a    = - P(F) b0_a                                    (internal nodal force, N)
+    q_al   = sum_a gamma_al,a x_a   (3-vector per hourglass mode al = 1..4, m)
+    f_a   += - k_hg sum_al gamma_al,a q_al,   E_hg = k_hg/2 sum_al |q_al|^2
+
+The hourglass force is linear in x with a scalar (isotropic) operator, so it vanishes for any
+linear field (rigid motion, constant strain: the patch test) and is objective: a rigid rotation
+of a deformed element rotates f_hg and leaves E_hg unchanged.  It is conservative (stiffness
+type, FB 1981 / LS-DYNA type 5 evaluated in total form), so no hourglass history is needed.
+
+Bulk viscosity (LS-DYNA / Wilkins form), for volumetric strain rate d = tr(D) = tr(Fdot F^-1)::
+
+    q = rho L (C_quad L d^2 - C_lin c d)  if d < 0,  else 0     (Pa, added as -q I to Cauchy)
+
+with rho = rho0/J, L = J V0 / A_max (current), c = sqrt(M/rho0) (M = P-wave modulus).
+Element stable step: dt_e = L / (Q + sqrt(Q^2 + c^2)), Q = C_lin c + C_quad L |d| (d < 0), else 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from rutlab.fem.hex8 import _max_face_area
+from rutlab.fem.materials import material_pk1
+from rutlab.fem.tables import table_value
+
+ELEMENT_CHUNK = 32
+NODE_BLOCK = 256
+NODE_ENERGY_TERMS = 9
+"""Per-block node energy partial sums: kinetic, then (backward, forward) half-interval work of
+external force, pressure, Rayleigh damping force and prescribed-DOF reactions."""
+
+
+@njit(cache=True, parallel=True)
+def element_forces(x, v, geom, mat, visc, out):
+    """Internal + hourglass + bulk-viscosity nodal forces of every element.
+
+    x, v : (N, 3) node positions (m) and velocities (m/s).
+    geom : (element_nodes (E, 8), b0 (E, 8, 3) m^2, volume (E,) m^3, gamma (E, 4, 8),
+            hourglass_stiffness (E,) N/m)
+    mat  : (element_material (E,), material_kind (M,), material_param (M, 36),
+            element_frame (E, 3, 3), element_density (E,) kg/m^3, element_wave_modulus (E,) Pa)
+    visc : (C_quad, C_lin) bulk viscosity coefficients (-)
+    out  : (force (E, 8, 3) N, energy (E,) J, hourglass_energy (E,) J,
+            viscous_power (E,) W, dt (E,) s, jacobian (E,) -)
+    """
+    element_nodes, b0, volume, gamma, hg_k = geom
+    element_material, material_kind, material_param, element_frame, density, wave_modulus = mat
+    c_quad, c_lin = visc
+    force, energy, hg_energy, visc_power, dt_out, jac_out = out
+    ne = element_nodes.shape[0]
+    nchunk = (ne + ELEMENT_CHUNK - 1) // ELEMENT_CHUNK
+    for c in prange(nchunk):
+        xe = np.empty((8, 3))
+        ve = np.empty((8, 3))
+        F = np.empty((3, 3))
+        P = np.empty((3, 3))
+        lo = c * ELEMENT_CHUNK
+        hi = min(ne, lo + ELEMENT_CHUNK)
+        for e in range(lo, hi):
+            for a in range(8):
+                n = element_nodes[e, a]
+                for i in range(3):
+                    xe[a, i] = x[n, i]
+                    ve[a, i] = v[n, i]
+            inv_v0 = 1.0 / volume[e]
+            # F and Fdot
+            d00 = 0.0; d01 = 0.0; d02 = 0.0; d10 = 0.0; d11 = 0.0; d12 = 0.0; d20 = 0.0; d21 = 0.0; d22 = 0.0
+            for i in range(3):
+                for j in range(3):
+                    F[i, j] = 0.0
+            for a in range(8):
+                bx = b0[e, a, 0] * inv_v0; by = b0[e, a, 1] * inv_v0; bz = b0[e, a, 2] * inv_v0
+                for i in range(3):
+                    xi = xe[a, i]
+                    F[i, 0] += xi * bx; F[i, 1] += xi * by; F[i, 2] += xi * bz
+                d00 += ve[a, 0] * bx; d01 += ve[a, 0] * by; d02 += ve[a, 0] * bz
+                d10 += ve[a, 1] * bx; d11 += ve[a, 1] * by; d12 += ve[a, 1] * bz
+                d20 += ve[a, 2] * bx; d21 += ve[a, 2] * by; d22 += ve[a, 2] * bz
+            k00 = F[1, 1] * F[2, 2] - F[1, 2] * F[2, 1]
+            k01 = F[1, 2] * F[2, 0] - F[1, 0] * F[2, 2]
+            k02 = F[1, 0] * F[2, 1] - F[1, 1] * F[2, 0]
+            k10 = F[0, 2] * F[2, 1] - F[0, 1] * F[2, 2]
+            k11 = F[0, 0] * F[2, 2] - F[0, 2] * F[2, 0]
+            k12 = F[0, 1] * F[2, 0] - F[0, 0] * F[2, 1]
+            k20 = F[0, 1] * F[1, 2] - F[0, 2] * F[1, 1]
+            k21 = F[0, 2] * F[1, 0] - F[0, 0] * F[1, 2]
+            k22 = F[0, 0] * F[1, 1] - F[0, 1] * F[1, 0]
+            J = F[0, 0] * k00 + F[0, 1] * k01 + F[0, 2] * k02
+            jac_out[e] = J
+            if not (J > 0.0):
+                # inverted / NaN element: reported by the driver, forces zeroed
+                for a in range(8):
+                    for i in range(3):
+                        force[e, a, i] = 0.0
+                energy[e] = 0.0
+                hg_energy[e] = 0.0
+                visc_power[e] = 0.0
+                dt_out[e] = 0.0
+                continue
+            mid = element_material[e]
+            w = material_pk1(material_kind[mid], material_param[mid], element_frame[e], F, P)
+            # volumetric strain rate tr(Fdot F^-1) = Fdot : cof / J
+            trd = (d00 * k00 + d01 * k01 + d02 * k02 + d10 * k10 + d11 * k11 + d12 * k12
+                   + d20 * k20 + d21 * k21 + d22 * k22) / J
+            length = J * volume[e] / _max_face_area(xe)
+            rho0 = density[e]
+            cw = np.sqrt(wave_modulus[e] / rho0)
+            q = 0.0
+            qdt = 0.0
+            if trd < 0.0:
+                q = (rho0 / J) * length * (c_quad * length * trd * trd - c_lin * cw * trd)
+                qdt = c_lin * cw - c_quad * length * trd
+            dt_out[e] = length / (qdt + np.sqrt(qdt * qdt + cw * cw))
+            visc_power[e] = -q * J * trd * volume[e]
+            # P_total = P - q cof
+            P[0, 0] -= q * k00; P[0, 1] -= q * k01; P[0, 2] -= q * k02
+            P[1, 0] -= q * k10; P[1, 1] -= q * k11; P[1, 2] -= q * k12
+            P[2, 0] -= q * k20; P[2, 1] -= q * k21; P[2, 2] -= q * k22
+            energy[e] = w * volume[e]
+            # hourglass
+            k = hg_k[e]
+            ehg = 0.0
+            q00 = 0.0; q01 = 0.0; q02 = 0.0; q10 = 0.0; q11 = 0.0; q12 = 0.0
+            q20 = 0.0; q21 = 0.0; q22 = 0.0; q30 = 0.0; q31 = 0.0; q32 = 0.0
+            for a in range(8):
+                g0 = gamma[e, 0, a]; g1 = gamma[e, 1, a]; g2 = gamma[e, 2, a]; g3 = gamma[e, 3, a]
+                xa0 = xe[a, 0]; xa1 = xe[a, 1]; xa2 = xe[a, 2]
+                q00 += g0 * xa0; q01 += g0 * xa1; q02 += g0 * xa2
+                q10 += g1 * xa0; q11 += g1 * xa1; q12 += g1 * xa2
+                q20 += g2 * xa0; q21 += g2 * xa1; q22 += g2 * xa2
+                q30 += g3 * xa0; q31 += g3 * xa1; q32 += g3 * xa2
+            ehg = 0.5 * k * (q00 * q00 + q01 * q01 + q02 * q02 + q10 * q10 + q11 * q11 + q12 * q12
+                             + q20 * q20 + q21 * q21 + q22 * q22 + q30 * q30 + q31 * q31 + q32 * q32)
+            hg_energy[e] = ehg
+            for a in range(8):
+                bx = b0[e, a, 0]; by = b0[e, a, 1]; bz = b0[e, a, 2]
+                g0 = gamma[e, 0, a]; g1 = gamma[e, 1, a]; g2 = gamma[e, 2, a]; g3 = gamma[e, 3, a]
+                force[e, a, 0] = -(P[0, 0] * bx + P[0, 1] * by + P[0, 2] * bz) - k * (g0 * q00 + g1 * q10 + g2 * q20 + g3 * q30)
+                force[e, a, 1] = -(P[1, 0] * bx + P[1, 1] * by + P[1, 2] * bz) - k * (g0 * q01 + g1 * q11 + g2 * q21 + g3 * q31)
+                force[e, a, 2] = -(P[2, 0] * bx + P[2, 1] * by + P[2, 2] * bz) - k * (g0 * q02 + g1 * q12 + g2 * q22 + g3 * q32)
+
+
+@njit(cache=True, parallel=True)
+def pressure_forces(x, face_nodes, face_table, face_scale, t, tables, face_force):
+    """Follower-pressure nodal forces of every quad face, consistent (exact) distribution.
+
+    f_a = -p(t) integral N_a (x_xi x x_eta) dxi deta over the bilinear face, evaluated exactly by
+    2 x 2 Gauss quadrature (the integrand is at most quadratic in each natural coordinate).
+    The sum over the four nodes is -p times the face vector area (d1 x d2)/2, d1 = x2 - x0,
+    d2 = x3 - x1, so the resultant over a closed surface vanishes to round-off.  Normals are the
+    right-hand normals (x1 - x0) x (x3 - x0) (out of the body): positive p pushes into the body.
+
+    x (N, 3) m; face_nodes (F, 4); face_table (F,) table id; face_scale (F,) multiplier;
+    t s; tables = (offset, time, value); face_force (F, 4, 3) N (output).
+    """
+    offset, ttime, tvalue = tables
+    g = 1.0 / np.sqrt(3.0)
+    nf = face_nodes.shape[0]
+    for f in prange(nf):
+        p = face_scale[f] * table_value(face_table[f], t, offset, ttime, tvalue)
+        n0 = face_nodes[f, 0]; n1 = face_nodes[f, 1]; n2 = face_nodes[f, 2]; n3 = face_nodes[f, 3]
+        for a in range(4):
+            for i in range(3):
+                face_force[f, a, i] = 0.0
+        for gp in range(4):
+            s = -g if (gp == 0 or gp == 3) else g
+            r = -g if gp < 2 else g
+            # N_a = (1 + s_a s)(1 + r_a r)/4 with corners (-,-), (+,-), (+,+), (-,+)
+            xs0 = 0.25 * ((1.0 - r) * (x[n1, 0] - x[n0, 0]) + (1.0 + r) * (x[n2, 0] - x[n3, 0]))
+            xs1 = 0.25 * ((1.0 - r) * (x[n1, 1] - x[n0, 1]) + (1.0 + r) * (x[n2, 1] - x[n3, 1]))
+            xs2 = 0.25 * ((1.0 - r) * (x[n1, 2] - x[n0, 2]) + (1.0 + r) * (x[n2, 2] - x[n3, 2]))
+            xr0 = 0.25 * ((1.0 - s) * (x[n3, 0] - x[n0, 0]) + (1.0 + s) * (x[n2, 0] - x[n1, 0]))
+            xr1 = 0.25 * ((1.0 - s) * (x[n3, 1] - x[n0, 1]) + (1.0 + s) * (x[n2, 1] - x[n1, 1]))
+            xr2 = 0.25 * ((1.0 - s) * (x[n3, 2] - x[n0, 2]) + (1.0 + s) * (x[n2, 2] - x[n1, 2]))
+            nx = xs1 * xr2 - xs2 * xr1
+            ny = xs2 * xr0 - xs0 * xr2
+            nz = xs0 * xr1 - xs1 * xr0
+            w0 = 0.25 * (1.0 - s) * (1.0 - r)
+            w1 = 0.25 * (1.0 + s) * (1.0 - r)
+            w2 = 0.25 * (1.0 + s) * (1.0 + r)
+            w3 = 0.25 * (1.0 - s) * (1.0 + r)
+            face_force[f, 0, 0] -= p * w0 * nx; face_force[f, 0, 1] -= p * w0 * ny; face_force[f, 0, 2] -= p * w0 * nz
+            face_force[f, 1, 0] -= p * w1 * nx; face_force[f, 1, 1] -= p * w1 * ny; face_force[f, 1, 2] -= p * w1 * nz
+            face_force[f, 2, 0] -= p * w2 * nx; face_force[f, 2, 1] -= p * w2 * ny; face_force[f, 2, 2] -= p * w2 * nz
+            face_force[f, 3, 0] -= p * w3 * nx; face_force[f, 3, 1] -= p * w3 * ny; face_force[f, 3, 2] -= p * w3 * nz
+
+
+@njit(cache=True, parallel=True)
+def assemble_forces(element_force, node_elem, face_force, node_face, external, has_external,
+                    mass, v, mass_damping, node_force, node_pressure_force):
+    """Gather the total nodal force (N) of every node in a fixed order (deterministic).
+
+    element_force (E*8, 3) (flattened (E, 8, 3)); node_elem = (ptr (N+1,), entry (k,)) CSR of
+    flattened element-node slots per node, sorted; face_force (F*4, 3); node_face = (ptr, entry);
+    external (N, 3) or unused when has_external is False; mass (N,) kg; v (N, 3) m/s (half step);
+    mass_damping alpha 1/s: Rayleigh damping force -alpha m v.
+    Outputs node_force (N, 3) = internal + hourglass + viscosity + pressure + external + damping,
+    node_pressure_force (N, 3).
+    """
+    eptr, eent = node_elem
+    fptr, fent = node_face
+    nn = mass.shape[0]
+    for n in prange(nn):
+        f0 = 0.0; f1 = 0.0; f2 = 0.0
+        for k in range(eptr[n], eptr[n + 1]):
+            s = eent[k]
+            f0 += element_force[s, 0]; f1 += element_force[s, 1]; f2 += element_force[s, 2]
+        p0 = 0.0; p1 = 0.0; p2 = 0.0
+        for k in range(fptr[n], fptr[n + 1]):
+            s = fent[k]
+            p0 += face_force[s, 0]; p1 += face_force[s, 1]; p2 += face_force[s, 2]
+        node_pressure_force[n, 0] = p0; node_pressure_force[n, 1] = p1; node_pressure_force[n, 2] = p2
+        f0 += p0; f1 += p1; f2 += p2
+        if has_external:
+            f0 += external[n, 0]; f1 += external[n, 1]; f2 += external[n, 2]
+        am = mass_damping * mass[n]
+        node_force[n, 0] = f0 - am * v[n, 0]
+        node_force[n, 1] = f1 - am * v[n, 1]
+        node_force[n, 2] = f2 - am * v[n, 2]
+
+
+@njit(cache=True, parallel=True)
+def integrate_nodes(x, v, mass, node_force, node_pressure_force, external, has_external, mass_damping,
+                    node_dof_table, tables, node_slot, slot_x, slot_v, t, dt, dt_prev,
+                    node_reaction, block_sums):
+    """Central-difference update of every node (in place) and node energy partial sums.
+
+        v_{n+1/2} = v_{n-1/2} + dtbar f_n / m,  dtbar = (dt_prev + dt)/2
+        x_{n+1}   = x_n + dt v_{n+1/2}
+
+    A prescribed component (node_dof_table >= 0) takes v_{n+1/2} = table(t + dt/2) and its
+    reaction m (v_{n+1/2} - v_{n-1/2})/dtbar - f_n is written to node_reaction (0 elsewhere).
+    Nodes tied to a rigid body (node_slot >= 0) take slot_x / slot_v computed by the body stage.
+    Work of a force over [t_{n-1}, t_n] is trapezoidal; this step adds the half-interval pieces
+    f_n . (x_n - x_{n-1})/2 ("backward") and f_n . (x_{n+1} - x_n)/2 ("forward") per block of
+    NODE_BLOCK nodes into block_sums (nblock, NODE_ENERGY_TERMS), with the kinetic energy at t_n
+    from v_n = v_{n-1/2} + dt_prev/2 a_n (tied nodes excluded: the body carries their energy).
+    """
+    offset, ttime, tvalue = tables
+    nn = mass.shape[0]
+    nblock = (nn + NODE_BLOCK - 1) // NODE_BLOCK
+    dtbar = 0.5 * (dt_prev + dt)
+    th = t + 0.5 * dt
+    for b in prange(nblock):
+        kin = 0.0
+        eb = 0.0; ef = 0.0; pb = 0.0; pf = 0.0; db = 0.0; df = 0.0; rb = 0.0; rf = 0.0
+        for n in range(b * NODE_BLOCK, min(nn, (b + 1) * NODE_BLOCK)):
+            m = mass[n]
+            slot = node_slot[n]
+            for i in range(3):
+                vo = v[n, i]
+                f = node_force[n, i]
+                if slot >= 0:
+                    vn = slot_v[slot, i]
+                    dxf = slot_x[slot, i] - x[n, i]
+                    x[n, i] = slot_x[slot, i]
+                    node_reaction[n, i] = 0.0
+                else:
+                    tid = node_dof_table[n, i]
+                    if tid >= 0:
+                        vn = table_value(tid, th, offset, ttime, tvalue)
+                        r = m * (vn - vo) / dtbar - f
+                        node_reaction[n, i] = r
+                    else:
+                        vn = vo + dtbar * f / m
+                        r = 0.0
+                        node_reaction[n, i] = 0.0
+                    dxf = dt * vn
+                    x[n, i] += dxf
+                    vbar = vo + 0.5 * dt_prev * (vn - vo) / dtbar
+                    kin += 0.5 * m * vbar * vbar
+                    rb += 0.5 * r * dt_prev * vo
+                    rf += 0.5 * r * dxf
+                dxb = dt_prev * vo
+                v[n, i] = vn
+                pp = node_pressure_force[n, i]
+                pb += 0.5 * pp * dxb
+                pf += 0.5 * pp * dxf
+                if has_external:
+                    fe = external[n, i]
+                    eb += 0.5 * fe * dxb
+                    ef += 0.5 * fe * dxf
+                fd = -mass_damping * m * vo
+                db += 0.5 * fd * dxb
+                df += 0.5 * fd * dxf
+        block_sums[b, 0] = kin
+        block_sums[b, 1] = eb; block_sums[b, 2] = ef
+        block_sums[b, 3] = pb; block_sums[b, 4] = pf
+        block_sums[b, 5] = db; block_sums[b, 6] = df
+        block_sums[b, 7] = rb; block_sums[b, 8] = rf
+
+
+@njit(cache=True)
+def reduce_elements(energy, hg_energy, visc_power, dt_e, jac):
+    """Serial (deterministic) sums and minima over elements.
+
+    Returns (internal energy J, hourglass energy J, viscous power W, min dt s, argmin dt,
+    min J, argmin J)."""
+    u = 0.0; h = 0.0; pw = 0.0
+    dmin = np.inf; idt = -1
+    jmin = np.inf; ij = -1
+    for e in range(energy.shape[0]):
+        u += energy[e]; h += hg_energy[e]; pw += visc_power[e]
+        if dt_e[e] < dmin:
+            dmin = dt_e[e]; idt = e
+        if not (jac[e] >= jmin):
+            jmin = jac[e]; ij = e
+    return u, h, pw, dmin, idt, jmin, ij
+
+
+@njit(cache=True)
+def _rodrigues(wx, wy, wz, R):
+    """Rotation matrix exp([w]x) of the rotation vector w (rad) into R (3, 3)."""
+    th = np.sqrt(wx * wx + wy * wy + wz * wz)
+    if th < 1e-300:
+        a = 1.0; bb = 0.0; cc = 0.0
+    else:
+        a = np.cos(th)
+        bb = np.sin(th) / th
+        cc = (1.0 - a) / (th * th)
+    R[0, 0] = a + cc * wx * wx; R[0, 1] = cc * wx * wy - bb * wz; R[0, 2] = cc * wx * wz + bb * wy
+    R[1, 0] = cc * wy * wx + bb * wz; R[1, 1] = a + cc * wy * wy; R[1, 2] = cc * wy * wz - bb * wx
+    R[2, 0] = cc * wz * wx - bb * wy; R[2, 1] = cc * wz * wy + bb * wx; R[2, 2] = a + cc * wz * wz
+
+
+@njit(cache=True)
+def _solve3(A, r, out):
+    """Solve the 3 x 3 system A out = r by Cramer's rule."""
+    det = (A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]) - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
+           + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]))
+    for k in range(3):
+        M = A.copy()
+        for i in range(3):
+            M[i, k] = r[i]
+        dk = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]) - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+              + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
+        out[k] = dk / det
+
+
+@njit(cache=True)
+def rigid_body_update(body, node_force, x, tables, t, dt, dt_prev, pose, out, slot_x, slot_v, energy):
+    """Advance every rigid body one central-difference step; write its tied nodes' new state.
+
+    body : (node_ptr (B+1,), node (k,), r0 (k, 3) m reference offsets from the body reference
+            point (centre of mass of rim + tied nodes), mass (B,) kg, inertia0 (B, 3, 3) kg m^2
+            about that point in the reference orientation, dof_table (B, 6) prescribed-velocity
+            table ids (-1 = free), load_table (B, 6) applied force/moment table ids (-1 = none))
+    pose : (position (B, 3), rotation (B, 3, 3), velocity (B, 3), omega (B, 3)), updated in place;
+           velocity / omega are half-step values (spatial angular velocity, rad/s).
+    out  : (force (B, 3), moment (B, 3)) = sum of the tied nodes' forces and their moment about
+           the reference point at t_n (what the FE side applies to the rim, N and N m);
+           (constraint_force (B, 3), constraint_moment (B, 3)) = what the prescribed DOFs
+           require (0 for free DOFs).
+    Translation: M a = F + F_applied.  Rotation (spatial): I w' = M + M_applied - w x I w,
+    I = R I0 R^T, free components solved with the prescribed ones' w' known.
+    R_{n+1} = exp(dt [w_{n+1/2}]x) R_n; tied node x_{n+1} = c_{n+1} + R_{n+1} r0 exactly,
+    v_{n+1/2} = (x_{n+1} - x_n)/dt.
+    energy (B, 5): kinetic at t_n, constraint work (backward, forward), applied-load work
+    (backward, forward), as in :func:`integrate_nodes`.
+    """
+    ptr, nodes, r0, mass, inertia0, dof_table, load_table = body
+    position, rotation, velocity, omega = pose
+    force_out, moment_out, cforce_out, cmoment_out = out
+    offset, ttime, tvalue = tables
+    dtbar = 0.5 * (dt_prev + dt)
+    th = t + 0.5 * dt
+    R = np.empty((3, 3))
+    Rn = np.empty((3, 3))
+    I = np.empty((3, 3))
+    A = np.empty((3, 3))
+    rhs = np.empty(3)
+    wdot = np.empty(3)
+    Iw = np.empty(3)
+    for b in range(mass.shape[0]):
+        c0 = position[b, 0]; c1 = position[b, 1]; c2 = position[b, 2]
+        F0 = 0.0; F1 = 0.0; F2 = 0.0; M0 = 0.0; M1 = 0.0; M2 = 0.0
+        for k in range(ptr[b], ptr[b + 1]):
+            n = nodes[k]
+            fx = node_force[n, 0]; fy = node_force[n, 1]; fz = node_force[n, 2]
+            rx = x[n, 0] - c0; ry = x[n, 1] - c1; rz = x[n, 2] - c2
+            F0 += fx; F1 += fy; F2 += fz
+            M0 += ry * fz - rz * fy; M1 += rz * fx - rx * fz; M2 += rx * fy - ry * fx
+        force_out[b, 0] = F0; force_out[b, 1] = F1; force_out[b, 2] = F2
+        moment_out[b, 0] = M0; moment_out[b, 1] = M1; moment_out[b, 2] = M2
+        app = np.zeros(6)
+        for d in range(6):
+            if load_table[b, d] >= 0:
+                app[d] = table_value(load_table[b, d], t, offset, ttime, tvalue)
+        m = mass[b]
+        vold = velocity[b].copy()
+        wold = omega[b].copy()
+        ftot = np.array([F0 + app[0], F1 + app[1], F2 + app[2]])
+        cf = np.zeros(3)
+        for i in range(3):
+            tid = dof_table[b, i]
+            if tid >= 0:
+                vn = table_value(tid, th, offset, ttime, tvalue)
+                cf[i] = m * (vn - vold[i]) / dtbar - ftot[i]
+                velocity[b, i] = vn
+            else:
+                velocity[b, i] = vold[i] + dtbar * ftot[i] / m
+        # spatial inertia I = R I0 R^T
+        for i in range(3):
+            for j in range(3):
+                R[i, j] = rotation[b, i, j]
+        for i in range(3):
+            for j in range(3):
+                s = 0.0
+                for k in range(3):
+                    for l in range(3):
+                        s += R[i, k] * inertia0[b, k, l] * R[j, l]
+                I[i, j] = s
+        for i in range(3):
+            Iw[i] = I[i, 0] * wold[0] + I[i, 1] * wold[1] + I[i, 2] * wold[2]
+        gyro = np.array([wold[1] * Iw[2] - wold[2] * Iw[1], wold[2] * Iw[0] - wold[0] * Iw[2],
+                         wold[0] * Iw[1] - wold[1] * Iw[0]])
+        mtot = np.array([M0 + app[3], M1 + app[4], M2 + app[5]])
+        presc = np.zeros(3, dtype=np.bool_)
+        wnew_p = np.zeros(3)
+        for i in range(3):
+            tid = dof_table[b, 3 + i]
+            if tid >= 0:
+                presc[i] = True
+                wnew_p[i] = table_value(tid, th, offset, ttime, tvalue)
+        for i in range(3):
+            if presc[i]:
+                for j in range(3):
+                    A[i, j] = 1.0 if i == j else 0.0
+                rhs[i] = (wnew_p[i] - wold[i]) / dtbar
+            else:
+                s = mtot[i] - gyro[i]
+                for j in range(3):
+                    if presc[j]:
+                        A[i, j] = 0.0
+                        s -= I[i, j] * (wnew_p[j] - wold[j]) / dtbar
+                    else:
+                        A[i, j] = I[i, j]
+                rhs[i] = s
+        _solve3(A, rhs, wdot)
+        cm = np.zeros(3)
+        for i in range(3):
+            if presc[i]:
+                cm[i] = I[i, 0] * wdot[0] + I[i, 1] * wdot[1] + I[i, 2] * wdot[2] + gyro[i] - mtot[i]
+                omega[b, i] = wnew_p[i]
+            else:
+                omega[b, i] = wold[i] + dtbar * wdot[i]
+        for i in range(3):
+            cforce_out[b, i] = cf[i]
+            cmoment_out[b, i] = cm[i]
+        # energies at t_n
+        kin = 0.0
+        wbar = np.empty(3)
+        for i in range(3):
+            vb = vold[i] + 0.5 * dt_prev * (velocity[b, i] - vold[i]) / dtbar
+            kin += 0.5 * m * vb * vb
+            wbar[i] = wold[i] + 0.5 * dt_prev * (omega[b, i] - wold[i]) / dtbar
+        for i in range(3):
+            kin += 0.5 * wbar[i] * (I[i, 0] * wbar[0] + I[i, 1] * wbar[1] + I[i, 2] * wbar[2])
+        cwb = 0.0; cwf = 0.0; awb = 0.0; awf = 0.0
+        for i in range(3):
+            cwb += 0.5 * (cf[i] * dt_prev * vold[i] + cm[i] * dt_prev * wold[i])
+            cwf += 0.5 * (cf[i] * dt * velocity[b, i] + cm[i] * dt * omega[b, i])
+            awb += 0.5 * (app[i] * dt_prev * vold[i] + app[3 + i] * dt_prev * wold[i])
+            awf += 0.5 * (app[i] * dt * velocity[b, i] + app[3 + i] * dt * omega[b, i])
+        energy[b, 0] = kin
+        energy[b, 1] = cwb; energy[b, 2] = cwf
+        energy[b, 3] = awb; energy[b, 4] = awf
+        # pose update
+        _rodrigues(dt * omega[b, 0], dt * omega[b, 1], dt * omega[b, 2], Rn)
+        for i in range(3):
+            for j in range(3):
+                rotation[b, i, j] = Rn[i, 0] * R[0, j] + Rn[i, 1] * R[1, j] + Rn[i, 2] * R[2, j]
+        for i in range(3):
+            position[b, i] += dt * velocity[b, i]
+        for k in range(ptr[b], ptr[b + 1]):
+            n = nodes[k]
+            for i in range(3):
+                xn = position[b, i] + rotation[b, i, 0] * r0[k, 0] + rotation[b, i, 1] * r0[k, 1] + rotation[b, i, 2] * r0[k, 2]
+                slot_x[k, i] = xn
+                slot_v[k, i] = (xn - x[n, i]) / dt
+
+
+@njit(cache=True, parallel=True)
+def element_stress(x, geom, mat, sigma, deformation_gradient):
+    """Cauchy stress sigma = P F^T / J (E, 3, 3) Pa and F (E, 3, 3) of every element (no
+    viscosity, not in the time step)."""
+    element_nodes, b0, volume = geom[0], geom[1], geom[2]
+    element_material, material_kind, material_param, element_frame = mat[0], mat[1], mat[2], mat[3]
+    ne = element_nodes.shape[0]
+    for e in prange(ne):
+        F = np.zeros((3, 3))
+        P = np.empty((3, 3))
+        for a in range(8):
+            n = element_nodes[e, a]
+            for i in range(3):
+                for j in range(3):
+                    F[i, j] += x[n, i] * b0[e, a, j] / volume[e]
+        mid = element_material[e]
+        material_pk1(material_kind[mid], material_param[mid], element_frame[e], F, P)
+        J = np.linalg.det(F)
+        for i in range(3):
+            for j in range(3):
+                s = 0.0
+                for k in range(3):
+                    s += P[i, k] * F[j, k]
+                sigma[e, i, j] = s / J
+                deformation_gradient[e, i, j] = F[i, j]

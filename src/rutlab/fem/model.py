@@ -1,0 +1,468 @@
+"""FemModel (frozen) and its builder.
+
+A :class:`FemModel` holds what does not change during a run: mesh topology, reference geometry
+(uniform gradients, gamma vectors, volumes), per-element material ids and fibre frames, the
+lumped node masses (after optional selective mass scaling), boundary conditions, pressure
+surfaces with their time tables and rigid bodies.  Build it with :class:`FemModelBuilder`::
+
+    b = FemModelBuilder(mesh, {"tread": MooneyRivlin(...), "belt": Orthotropic(...)},
+                        fibre_frame=frames, options=FemOptions(hourglass_coefficient=0.1))
+    b.add_pressure("inner", [(0.0, 0.0), (0.010, 0.35e6)])
+    b.add_rigid_body("rim", "bead", mass=20.0, inertia=np.diag([1.0, 2.0, 1.0]),
+                     center=(0, 0, 0), velocity={"x": 0.0, "ry": [(0, 0), (0.1, 2.0)]},
+                     load={"z": -10e3})
+    b.fix("symmetry", "y")
+    model = b.build()
+
+All arrays of the model are read-only after ``build``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rutlab.core.errors import InputError, require
+from rutlab.fem.hex8 import compute_reference_geometry
+from rutlab.fem.materials import PARAM_WIDTH, Material, param_row
+from rutlab.fem.mesh import HexMesh
+from rutlab.fem.tables import TablePacker
+
+RIGID_DOFS = ("x", "y", "z", "rx", "ry", "rz")
+"""Rigid-body degrees of freedom: translation of the reference point along the global axes,
+rotation about the global axes (spatial angular velocity components)."""
+
+
+@dataclass(frozen=True)
+class FemOptions:
+    """Run-time numerical options of the FE solver.
+
+    hourglass_coefficient : QM >= 0 (-). Hourglass stiffness k = QM * 2 G * (b0:b0) / V0 (N/m),
+        G the material's (largest) shear modulus; for a cube of side L, k = 3 QM G L.
+        Default 0.1 (the usual explicit-code value for stiffness-type control).
+    bulk_viscosity_quadratic, bulk_viscosity_linear : C_quad, C_lin >= 0 (-). LS-DYNA defaults
+        1.5 and 0.06.
+    mass_damping : alpha >= 0 (1/s), Rayleigh mass-proportional damping force -alpha m v.
+    time_step_safety : (0, 1], factor on the element Courant limit (0.9 as in LS-DYNA TSSFAC).
+    check_time_step : if True, ``step`` raises NumericalError when dt exceeds the Courant limit
+        (the raw, un-factored L_e/c of the worst element at the current configuration).
+    """
+
+    hourglass_coefficient: float = 0.1
+    bulk_viscosity_quadratic: float = 1.5
+    bulk_viscosity_linear: float = 0.06
+    mass_damping: float = 0.0
+    time_step_safety: float = 0.9
+    check_time_step: bool = True
+
+    def __post_init__(self) -> None:
+        require(self.hourglass_coefficient >= 0.0, "fem.hourglass_coefficient", self.hourglass_coefficient, ">= 0")
+        require(self.bulk_viscosity_quadratic >= 0.0, "fem.bulk_viscosity_quadratic", self.bulk_viscosity_quadratic, ">= 0")
+        require(self.bulk_viscosity_linear >= 0.0, "fem.bulk_viscosity_linear", self.bulk_viscosity_linear, ">= 0")
+        require(self.mass_damping >= 0.0, "fem.mass_damping", self.mass_damping, ">= 0 (1/s)")
+        require(0.0 < self.time_step_safety <= 1.0, "fem.time_step_safety", self.time_step_safety, "in (0, 1]")
+
+
+@dataclass(frozen=True)
+class FemModel:
+    """Frozen FE model.  Arrays (SI units):
+
+    node_reference (N, 3) m, node_mass (N,) kg (lumped, row sum, incl. mass scaling),
+    element_nodes (E, 8), element_b0 (E, 8, 3) m^2, element_volume (E,) m^3,
+    element_gamma (E, 4, 8), element_hourglass_stiffness (E,) N/m,
+    element_material (E,) index into material_kind (M,) / material_param (M, 36),
+    element_frame (E, 3, 3) fibre frame rows, element_density (E,) kg/m^3 (after scaling),
+    element_wave_modulus (E,) Pa, node_elem_ptr / node_elem_entry: node -> element-slot CSR,
+    node_dof_table (N, 3): prescribed-velocity table id per component (-1 free),
+    face_nodes (F, 4), face_table (F,), face_scale (F,), node_face_ptr / node_face_entry,
+    body_*: rigid bodies (see :func:`rutlab.fem.kernels.rigid_body_update`), node_slot (N,)
+    index of a tied node in body_node (-1 if not tied), table_offset / table_time / table_value.
+    """
+
+    mesh: HexMesh
+    options: FemOptions
+    material_names: tuple[str, ...]
+    materials: tuple
+    node_reference: np.ndarray
+    node_mass: np.ndarray
+    element_nodes: np.ndarray
+    element_b0: np.ndarray
+    element_volume: np.ndarray
+    element_gamma: np.ndarray
+    element_hourglass_stiffness: np.ndarray
+    element_material: np.ndarray
+    material_kind: np.ndarray
+    material_param: np.ndarray
+    element_frame: np.ndarray
+    element_density: np.ndarray
+    element_wave_modulus: np.ndarray
+    node_elem_ptr: np.ndarray
+    node_elem_entry: np.ndarray
+    node_dof_table: np.ndarray
+    face_nodes: np.ndarray
+    face_table: np.ndarray
+    face_scale: np.ndarray
+    node_face_ptr: np.ndarray
+    node_face_entry: np.ndarray
+    pressure_names: tuple[str, ...]
+    pressure_face_ranges: tuple[tuple[int, int], ...]
+    body_names: tuple[str, ...]
+    body_node_ptr: np.ndarray
+    body_node: np.ndarray
+    body_r0: np.ndarray
+    body_mass: np.ndarray
+    body_inertia: np.ndarray
+    body_center: np.ndarray
+    body_dof_table: np.ndarray
+    body_load_table: np.ndarray
+    node_slot: np.ndarray
+    table_offset: np.ndarray
+    table_time: np.ndarray
+    table_value: np.ndarray
+    mass_scaling: dict = field(default_factory=dict)
+
+    @property
+    def node_count(self) -> int:
+        return int(self.node_reference.shape[0])
+
+    @property
+    def element_count(self) -> int:
+        return int(self.element_nodes.shape[0])
+
+    @property
+    def body_count(self) -> int:
+        return int(self.body_mass.shape[0])
+
+    @property
+    def face_count(self) -> int:
+        return int(self.face_nodes.shape[0])
+
+    @property
+    def total_mass(self) -> float:
+        """Mass of the FE nodes (kg, incl. mass scaling; rim masses not included)."""
+        return float(self.node_mass.sum())
+
+    def body_index(self, name: str) -> int:
+        if name not in self.body_names:
+            raise InputError("rigid_body", name, f"one of {list(self.body_names)}")
+        return self.body_names.index(name)
+
+    # kernel argument groups -------------------------------------------------------------
+    def geom(self):
+        return (self.element_nodes, self.element_b0, self.element_volume, self.element_gamma,
+                self.element_hourglass_stiffness)
+
+    def mat(self):
+        return (self.element_material, self.material_kind, self.material_param, self.element_frame,
+                self.element_density, self.element_wave_modulus)
+
+    def tables(self):
+        return (self.table_offset, self.table_time, self.table_value)
+
+    def body(self):
+        return (self.body_node_ptr, self.body_node, self.body_r0, self.body_mass, self.body_inertia,
+                self.body_dof_table, self.body_load_table)
+
+
+def _csr(entries_node: np.ndarray, node_count: int) -> tuple[np.ndarray, np.ndarray]:
+    """CSR node -> slot incidence: slots (flattened indices) sorted by node, ascending slot."""
+    order = np.argsort(entries_node, kind="stable").astype(np.int64)
+    counts = np.bincount(entries_node, minlength=node_count)
+    ptr = np.zeros(node_count + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum(counts)
+    return ptr, order
+
+
+@dataclass
+class _RigidSpec:
+    name: str
+    nodes: np.ndarray
+    mass: float
+    inertia: np.ndarray
+    center: np.ndarray
+    velocity: dict
+    load: dict
+
+
+class FemModelBuilder:
+    """Collects mesh, materials, loads and constraints; :meth:`build` validates and freezes.
+
+    mesh : HexMesh.  materials : mapping element-set name -> material object
+    (:mod:`rutlab.fem.materials`); every element set of the mesh needs a material and every
+    element must be in exactly one set.  fibre_frame : optional (E, 3, 3) orthonormal rows
+    (a1 cord, a2, a3 normal) in the reference configuration; identity where not given.
+    """
+
+    def __init__(self, mesh: HexMesh, materials: Mapping[str, Material], *,
+                 fibre_frame: np.ndarray | None = None, options: FemOptions | None = None):
+        self.mesh = mesh
+        self.materials = dict(materials)
+        self.fibre_frame = fibre_frame
+        self.options = options or FemOptions()
+        self._dof_specs: list[tuple[np.ndarray, int, object]] = []
+        self._pressures: list[tuple[str, np.ndarray, object]] = []
+        self._bodies: list[_RigidSpec] = []
+        self._mass_scaling: tuple[float, tuple[str, ...] | None] | None = None
+
+    # helpers ----------------------------------------------------------------------------
+    def _nodes(self, node_set, field: str) -> np.ndarray:
+        if isinstance(node_set, str):
+            if node_set not in self.mesh.node_sets:
+                raise InputError(field, node_set, f"a node set of the mesh: {sorted(self.mesh.node_sets)}")
+            nodes = self.mesh.node_sets[node_set]
+        else:
+            nodes = np.asarray(node_set, dtype=np.int64).ravel()
+        if nodes.size and (nodes.min() < 0 or nodes.max() >= self.mesh.node_count):
+            raise InputError(field, "out-of-range node index", f"node indices in [0, {self.mesh.node_count})")
+        return np.unique(nodes)
+
+    # boundary conditions ----------------------------------------------------------------
+    def fix(self, node_set, components: str = "xyz") -> "FemModelBuilder":
+        """Hold the given components (any of 'x', 'y', 'z') of the node set at zero velocity."""
+        for c in components:
+            self.prescribe_velocity(node_set, c, 0.0)
+        return self
+
+    def prescribe_velocity(self, node_set, component, table) -> "FemModelBuilder":
+        """Prescribe velocity component ('x'|'y'|'z' or 0..2) of a node set by a time table (m/s)."""
+        comp = {"x": 0, "y": 1, "z": 2}.get(component, component)
+        require(comp in (0, 1, 2), "prescribe_velocity.component", component, "'x', 'y', 'z' or 0, 1, 2")
+        self._dof_specs.append((self._nodes(node_set, "prescribe_velocity.node_set"), int(comp), table))
+        return self
+
+    def add_pressure(self, surface, table, name: str | None = None) -> "FemModelBuilder":
+        """Follower pressure (Pa, time table) on a surface (name of mesh.surfaces or (f, 4) faces)."""
+        if isinstance(surface, str):
+            if surface not in self.mesh.surfaces:
+                raise InputError("pressure.surface", surface, f"a surface of the mesh: {sorted(self.mesh.surfaces)}")
+            faces = self.mesh.surfaces[surface]
+            name = name or surface
+        else:
+            faces = np.asarray(surface, dtype=np.int64).reshape(-1, 4)
+            name = name or f"pressure{len(self._pressures)}"
+        if faces.size and (faces.min() < 0 or faces.max() >= self.mesh.node_count):
+            raise InputError("pressure.surface", name, "faces with node indices in range")
+        self._pressures.append((name, faces, table))
+        return self
+
+    def add_rigid_body(self, name: str, node_set, *, mass: float, inertia, center,
+                       velocity: Mapping[str, object] | None = None,
+                       load: Mapping[str, object] | None = None) -> "FemModelBuilder":
+        """A rigid body (the rim) holding ``node_set``.
+
+        mass (kg) >= 0 and inertia (3, 3) kg m^2 (about ``center``, global axes) are the rim's own;
+        the tied nodes' masses are added.  velocity: dict dof -> table (m/s or rad/s) for the
+        prescribed DOFs in RIGID_DOFS; every other DOF is free, with an optional applied
+        force/moment table in ``load`` (N, N m).  A DOF may not be both.
+        """
+        velocity = dict(velocity or {})
+        load = dict(load or {})
+        for d in list(velocity) + list(load):
+            require(d in RIGID_DOFS, f"rigid_body[{name}].dof", d, f"one of {RIGID_DOFS}")
+        both = set(velocity) & set(load)
+        require(not both, f"rigid_body[{name}].load", sorted(both), "DOFs that are not also prescribed")
+        require(np.isfinite(mass) and mass >= 0.0, f"rigid_body[{name}].mass", mass, ">= 0 kg")
+        inertia = np.asarray(inertia, dtype=np.float64).reshape(3, 3)
+        require(np.allclose(inertia, inertia.T) and np.linalg.eigvalsh(0.5 * (inertia + inertia.T)).min() >= 0.0,
+                f"rigid_body[{name}].inertia", inertia.tolist(), "symmetric positive semi-definite (kg m^2)")
+        require(name not in [b.name for b in self._bodies], "rigid_body.name", name, "a unique name")
+        self._bodies.append(_RigidSpec(name, self._nodes(node_set, f"rigid_body[{name}].node_set"), float(mass),
+                                       inertia, np.asarray(center, dtype=np.float64).reshape(3), velocity, load))
+        return self
+
+    def set_mass_scaling(self, target_time_step: float, element_sets: Sequence[str] | None = None) -> "FemModelBuilder":
+        """Selective mass scaling: every element (of ``element_sets``, all if None) whose stable
+        step safety * L_e / c (reference geometry, no bulk viscosity) is below the target gets its
+        density raised by (target / dt_e)^2 so that its step equals the target.  The added mass
+        is reported in ``model.mass_scaling``."""
+        require(target_time_step > 0.0, "mass_scaling.target_time_step", target_time_step, "> 0 s")
+        if element_sets is not None:
+            for s in element_sets:
+                require(s in self.mesh.element_sets, "mass_scaling.element_sets", s, f"one of {sorted(self.mesh.element_sets)}")
+        self._mass_scaling = (float(target_time_step), None if element_sets is None else tuple(element_sets))
+        return self
+
+    # build ------------------------------------------------------------------------------
+    def build(self) -> FemModel:
+        mesh = self.mesh
+        ne, nn = mesh.element_count, mesh.node_count
+        opts = self.options
+        require(ne > 0, "mesh.element_nodes", ne, "at least one element")
+        # materials and element sets
+        names = tuple(self.materials)
+        for s in names:
+            if s not in mesh.element_sets:
+                raise InputError("materials", s, f"names of element sets of the mesh: {sorted(mesh.element_sets)}")
+        for s in mesh.element_sets:
+            if s not in self.materials:
+                raise InputError(f"materials[{s!r}]", None, f"a material for element set {s!r} "
+                                 f"(element {int(mesh.element_sets[s][0]) if len(mesh.element_sets[s]) else '-'} has none)")
+        element_material = np.full(ne, -1, dtype=np.int64)
+        for mid, s in enumerate(names):
+            idx = mesh.element_sets[s]
+            if idx.size and (idx.min() < 0 or idx.max() >= ne):
+                raise InputError(f"mesh.element_sets[{s!r}]", "out-of-range element index", f"indices in [0, {ne})")
+            clash = idx[element_material[idx] >= 0]
+            if clash.size:
+                e = int(clash[0])
+                raise InputError("mesh.element_sets", f"element {e}",
+                                 f"each element in one set only (in {names[element_material[e]]!r} and {s!r})")
+            element_material[idx] = mid
+        if np.any(element_material < 0):
+            e = int(np.flatnonzero(element_material < 0)[0])
+            raise InputError("mesh.element_sets", f"element {e}", "every element in an element set with a material")
+        mats = [self.materials[s] for s in names]
+        material_kind = np.array([m.kind for m in mats], dtype=np.int64)
+        material_param = np.stack([param_row(m) for m in mats]).reshape(len(mats), PARAM_WIDTH)
+        # fibre frames
+        if self.fibre_frame is None:
+            frame = np.broadcast_to(np.eye(3), (ne, 3, 3)).copy()
+        else:
+            frame = np.ascontiguousarray(self.fibre_frame, dtype=np.float64)
+            if frame.shape != (ne, 3, 3):
+                raise InputError("fibre_frame", frame.shape, f"shape ({ne}, 3, 3)")
+            err = np.abs(np.einsum("eij,ekj->eik", frame, frame) - np.eye(3)).max(axis=(1, 2))
+            det = np.linalg.det(frame)
+            bad = np.flatnonzero(~(err < 1e-8) | ~(det > 0.0))
+            if bad.size:
+                raise InputError("fibre_frame", f"element {int(bad[0])}", "orthonormal right-handed rows (a1, a2, a3)")
+        # geometry
+        if len(np.unique(mesh.element_nodes, axis=None)) < nn:
+            used = np.zeros(nn, dtype=bool)
+            used[mesh.element_nodes.ravel()] = True
+            raise InputError("mesh.node_position", f"node {int(np.flatnonzero(~used)[0])}", "every node in at least one element")
+        geo = compute_reference_geometry(mesh.node_position, mesh.element_nodes)
+        vol = geo["volume"]
+        scale = np.abs(vol) / 8.0
+        cj = geo["corner_jacobian"]
+        bad_e = np.flatnonzero(~(vol > 0.0) | ~(cj.min(axis=1) > 1e-8 * scale))
+        if bad_e.size:
+            e = int(bad_e[0])
+            a = int(np.argmin(cj[e]))
+            raise InputError("mesh.element_nodes", f"element {e}",
+                             f"a valid hexahedron (element {e} is inverted or degenerate: volume {vol[e]:.6g} m^3, "
+                             f"corner Jacobian {cj[e, a]:.6g} at local node {a}, nodes {mesh.element_nodes[e].tolist()})")
+        # density, wave modulus, shear modulus per element
+        dens = np.array([m.density for m in mats])[element_material]
+        wave = np.array([m.wave_modulus for m in mats])[element_material]
+        shear = np.array([m.shear_modulus for m in mats])[element_material]
+        mass0 = dens * vol
+        scaling = {}
+        if self._mass_scaling is not None:
+            target, sets = self._mass_scaling
+            sel = np.zeros(ne, dtype=bool)
+            if sets is None:
+                sel[:] = True
+            else:
+                for s in sets:
+                    sel[mesh.element_sets[s]] = True
+            dt_e = opts.time_step_safety * geo["char_length"] / np.sqrt(wave / dens)
+            factor = np.where(sel & (dt_e < target), (target / dt_e) ** 2, 1.0)
+            dens = dens * factor
+            added = dens * vol - mass0
+            by_set = {}
+            for mid, s in enumerate(names):
+                idx = mesh.element_sets[s]
+                m0 = float(mass0[idx].sum())
+                by_set[s] = {"added_mass": float(added[idx].sum()),
+                             "added_mass_percent": 100.0 * float(added[idx].sum()) / m0 if m0 > 0 else 0.0,
+                             "elements_scaled": int(np.count_nonzero(factor[idx] > 1.0))}
+            scaling = {"target_time_step": target, "element_sets": list(sets) if sets else "all",
+                       "mass_without_scaling": float(mass0.sum()), "added_mass": float(added.sum()),
+                       "added_mass_percent": 100.0 * float(added.sum()) / float(mass0.sum()),
+                       "by_set": by_set}
+        node_mass = np.zeros(nn)
+        np.add.at(node_mass, mesh.element_nodes.ravel(), (dens[:, None] * geo["node_volume"]).ravel())
+        bb = np.einsum("eai,eai->e", geo["b0"], geo["b0"])
+        hg_k = opts.hourglass_coefficient * 2.0 * shear * bb / vol
+        node_elem_ptr, node_elem_entry = _csr(mesh.element_nodes.ravel(), nn)
+        # tables, prescribed DOFs
+        tp = TablePacker()
+        node_dof_table = np.full((nn, 3), -1, dtype=np.int64)
+        for nodes, comp, table in self._dof_specs:
+            tid = 0 if (np.isscalar(table) and float(table) == 0.0) else tp.add(table, "prescribe_velocity.table")
+            node_dof_table[nodes, comp] = tid
+        # pressure
+        face_list, ftab, fnames, franges = [], [], [], []
+        start = 0
+        for name, faces, table in self._pressures:
+            tid = tp.add(table, f"pressure[{name}].table")
+            face_list.append(faces)
+            ftab.append(np.full(faces.shape[0], tid, dtype=np.int64))
+            fnames.append(name)
+            franges.append((start, start + faces.shape[0]))
+            start += faces.shape[0]
+        face_nodes = np.concatenate(face_list) if face_list else np.zeros((0, 4), dtype=np.int64)
+        face_table = np.concatenate(ftab) if ftab else np.zeros(0, dtype=np.int64)
+        face_scale = np.ones(face_nodes.shape[0])
+        node_face_ptr, node_face_entry = _csr(face_nodes.ravel(), nn)
+        # rigid bodies
+        node_slot = np.full(nn, -1, dtype=np.int64)
+        nb = len(self._bodies)
+        body_ptr = np.zeros(nb + 1, dtype=np.int64)
+        body_nodes, body_r0 = [], []
+        body_mass = np.zeros(nb)
+        body_inertia = np.zeros((nb, 3, 3))
+        body_center = np.zeros((nb, 3))
+        body_dof = np.full((nb, 6), -1, dtype=np.int64)
+        body_load = np.full((nb, 6), -1, dtype=np.int64)
+        for b, spec in enumerate(self._bodies):
+            nodes = spec.nodes
+            require(nodes.size > 0, f"rigid_body[{spec.name}].node_set", "empty", "at least one node")
+            if np.any(node_slot[nodes] >= 0):
+                n = int(nodes[node_slot[nodes] >= 0][0])
+                raise InputError(f"rigid_body[{spec.name}].node_set", f"node {n}", "nodes tied to one rigid body only")
+            pres = np.flatnonzero(np.any(node_dof_table[nodes] >= 0, axis=1))
+            if pres.size:
+                raise InputError(f"rigid_body[{spec.name}].node_set", f"node {int(nodes[pres[0]])}",
+                                 "tied nodes without prescribed-velocity / fixed components")
+            node_slot[nodes] = body_ptr[b] + np.arange(nodes.size)
+            body_ptr[b + 1] = body_ptr[b] + nodes.size
+            mn = node_mass[nodes]
+            X = mesh.node_position[nodes]
+            mtot = spec.mass + mn.sum()
+            com = (spec.mass * spec.center + (mn[:, None] * X).sum(axis=0)) / mtot
+            d = spec.center - com
+            r = X - com
+            inertia = (spec.inertia + spec.mass * (d @ d * np.eye(3) - np.outer(d, d))
+                       + np.einsum("n,nij->ij", mn, np.einsum("ni,ni->n", r, r)[:, None, None] * np.eye(3)
+                                   - np.einsum("ni,nj->nij", r, r)))
+            if np.linalg.eigvalsh(inertia).min() <= 1e-14 * max(np.abs(inertia).max(), 1e-300):
+                raise InputError(f"rigid_body[{spec.name}].inertia", inertia.tolist(),
+                                 "a positive-definite total inertia (give the rim's own inertia)")
+            body_mass[b] = mtot
+            body_inertia[b] = inertia
+            body_center[b] = com
+            body_nodes.append(nodes)
+            body_r0.append(r)
+            for d_name, table in spec.velocity.items():
+                body_dof[b, RIGID_DOFS.index(d_name)] = tp.add(table, f"rigid_body[{spec.name}].velocity[{d_name}]")
+            for d_name, table in spec.load.items():
+                body_load[b, RIGID_DOFS.index(d_name)] = tp.add(table, f"rigid_body[{spec.name}].load[{d_name}]")
+        offset, ttime, tvalue = tp.pack()
+
+        def ro(a):
+            a = np.ascontiguousarray(a)
+            a.setflags(write=False)
+            return a
+
+        return FemModel(
+            mesh=mesh, options=opts, material_names=names, materials=tuple(mats),
+            node_reference=ro(mesh.node_position.copy()), node_mass=ro(node_mass),
+            element_nodes=ro(mesh.element_nodes.copy()), element_b0=ro(geo["b0"]), element_volume=ro(vol),
+            element_gamma=ro(geo["gamma"]), element_hourglass_stiffness=ro(hg_k),
+            element_material=ro(element_material), material_kind=ro(material_kind),
+            material_param=ro(material_param), element_frame=ro(frame), element_density=ro(dens),
+            element_wave_modulus=ro(wave), node_elem_ptr=ro(node_elem_ptr), node_elem_entry=ro(node_elem_entry),
+            node_dof_table=ro(node_dof_table), face_nodes=ro(face_nodes), face_table=ro(face_table),
+            face_scale=ro(face_scale), node_face_ptr=ro(node_face_ptr), node_face_entry=ro(node_face_entry),
+            pressure_names=tuple(fnames), pressure_face_ranges=tuple(franges),
+            body_names=tuple(s.name for s in self._bodies), body_node_ptr=ro(body_ptr),
+            body_node=ro(np.concatenate(body_nodes) if body_nodes else np.zeros(0, dtype=np.int64)),
+            body_r0=ro(np.concatenate(body_r0) if body_r0 else np.zeros((0, 3))),
+            body_mass=ro(body_mass), body_inertia=ro(body_inertia), body_center=ro(body_center),
+            body_dof_table=ro(body_dof), body_load_table=ro(body_load), node_slot=ro(node_slot),
+            table_offset=ro(offset), table_time=ro(ttime), table_value=ro(tvalue), mass_scaling=scaling,
+        )
