@@ -152,15 +152,14 @@ class State:
         """Reject initially interpenetrating clumps and particles outside a wall."""
         tol = model.overlap_tolerance
         x, r = self.sphere_position, model.sphere_radius
-        for i in range(model.sphere_count):
-            js = self.pair_col[self.pair_start[i]:self.pair_start[i + 1]]
-            if js.size == 0:
-                continue
-            d = np.linalg.norm(x[js] - x[i], axis=1)
-            over = (r[i] + r[js] - d) / np.minimum(r[i], r[js])
+        rows = np.repeat(np.arange(model.sphere_count), np.diff(self.pair_start))
+        cols = self.pair_col.astype(np.int64)
+        if rows.size:
+            d = np.linalg.norm(x[cols] - x[rows], axis=1)
+            over = (r[rows] + r[cols] - d) / np.minimum(r[rows], r[cols])
             k = int(np.argmax(over))
             if over[k] > tol:
-                bi, bj = int(model.sphere_body[i]), int(model.sphere_body[js[k]])
+                bi, bj = int(model.sphere_body[rows[k]]), int(model.sphere_body[cols[k]])
                 raise InputError(f"particle[{bi}] and particle[{bj}]", f"overlap {over[k]:.3g} of the smaller radius",
                                  f"initial overlaps up to overlap_tolerance = {tol:g} of the smaller sphere radius")
         for w, wall in enumerate(model.walls):
