@@ -59,13 +59,14 @@ def _shape_derivatives(xi, eta, zeta, nat, dn):
 
 @njit(cache=True, parallel=True)
 def reference_geometry(node_position, element_nodes, nat, hg_base, b0, volume, node_volume,
-                       corner_jacobian, gamma, char_length):
+                       corner_jacobian, gauss_jacobian, gamma, char_length):
     """Per-element reference quantities (outputs last, all written in place).
 
     node_position (n, 3) m; element_nodes (E, 8).
     b0 (E, 8, 3) m^2 uniform gradient; volume (E,) m^3 exact volume;
     node_volume (E, 8) m^3 = integral of N_I dV (row-sum lumped mass / density);
-    corner_jacobian (E, 8) m^3 = det of the three edge vectors at each corner (sign = orientation);
+    corner_jacobian (E, 8) m^3 = det(dx/dxi) at each corner node (sign = orientation);
+    gauss_jacobian (E, 8) m^3 = det(dx/dxi) at the 2 x 2 x 2 Gauss points;
     gamma (E, 4, 8) FB gamma vectors; char_length (E,) m = V / (largest face area).
     """
     g = 1.0 / np.sqrt(3.0)
@@ -101,6 +102,7 @@ def reference_geometry(node_position, element_nodes, nat, hg_base, b0, volume, n
             c21 = J[0, 2] * J[1, 0] - J[0, 0] * J[1, 2]
             c22 = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
             det = J[0, 0] * c00 + J[0, 1] * c01 + J[0, 2] * c02
+            gauss_jacobian[e, gp] = det
             vol += det
             for a in range(8):
                 # dN/dX_i * det = sum_j cof_ij dN/dxi_j  (J^-T = cof / det)
@@ -161,10 +163,10 @@ def compute_reference_geometry(node_position: np.ndarray, element_nodes: np.ndar
     ne = element_nodes.shape[0]
     out = dict(
         b0=np.empty((ne, 8, 3)), volume=np.empty(ne), node_volume=np.empty((ne, 8)),
-        corner_jacobian=np.empty((ne, 8)), gamma=np.empty((ne, 4, 8)), char_length=np.empty(ne),
+        corner_jacobian=np.empty((ne, 8)), gauss_jacobian=np.empty((ne, 8)), gamma=np.empty((ne, 4, 8)), char_length=np.empty(ne),
     )
     reference_geometry(np.ascontiguousarray(node_position, dtype=np.float64),
                        np.ascontiguousarray(element_nodes, dtype=np.int64), NODE_NATURAL, HOURGLASS_BASE,
-                       out["b0"], out["volume"], out["node_volume"], out["corner_jacobian"], out["gamma"],
+                       out["b0"], out["volume"], out["node_volume"], out["corner_jacobian"], out["gauss_jacobian"], out["gamma"],
                        out["char_length"])
     return out

@@ -501,7 +501,8 @@ def rigid_body_update(body, node_force, x, tables, t, dt, dt_prev, pose, out, sl
 @njit(cache=True, parallel=True)
 def element_stress(x, geom, mat, sigma, deformation_gradient):
     """Cauchy stress sigma = P F^T / J (E, 3, 3) Pa and F (E, 3, 3) of every element (no
-    viscosity, not in the time step)."""
+    viscosity, not in the time step).  For the small-strain linear law (kind 0) sigma = P, the
+    linear-theory stress."""
     element_nodes, b0, volume = geom[0], geom[1], geom[2]
     element_material, material_kind, material_param, element_frame = mat[0], mat[1], mat[2], mat[3]
     ne = element_nodes.shape[0]
@@ -516,10 +517,11 @@ def element_stress(x, geom, mat, sigma, deformation_gradient):
         mid = element_material[e]
         material_pk1(material_kind[mid], material_param[mid], element_frame[e], F, P)
         J = np.linalg.det(F)
+        linear = material_kind[mid] == 0
         for i in range(3):
             for j in range(3):
                 s = 0.0
                 for k in range(3):
                     s += P[i, k] * F[j, k]
-                sigma[e, i, j] = s / J
+                sigma[e, i, j] = P[i, j] if linear else s / J
                 deformation_gradient[e, i, j] = F[i, j]

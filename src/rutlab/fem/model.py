@@ -48,6 +48,9 @@ class FemOptions:
     time_step_safety : (0, 1], factor on the element Courant limit (0.9 as in LS-DYNA TSSFAC).
     check_time_step : if True, ``step`` raises NumericalError when dt exceeds the Courant limit
         (the raw, un-factored L_e/c of the worst element at the current configuration).
+    parallel_min_elements : models with fewer elements run their kernels on one thread (the
+        thread-pool start-up of a prange loop costs more than it saves on small models and
+        suffers badly from an oversubscribed machine).  Results are bit-identical either way.
     """
 
     hourglass_coefficient: float = 0.1
@@ -56,6 +59,7 @@ class FemOptions:
     mass_damping: float = 0.0
     time_step_safety: float = 0.9
     check_time_step: bool = True
+    parallel_min_elements: int = 2000
 
     def __post_init__(self) -> None:
         require(self.hourglass_coefficient >= 0.0, "fem.hourglass_coefficient", self.hourglass_coefficient, ">= 0")
@@ -336,14 +340,21 @@ class FemModelBuilder:
         geo = compute_reference_geometry(mesh.node_position, mesh.element_nodes)
         vol = geo["volume"]
         scale = np.abs(vol) / 8.0
-        cj = geo["corner_jacobian"]
-        bad_e = np.flatnonzero(~(vol > 0.0) | ~(cj.min(axis=1) > 1e-8 * scale))
+        gj = geo["gauss_jacobian"]
+        en = mesh.element_nodes
+        repeated = np.any(np.sort(en, axis=1)[:, 1:] == np.sort(en, axis=1)[:, :-1], axis=1)
+        X = mesh.node_position[en]
+        edges = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4], [0, 4], [1, 5], [2, 6], [3, 7]])
+        elen = np.linalg.norm(X[:, edges[:, 1]] - X[:, edges[:, 0]], axis=2)
+        short = elen.min(axis=1) <= 1e-6 * elen.max(axis=1)
+        bad_e = np.flatnonzero(~(vol > 0.0) | ~(gj.min(axis=1) > 1e-6 * scale) | repeated | short)
         if bad_e.size:
             e = int(bad_e[0])
-            a = int(np.argmin(cj[e]))
+            a = int(np.argmin(gj[e]))
             raise InputError("mesh.element_nodes", f"element {e}",
                              f"a valid hexahedron (element {e} is inverted or degenerate: volume {vol[e]:.6g} m^3, "
-                             f"corner Jacobian {cj[e, a]:.6g} at local node {a}, nodes {mesh.element_nodes[e].tolist()})")
+                             f"Jacobian {gj[e, a]:.6g} at Gauss point {a}, shortest/longest edge "
+                             f"{elen[e].min() / max(elen[e].max(), 1e-300):.3g}, nodes {en[e].tolist()})")
         # density, wave modulus, shear modulus per element
         dens = np.array([m.density for m in mats])[element_material]
         wave = np.array([m.wave_modulus for m in mats])[element_material]

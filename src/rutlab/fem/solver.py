@@ -32,6 +32,7 @@ from __future__ import annotations
 import time as _time
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from rutlab.core.errors import InputError, NumericalError
@@ -252,6 +253,17 @@ def step(model: FemModel, state: FemState, dt: float, external_force: np.ndarray
     if not (np.isfinite(dt) and dt > 0.0):
         raise InputError("dt", dt, "> 0 s")
     ext, has_ext = _external(model, external_force)
+    if model.element_count < model.options.parallel_min_elements:
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            return _step(model, state, dt, ext, has_ext)
+        finally:
+            numba.set_num_threads(threads)
+    return _step(model, state, dt, ext, has_ext)
+
+
+def _step(model, state, dt, ext, has_ext):
     ts = state.stage_seconds
     t0 = _time.perf_counter()
     stage_element_forces(model, state)
