@@ -253,14 +253,25 @@ def step(model: FemModel, state: FemState, dt: float, external_force: np.ndarray
     if not (np.isfinite(dt) and dt > 0.0):
         raise InputError("dt", dt, "> 0 s")
     ext, has_ext = _external(model, external_force)
-    if model.element_count < model.options.parallel_min_elements:
-        threads = numba.get_num_threads()
-        numba.set_num_threads(1)
-        try:
-            return _step(model, state, dt, ext, has_ext)
-        finally:
-            numba.set_num_threads(threads)
-    return _step(model, state, dt, ext, has_ext)
+    with _threads(model):
+        return _step(model, state, dt, ext, has_ext)
+
+
+class _threads:
+    """Run the kernels on one thread for models below options.parallel_min_elements."""
+
+    def __init__(self, model: FemModel):
+        self.serial = model.element_count < model.options.parallel_min_elements
+
+    def __enter__(self):
+        if self.serial:
+            self.saved = numba.get_num_threads()
+            numba.set_num_threads(1)
+
+    def __exit__(self, *exc):
+        if self.serial:
+            numba.set_num_threads(self.saved)
+        return False
 
 
 def _step(model, state, dt, ext, has_ext):
@@ -295,7 +306,8 @@ def _step(model, state, dt, ext, has_ext):
 
 def stable_time_step(model: FemModel, state: FemState) -> float:
     """Stable time step (s) at the current configuration: safety * min_e L_e/(Q + sqrt(Q^2 + c^2))."""
-    stage_element_forces(model, state)
+    with _threads(model):
+        stage_element_forces(model, state)
     _, _, _, dmin, _, jmin, ij = K.reduce_elements(
         state.element_internal_energy, state.element_hourglass_energy, state.element_viscous_power,
         state.element_time_step, state.element_jacobian)
@@ -331,7 +343,8 @@ def element_stress(model: FemModel, state: FemState) -> tuple[np.ndarray, np.nda
     (elastic part; bulk viscosity not included)."""
     sig = np.empty((model.element_count, 3, 3))
     F = np.empty((model.element_count, 3, 3))
-    K.element_stress(state.x, model.geom(), model.mat(), sig, F)
+    with _threads(model):
+        K.element_stress(state.x, model.geom(), model.mat(), sig, F)
     return sig, F
 
 

@@ -1,0 +1,97 @@
+"""Mooney-Rivlin uniaxial and equibiaxial stress-stretch by explicit dynamics (verification.md 5.1).
+
+Single element (and a 4 x 2 x 2 bar with distorted interior nodes), symmetry on the faces
+x = 0, y = 0, z = 0, prescribed velocity on x = L (and y = L for equibiaxial), quasi-static
+ramp (ramp time >> 100 L/c).  The nominal stress P = (sum of reactions on the driven face) / A0
+is compared with the COMPRESSIBLE closed form for the K used (fem_helpers.mr_uniaxial /
+mr_equibiaxial), stretch 0.7-2.0, 0.5 %.  C10 = 0.5 MPa, C01 = 0.1 MPa, K = 100 mu.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fem_helpers import mr_equibiaxial, mr_uniaxial
+from rutlab.fem import FemModelBuilder, FemOptions, MooneyRivlin, init_state, stable_time_step, step
+from rutlab.fem.box import box_mesh
+
+C10, C01 = 0.5e6, 0.1e6
+BULK = 100 * 2 * (C10 + C01)
+L = 0.01
+
+
+def _run(shape, size, lam_end, biaxial=False, distort=0.0, qm=0.1):
+    mesh = box_mesh(shape, size)
+    if distort:
+        rng = np.random.default_rng(5)
+        h = min(s / n for s, n in zip(size, shape))
+        pos = mesh.node_position
+        on_face = np.zeros(mesh.node_count, bool)
+        for name in ("x0", "x1", "y0", "y1", "z0", "z1"):
+            on_face[mesh.node_sets[name]] = True
+        pos[~on_face] += distort * h * rng.uniform(-1, 1, (np.count_nonzero(~on_face), 3))
+    mat = MooneyRivlin(C10, C01, BULK, 1100.0)
+    b = FemModelBuilder(mesh, {"all": mat}, options=FemOptions(hourglass_coefficient=qm))
+    b.fix("x0", "x"); b.fix("y0", "y"); b.fix("z0", "z")
+    Lx = size[0]
+    c = np.sqrt(mat.wave_modulus / mat.density)
+    t_ramp = 3000 * min(size) / c / max(shape)  # >> 100 L/c
+    vmax = (lam_end - 1.0) * Lx / (0.9 * t_ramp)  # speed-up over 0.2 t_ramp, constant after
+    table = [(0.0, 0.0), (0.2 * t_ramp, vmax), (2 * t_ramp, vmax)]
+    b.prescribe_velocity("x1", "x", table)
+    if biaxial:
+        b.prescribe_velocity("y1", "y", table)
+    model = b.build()
+    st = init_state(model)
+    x1 = mesh.node_sets["x1"]
+    hist = []
+    while True:
+        dt = 0.9 * stable_time_step(model, st)
+        step(model, st, dt)
+        # reactions refer to t_n: positions at t_n = x_{n+1} - dt v_{n+1/2}
+        lam = (st.x[x1[0], 0] - dt * st.v[x1[0], 0]) / Lx
+        P = st.node_reaction[x1, 0].sum() / (size[1] * size[2])
+        hist.append((lam, P, st.energy_hourglass, st.energy_internal, st.balance_error))
+        if (lam_end > 1 and lam >= lam_end) or (lam_end < 1 and lam <= lam_end):
+            break
+    return model, st, np.array(hist)
+
+
+@pytest.mark.parametrize("case", ["tension", "compression"])
+def test_single_element_uniaxial(case):
+    lam_end = 2.0 if case == "tension" else 0.7
+    model, st, h = _run((1, 1, 1), (L, L, L), lam_end)
+    for lam in ((1.1, 1.5, 2.0) if case == "tension" else (0.7, 0.8, 0.9)):
+        P_ref, _ = mr_uniaxial(lam, C10, C01, BULK)
+        order = np.argsort(h[:, 0])
+        P = np.interp(lam, h[order, 0], h[order, 1])
+        assert P == pytest.approx(P_ref, rel=5e-3), (lam, P, P_ref)
+    assert h[-1, 4] < 1e-3  # energy balance at the end (early steps: energies ~ 0)
+    assert st.energy_hourglass < 1e-6 * st.energy_internal  # homogeneous: no hourglassing
+
+
+def test_single_element_equibiaxial():
+    model, st, h = _run((1, 1, 1), (L, L, L), 1.6, biaxial=True)
+    order = np.argsort(h[:, 0])
+    for lam in (1.1, 1.3, 1.6):
+        P_ref, s = mr_equibiaxial(lam, C10, C01, BULK)
+        assert np.interp(lam, h[order, 0], h[order, 1]) == pytest.approx(P_ref, rel=5e-3)
+    # thickness stretch from the z = L face
+    z1 = model.mesh.node_sets["z1"]
+    _, s_end = mr_equibiaxial(h[-1, 0], C10, C01, BULK)
+    assert st.x[z1, 2].mean() / L == pytest.approx(s_end, rel=5e-3)
+
+
+def test_meshed_distorted_bar_uniaxial():
+    """4 x 2 x 2 bar (4L x L x L), interior nodes moved randomly by 20 % of h, HG on: the
+    homogeneous closed-form state is still reproduced (0.5 %), lateral stretch too."""
+    model, st, h = _run((4, 2, 2), (4 * L, L, L), 1.8, distort=0.2)
+    order = np.argsort(h[:, 0])
+    for lam in (1.2, 1.5, 1.8):
+        P_ref, _ = mr_uniaxial(lam, C10, C01, BULK)
+        assert np.interp(lam, h[order, 0], h[order, 1]) == pytest.approx(P_ref, rel=5e-3)
+    y1 = model.mesh.node_sets["y1"]
+    _, s = mr_uniaxial(h[-1, 0], C10, C01, BULK)
+    assert st.x[y1, 1].mean() / L == pytest.approx(s, rel=5e-3)
+    assert st.energy_hourglass < 0.01 * st.energy_internal
