@@ -1,0 +1,336 @@
+"""Unit tests of the Hertz-Mindlin contact kernel (``/work/shared/reference/verification.md`` 2.6).
+
+Sources of the expected values: verification.md 2.1 (E*, G*, R*, m*), 2.2 (F_n, S_n = 2 E* a),
+2.3 (S_t = 8 G* a, total-spring history, Coulomb truncation, rotate-and-rescale), 2.4 (damping
+gamma = 2 sqrt(5/6) b sqrt(S m*)), 2.6 items 1-5; tolerances per verification.md 0 and 2.6
+(hand values to 1e-14; symmetry and conservation identities to round-off, 1e-10 relative).
+The scalar kernels (``hertz_normal``, ``carry_history``, ``mindlin_tangential``) are plain Numba
+functions and are called from Python directly; the pair and wall paths through the full model
+use ``compute_forces``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import pytest
+
+from rutlab.contact.effective import effective_shear, effective_young, reduced
+from rutlab.contact.hertz_mindlin import DAMPING_SCALE, carry_history, hertz_normal, mindlin_tangential
+from rutlab.contact.materials import Material, PairTable
+from rutlab.dem import ModelBuilder, compute_forces, step, templates
+
+REL = 1e-14
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_numba_thread():
+    """These systems have 1-16 spheres: the parallel kernels gain nothing from threads, and on a
+    loaded machine spin-waiting worker threads made them ~100x slower.  The kernels' results do
+    not depend on the thread count (forces.py), so run this module on one thread and restore."""
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(old)
+
+GLASS = Material("glass", young=4.8e10, poisson=0.20, density=2800, friction=10.0, restitution=0.5)
+LIME = Material("limestone", young=2.0e10, poisson=0.25, density=2500, friction=10.0, restitution=0.5)
+RIGID = Material("rigid", young=math.inf, poisson=0.30, density=1000, friction=10.0, restitution=0.5)
+
+
+def _close(a, b, rel=REL):
+    return abs(a - b) <= rel * abs(b)
+
+
+# ---------------------------------------------------------------- 2.6 item 1: effective properties
+def test_effective_properties_hand_values():
+    # glass-glass: E* = E / (2 (1 - nu^2)) = 4.8e10 / 1.92 = 2.5e10 (verification.md Test 1 table)
+    assert _close(effective_young(4.8e10, 0.2, 4.8e10, 0.2), 2.5e10)
+    # G = E / (2 (1 + nu)) = 2e10; G* = G / (2 (2 - nu)) = 2e10 / 3.6 (verification.md 2.1)
+    assert _close(effective_shear(4.8e10, 0.2, 4.8e10, 0.2), 2e10 / 3.6)
+    # glass-limestone, the compliance sums written out
+    assert _close(effective_young(4.8e10, 0.2, 2.0e10, 0.25), 1.0 / (0.96 / 4.8e10 + 0.9375 / 2.0e10))
+    g_l = 2.0e10 / 2.5
+    assert _close(effective_shear(4.8e10, 0.2, 2.0e10, 0.25), 1.0 / (1.8 / 2e10 + 1.75 / g_l))
+    # rigid wall (E = inf) drops its term: E* = E/(1-nu^2), G* = G/(2-nu)
+    assert _close(effective_young(7e10, 0.3, math.inf, 0.3), 7e10 / 0.91)
+    assert _close(effective_young(math.inf, 0.1, 7e10, 0.3), 7e10 / 0.91)
+    assert _close(effective_shear(7e10, 0.3, math.inf, 0.3), 7e10 / 2.6 / 1.7)
+    # R*, m*
+    assert _close(reduced(0.01, 0.03), 0.0075)
+    assert _close(reduced(2.0, 2.0), 1.0)
+
+
+def test_pair_table_wall_cases():
+    t = PairTable.build([GLASS, LIME, RIGID])
+    g, l, w = 0, 1, 2
+    assert _close(t.e_star[g, g], 2.5e10)
+    assert _close(t.e_star[g, w], 4.8e10 / 0.96) and t.e_star[w, g] == t.e_star[g, w]
+    assert _close(t.g_star[g, w], 2e10 / 1.8)
+    assert _close(t.e_star[l, w], 2.0e10 / 0.9375)
+    assert _close(t.g_star[l, w], 8e9 / 1.75)
+    assert t.e_star[w, w] == math.inf and t.g_star[w, w] == math.inf
+    np.testing.assert_array_equal(t.e_star, t.e_star.T)
+
+
+def _pair_model(delta, u, w_t, dt_h):
+    """Glass sphere R1 = 0.01 (body 0, at the origin) and limestone sphere R2 = 0.03 (body 1, on +x)
+    overlapping by ``delta``; body 0 moves (+u, w_t, 0), body 1 (-u, 0, 0)."""
+    r1, r2 = 0.01, 0.03
+    b = ModelBuilder(gravity=(0, 0, 0), overlap_tolerance=1e-2)
+    b.add_material(GLASS)
+    b.add_material(LIME)
+    d = (r1 + r2) - delta
+    b.add_particle(templates.sphere(r1), "glass", position=(0, 0, 0), velocity=(u, w_t, 0))
+    b.add_particle(templates.sphere(r2), "limestone", position=(d, 0, 0), velocity=(-u, 0, 0))
+    model, state = b.build()
+    compute_forces(model, state, dt_h)
+    return model, state, r1, r2, d
+
+
+def test_pair_force_hand_values():
+    """F_n = (4/3) E* a delta + gamma_n |v_n|, F_t = -S_t v_t dt - gamma_t v_t with
+    a = sqrt(R* delta), S_n = 2 E* a, S_t = 8 G* a, gamma = 2 sqrt(5/6) b sqrt(S m*)."""
+    delta, u, w_t, dt_h = 2e-6, 0.05, 0.02, 1e-7
+    model, state, r1, r2, d = _pair_model(delta, u, w_t, dt_h)
+    delta = (r1 + r2) - d  # exact in floating point (Sterbenz)
+    e_star = 1.0 / (0.96 / 4.8e10 + 0.9375 / 2.0e10)
+    g_star = 1.0 / (1.8 / 2e10 + 1.75 / 8e9)
+    r_star = r1 * r2 / (r1 + r2)
+    m1, m2 = model.body_mass
+    m_star = m1 * m2 / (m1 + m2)
+    b = model.pairs.damping[0, 1]
+    assert b > 0.0
+    a = math.sqrt(r_star * delta)
+    s_n, s_t = 2 * e_star * a, 8 * g_star * a
+    f_el = 4.0 / 3.0 * e_star * a * delta
+    f_damp = DAMPING_SCALE * b * math.sqrt(s_n * m_star) * (2 * u)
+    ft = -s_t * w_t * dt_h - DAMPING_SCALE * b * math.sqrt(s_t * m_star) * w_t
+    f0 = state.body_force[0]
+    # n points from body 1 to body 0 (-x): the normal force on body 0 is along -x
+    assert _close(-f0[0], f_el + f_damp)
+    assert _close(f0[1], ft)
+    assert f0[2] == 0.0
+    # back out S_n and S_t from the two force parts (hand value check of the stiffnesses)
+    sn_meas = ((-f0[0] - f_el) / (DAMPING_SCALE * b * 2 * u)) ** 2 / m_star
+    assert _close(sn_meas, s_n, rel=1e-13)
+    model0, state0, *_ = _pair_model(delta, u, w_t, dt_h)  # same state, damping part separated:
+    st_meas = -(state0.body_force[0, 1] + DAMPING_SCALE * b * math.sqrt(s_t * m_star) * w_t) / (w_t * dt_h)
+    assert _close(st_meas, s_t, rel=1e-9)  # difference of two force parts: cancellation ~1e-10
+
+
+def test_wall_force_hand_values():
+    """Rigid plane (E = inf): E* = E/(1-nu^2), G* = G/(2-nu), R* = R, m* = m (verification.md 2.1)."""
+    r, delta, u, w_t, dt_h = 0.01, 3e-6, 0.04, 0.03, 2e-7
+    b_ = ModelBuilder(gravity=(0, 0, 0), overlap_tolerance=1e-2)
+    b_.add_material(GLASS)
+    b_.add_material(RIGID)
+    b_.add_wall((0, 0, 0), (0, 0, 1), "rigid")
+    b_.add_particle(templates.sphere(r), "glass", position=(0, 0, r - delta), velocity=(w_t, 0, -u))
+    model, state = b_.build()
+    compute_forces(model, state, dt_h)
+    delta = r - (r - delta)
+    e_star = 4.8e10 / 0.96
+    g_star = 2e10 / 1.8
+    m = model.body_mass[0]
+    assert _close(m, 2800 * 4.0 / 3.0 * math.pi * r**3)
+    b = model.pairs.damping[0, 1]
+    a = math.sqrt(r * delta)
+    s_n, s_t = 2 * e_star * a, 8 * g_star * a
+    fn = 4.0 / 3.0 * e_star * a * delta + DAMPING_SCALE * b * math.sqrt(s_n * m) * u
+    ft = -s_t * w_t * dt_h - DAMPING_SCALE * b * math.sqrt(s_t * m) * w_t
+    f = state.body_force[0]
+    assert _close(f[2], fn)
+    assert _close(f[0], ft)
+    assert f[1] == 0.0
+    np.testing.assert_allclose(state.wall_reaction[0], -f, rtol=1e-15)
+    # torque about the centre: lever arm to the contact point on the plane, (c - x) = -(r - delta) z
+    tq = state.body_torque[0]
+    assert _close(tq[1], -(r - delta) * ft)
+
+
+# ---------------------------------------------------------------- 2.6 item 2: slip and Coulomb
+A, FN, GSTAR, MSTAR, MU, DT = 1e-4, 50.0, 1.5e10, 1e-3, 0.3, 1e-7
+S_T = 8.0 * GSTAR * A
+
+
+def _slip(h, v, steps, b=0.0):
+    out = []
+    for _ in range(steps):
+        h = carry_history(*h, 0.0, 0.0, 1.0, 0.0)
+        fx, fy, fz, *h = mindlin_tangential(*h, v, 0.0, 0.0, A, FN, GSTAR, MSTAR, b, MU, DT)
+        out.append(fx)
+        assert fy == 0.0 and fz == 0.0
+    return tuple(h), np.array(out)
+
+
+def test_constant_slip_then_coulomb_then_elastic_unloading():
+    fc = MU * FN
+    v = fc / (S_T * DT * 20.5)  # the elastic force reaches the limit after 20.5 steps
+    n = 15
+    h, f = _slip((0.0, 0.0, 0.0), v, n)
+    assert _close(f[-1], -S_T * v * n * DT, rel=1e-12)  # F_t = -S_t v_t N dt
+    np.testing.assert_allclose(f, -S_T * v * DT * np.arange(1, n + 1), rtol=1e-12)
+    # past the limit: |F_t| = mu F_n exactly, history = elastic part of the truncated force
+    h, f = _slip(h, v, 30)
+    assert np.all(np.abs(f) <= fc * (1 + 1e-15))
+    assert _close(f[-1], -fc)
+    assert _close(h[0], fc / S_T)
+    # reverse the slip: elastic unloading from the truncated state, slope S_t, to +mu F_n
+    h, f = _slip(h, -v, 100)
+    k = np.arange(1, 101)
+    expect = np.minimum(-fc + S_T * v * DT * k, fc)
+    np.testing.assert_allclose(f, expect, rtol=0, atol=1e-12 * fc)
+    # hysteresis: the slip needed to go from -mu F_n to +mu F_n is 2 mu F_n / S_t
+    first = int(np.argmax(f >= fc * (1 - 1e-12)))
+    assert abs((first + 1) * v * DT - 2 * fc / S_T) <= v * DT
+    # full loop: dissipated work per cycle 4 F_c (X - F_c/S_t) for slip amplitude +/- X
+    x_amp = 3 * fc / S_T
+    legs = int(round(2 * x_amp / (v * DT)))
+    h, _ = _slip((0.0, 0.0, 0.0), v, legs // 2)
+    work = 0.0
+    for sign in (-1.0, 1.0):
+        h, f = _slip(h, sign * v, legs)
+        work += float(np.sum(f * sign * v * DT))
+    assert -work == pytest.approx(4 * fc * (x_amp - fc / S_T), rel=0.02)
+
+
+def test_coulomb_limit_exact_with_damping_fixed_overlap():
+    b = 0.3  # gamma_t v = 3 N, S_t v dt = 0.06 N per step: the limit (15 N) is reached at step 200
+    h, f = _slip((0.0, 0.0, 0.0), 0.05, 400, b=b)
+    assert np.all(np.abs(f) <= MU * FN * (1 + 1e-15))
+    assert _close(abs(f[-1]), MU * FN)
+    assert _close(abs(f[250]), MU * FN)
+
+
+def test_sliding_friction_opposes_slip_while_overlap_grows():
+    """Gross sliding during the loading phase of a damped impact (the first steps of Test 6):
+    constant slip v_t = 0.55 m/s along +x, approach 0.2 m/s, e = 0.5 (b from restitution.py).
+    The friction force must oppose the slip and stay at the Coulomb limit |F_t| = mu F_n
+    (verification.md 2.3: Coulomb truncation; with the elastic part above the limit at every
+    step here the contact never sticks)."""
+    from rutlab.contact.restitution import damping_factor
+
+    e_star, g_star, r, m, mu = 7.855e10, 1.583e10, 0.1, 11.3, 0.4
+    b = damping_factor(0.5)
+    vn, vt, dt = -0.2, 0.55, 7e-6
+    h = (0.0, 0.0, 0.0)
+    delta = 0.0
+    ratios = []
+    for _ in range(12):
+        delta += -vn * dt
+        fn, a = hertz_normal(delta, vn, e_star, r, m, b)
+        h = carry_history(*h, 0.0, 0.0, 1.0, 0.0)
+        fx, fy, fz, *h = mindlin_tangential(*h, vt, 0.0, 0.0, a, fn, g_star, m, b, mu, dt)
+        ratios.append(-fx / fn)
+    ratios = np.array(ratios)
+    assert np.all(ratios > 0.0), f"friction along the slip: -F_t/F_n = {np.round(ratios, 4)}"
+    np.testing.assert_allclose(ratios, mu, rtol=1e-12)
+
+
+# ---------------------------------------------------------------- 2.6 item 3: rigid rotation
+@pytest.mark.parametrize("tangent", [(0.0, 1.0, 0.0), (0.0, 1.0, 0.5)])
+def test_rigid_rotation_of_pair_keeps_and_turns_tangential_force(tangent):
+    """The normal turns about z through 90 deg in 1000 steps, no slip (v_t = 0, twist 0)."""
+    steps = 1000
+    xi0 = 1e-7 * np.asarray(tangent) / np.linalg.norm(tangent)
+    h = tuple(xi0)
+    f_mag = S_T * np.linalg.norm(xi0)
+    assert f_mag < MU * FN  # below the Coulomb limit
+    mags = []
+    for k in range(1, steps + 1):
+        th = 0.5 * math.pi * k / steps
+        n = (math.cos(th), math.sin(th), 0.0)
+        h = carry_history(*h, *n, 0.0)
+        fx, fy, fz, *h = mindlin_tangential(*h, 0.0, 0.0, 0.0, A, FN, GSTAR, MSTAR, 0.0, MU, DT)
+        mags.append(math.sqrt(fx * fx + fy * fy + fz * fz))
+        assert abs(fx * n[0] + fy * n[1]) <= 1e-12 * f_mag  # in the tangent plane
+    # |F_t| constant (projection alone would lose 1 - cos(pi/2000)^1000 = 1.2e-3)
+    np.testing.assert_allclose(mags, f_mag, rtol=1e-12)
+    f_end = np.array([fx, fy, fz])
+    f_expect = -S_T * np.array([-xi0[1], xi0[0], xi0[2]])  # F_t0 turned by 90 deg about z
+    if xi0[2] == 0.0:
+        np.testing.assert_allclose(f_end, f_expect, rtol=0, atol=1e-12 * f_mag)
+    else:
+        # a component along the rotation axis: projection + rescale turns F_t only to first order
+        # in the step angle (angle error ~ N dtheta^2/2 x mixing = ~6e-4 rad here) [I]
+        ang = math.acos(np.clip(f_end @ f_expect / f_mag**2, -1, 1))
+        assert ang < 1e-3, ang
+
+
+def test_twist_about_normal_turns_tangential_force():
+    """Both bodies spin at Omega about the fixed normal z: the history turns with the pair,
+    twist = (dt/2) n.(w_i + w_j) = Omega dt per step, 90 deg in 1000 steps."""
+    steps = 1000
+    twist = 0.5 * math.pi / steps
+    xi0 = (1e-7, 0.0, 0.0)
+    h = xi0
+    for _ in range(steps):
+        h = carry_history(*h, 0.0, 0.0, 1.0, twist)
+        fx, fy, fz, *h = mindlin_tangential(*h, 0.0, 0.0, 0.0, A, FN, GSTAR, MSTAR, 0.0, MU, DT)
+    f_mag = S_T * 1e-7
+    assert math.hypot(fx, fy) == pytest.approx(f_mag, rel=1e-12)
+    # first-order rotation + rescale: per-step angle atan(twist), error N twist^3/3 = 1.3e-6 rad
+    ang = math.atan2(-fy, -fx)
+    assert abs(ang - 0.5 * math.pi) < 1e-5, ang
+
+
+# ---------------------------------------------------------------- 2.6 item 4: zero slip, big spins
+def test_zero_relative_slip_with_large_spins_gives_no_tangential_force():
+    r = 0.01
+    b = ModelBuilder(gravity=(0, 0, 0), overlap_tolerance=1e-2)
+    b.add_material(GLASS)
+    om = 500.0
+    b.add_particle(templates.sphere(r), "glass", position=(-r + 1e-6, 0, 0), velocity=(0.1, 0, 0),
+                   angular_velocity=(0, om, 0))
+    b.add_particle(templates.sphere(r), "glass", position=(r - 1e-6, 0, 0), velocity=(-0.1, 0, 0),
+                   angular_velocity=(0, -om, 0))
+    model, state = b.build()
+    compute_forces(model, state, 1e-7)
+    f = state.body_force
+    assert f[0, 0] < 0.0  # in contact
+    assert f[0, 1] == 0.0 and f[0, 2] == 0.0
+    np.testing.assert_array_equal(state.body_torque, 0.0)
+
+
+# ---------------------------------------------------------------- 2.6 item 5: Newton 3, torques
+def test_newton_third_law_and_torque_balance_two_clumps():
+    """Two 8-sphere cube clumps collide with spins (gravity off, rolling resistance on):
+    F_0 = -F_1 and tau_0 + tau_1 + (x_0 - p) x F_0 + (x_1 - p) x F_1 = 0 to round-off."""
+    mat = Material("gravel", young=5e7, poisson=0.3, density=2600, friction=0.5, restitution=0.3,
+                   rolling_friction=0.1)
+    tpl = templates.cube(0.006)
+    b = ModelBuilder(gravity=(0, 0, 0), characteristic_speed=1.0)
+    b.add_material(mat)
+    # axis-aligned cubes face to face along x (four corner-sphere pairs meet), slightly offset
+    # and spinning, so the contacts are eccentric and carry tangential and rolling parts
+    rb = tpl.bounding_radius
+    half = float(np.max(tpl.sphere_offset[:, 0] + tpl.sphere_radius))
+    b.add_particle(tpl, "gravel", position=(0, 0, 0), velocity=(0.5, 0.05, 0),
+                   angular_velocity=(3, -2, 1))
+    b.add_particle(tpl, "gravel", position=(2 * half + 1e-5, 3e-4, 2e-4), velocity=(-0.5, 0, 0.02),
+                   angular_velocity=(-1, 0.5, 1.5))
+    model, state = b.build()
+    dt = 2e-6
+    checked = 0
+    max_contacts = 0
+    p = np.array([0.004, -0.01, 0.02])
+    for _ in range(4000):
+        step(model, state, dt)
+        c = state.contact_count
+        if c == 0:
+            if checked:
+                break
+            continue
+        max_contacts = max(max_contacts, c)
+        f, t, x = state.body_force, state.body_torque, state.body_position
+        scale_f = np.abs(f).max()
+        np.testing.assert_allclose(f[0], -f[1], rtol=0, atol=1e-10 * scale_f)
+        tot = t[0] + t[1] + np.cross(x[0] - p, f[0]) + np.cross(x[1] - p, f[1])
+        scale_t = scale_f * (rb + np.linalg.norm(x - p, axis=1).max()) + np.abs(t).max()
+        np.testing.assert_allclose(tot, 0.0, rtol=0, atol=1e-10 * scale_t)
+        checked += 1
+    assert checked > 20
+    assert max_contacts >= 2  # several sphere pairs between the two clumps

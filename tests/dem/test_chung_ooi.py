@@ -1,0 +1,328 @@
+"""Chung & Ooi (2011) particle-impact benchmarks through the full DEM model.
+
+Source of every expected number: Chung Y.C., Ooi J.Y., "Benchmark tests for verifying discrete
+element modelling codes at particle impact level", Granular Matter 13:643-656 (2011), as
+tabulated (closed forms, reference columns and tolerances) in
+``/work/shared/reference/verification.md`` section 1; tolerance rules in section 0.
+
+Every run: gravity off, the bodies touching at t = 0, the rigid plane a wall of material
+E = math.inf (R* = R, m* = m), dt = t_c / DT_DIVISOR (verification.md 0: dt <= t_c/50), and
+``characteristic_speed`` set to the impact speed for the time-step guard.  Rebound velocities are
+read after the contact has ended (contact force zero and overlap <= 0).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import pytest
+
+from impact_helpers import (
+    e_star_of,
+    hertz_closed_form,
+    run_impact,
+    sphere_mass,
+    sphere_wall_model,
+    two_sphere_model,
+)
+from rutlab.dem import Material
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_numba_thread():
+    """These systems have 1-16 spheres: the parallel kernels gain nothing from threads, and on a
+    loaded machine spin-waiting worker threads made them ~100x slower.  The kernels' results do
+    not depend on the thread count (forces.py), so run this module on one thread and restore."""
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(old)
+
+DT_DIVISOR = 100  # dt = t_c / 100 (verification.md 0: Verlet error in F_max +0.007 %)
+
+# ------------------------------------------------------------------------------------------
+# Test 1 - elastic normal impact of two identical spheres (verification.md 1, Test 1)
+# R = 0.010 m, +10 / -10 m/s (relative 20 m/s), e = 1, mu = 0.35 (no role).
+# Expected [C from the closed forms, verification.md Test 1 table]:
+#   glass     E* 2.500e10 Pa, m* 5.8643e-3 kg, delta_max 274.11 um, F_max 10.697 kN, t_c 40.34 us
+#   limestone E* 1.067e10 Pa, m* 5.2360e-3 kg, delta_max 368.30 um, F_max  7.108 kN, t_c 54.20 us
+# Tolerance: 0.5 % on delta_max and F_max, t_c within +/- dt, |e - 1| < 1e-4.
+# ------------------------------------------------------------------------------------------
+TEST1 = {
+    #            E       nu    rho   E*        m*         dmax       Fmax     t_c
+    "glass": (4.8e10, 0.20, 2800, 2.500e10, 5.8643e-3, 274.11e-6, 10.697e3, 40.34e-6),
+    "limestone": (2.0e10, 0.25, 2500, 1.067e10, 5.2360e-3, 368.30e-6, 7.108e3, 54.20e-6),
+}
+
+
+@pytest.mark.parametrize("name", sorted(TEST1))
+def test1_two_identical_spheres_elastic(name):
+    E, nu, rho, e_star_ref, m_star_ref, dmax_ref, fmax_ref, tc_ref = TEST1[name]
+    R, v = 0.010, 10.0
+    mat = Material(name, young=E, poisson=nu, density=rho, friction=0.35, restitution=1.0)
+    model, state = two_sphere_model(mat, R, v, friction=0.35, restitution=1.0, characteristic_speed=2 * v)
+    # inputs reproduce the tabulated E*, m* (table rounding: 4-5 digits)
+    assert model.pairs.e_star[0, 0] == pytest.approx(e_star_ref, rel=5e-4)
+    m_star = 0.5 * model.body_mass[0]
+    assert m_star == pytest.approx(m_star_ref, rel=1e-4)
+    dmax_cf, fmax_cf, tc_cf = hertz_closed_form(model.pairs.e_star[0, 0], R / 2, m_star, 2 * v)
+    assert (dmax_cf, fmax_cf, tc_cf) == pytest.approx((dmax_ref, fmax_ref, tc_ref), rel=5e-4)
+
+    dt = tc_ref / DT_DIVISOR
+    res = run_impact(model, state, dt, "pair", record=True)
+
+    assert res.overlap_max == pytest.approx(dmax_ref, rel=5e-3)
+    assert res.force_max == pytest.approx(fmax_ref, rel=5e-3)
+    assert abs(res.duration - tc_ref) <= dt
+    # F-delta curve on F = K delta^(3/2), K = (4/3) E* sqrt(R*) (e = 1: no damping)
+    k = 4.0 / 3.0 * model.pairs.e_star[0, 0] * math.sqrt(R / 2)
+    ov = np.array(res.overlaps)
+    fo = np.array(res.forces)
+    on = ov > 0
+    np.testing.assert_allclose(fo[on], k * ov[on] ** 1.5, rtol=1e-9)
+    # e_out = 1 and equal and opposite velocities
+    vel = state.body_velocity
+    e_out = (vel[1, 0] - vel[0, 0]) / (2 * v)
+    assert abs(e_out - 1.0) < 1e-4
+    np.testing.assert_allclose(vel[0] + vel[1], 0.0, atol=1e-10 * v)
+    np.testing.assert_allclose(vel[:, 1:], 0.0, atol=1e-12 * v)
+    np.testing.assert_allclose(state.body_angular_velocity, 0.0, atol=1e-12)
+
+
+# ------------------------------------------------------------------------------------------
+# Test 2 - elastic normal impact of a sphere with a rigid plane (verification.md 1, Test 2)
+# R = 0.10 m, v = 0.2 m/s, e = 1, mu = 0.  Expected [C, verification.md Test 2 table]:
+#   Al alloy (nu 0.30) E* 7.692e10, m 11.306 kg, delta_max 49.72 um, F_max 11.370 kN, t_c 731.7 us
+#   Mg alloy           E* 4.558e10, m  7.540 kg, delta_max 52.12 um, F_max  7.233 kN, t_c 767.1 us
+# Tolerance: as Test 1.
+# ------------------------------------------------------------------------------------------
+TEST2 = {
+    "al_alloy": (7.0e10, 0.30, 2699, 7.692e10, 11.306, 49.72e-6, 11.370e3, 731.7e-6),
+    "mg_alloy": (4.0e10, 0.35, 1800, 4.558e10, 7.540, 52.12e-6, 7.233e3, 767.1e-6),
+}
+
+
+@pytest.mark.parametrize("name", sorted(TEST2))
+def test2_sphere_on_rigid_plane_elastic(name):
+    E, nu, rho, e_star_ref, m_ref, dmax_ref, fmax_ref, tc_ref = TEST2[name]
+    R, v = 0.10, 0.2
+    mat = Material(name, young=E, poisson=nu, density=rho, friction=0.0, restitution=1.0)
+    model, state = sphere_wall_model(mat, R, (0.0, 0.0, -v), friction=0.0, restitution=1.0,
+                                     characteristic_speed=v)
+    assert model.pairs.e_star[0, 1] == pytest.approx(e_star_ref, rel=5e-4)  # rigid wall: E/(1-nu^2)
+    assert model.body_mass[0] == pytest.approx(m_ref, rel=1e-4)
+    dt = tc_ref / DT_DIVISOR
+    res = run_impact(model, state, dt, "wall", record=True)
+
+    assert res.overlap_max == pytest.approx(dmax_ref, rel=5e-3)
+    assert res.force_max == pytest.approx(fmax_ref, rel=5e-3)
+    assert abs(res.duration - tc_ref) <= dt
+    k = 4.0 / 3.0 * model.pairs.e_star[0, 1] * math.sqrt(R)
+    ov = np.array(res.overlaps)
+    fo = np.array(res.forces)
+    on = ov > 0
+    np.testing.assert_allclose(fo[on], k * ov[on] ** 1.5, rtol=1e-9)
+    vel = state.body_velocity[0]
+    assert abs(vel[2] / v - 1.0) < 1e-4
+    np.testing.assert_allclose(vel[:2], 0.0, atol=1e-12 * v)
+    # the wall reaction is the opposite of the sphere's contact force (zero after contact)
+    np.testing.assert_allclose(state.wall_reaction, 0.0, atol=0.0)
+
+
+# ------------------------------------------------------------------------------------------
+# Test 3 - normal impact with different coefficients of restitution (verification.md 1, Test 3)
+# R = 2.5 mm on a rigid plane, v = 3.9 m/s, mu = 0, requested e = 0.1 ... 1.0.
+# Al oxide E 3.8e11 nu 0.23 rho 4000; cast iron E 1.0e11 nu 0.25 rho 7000.
+# Expected: -v_out/v_in = requested e, |e_out - e_in| < 0.005 (clipped force with the rutlab
+# mapping of the damping factor, restitution.py).  Extra check [I]: at 0.39 and 39 m/s the
+# realised e changes by less than 1e-3.
+# ------------------------------------------------------------------------------------------
+TEST3 = {
+    "al_oxide": (3.8e11, 0.23, 4000.0),
+    "cast_iron": (1.0e11, 0.25, 7000.0),
+}
+TEST3_R = 2.5e-3
+TEST3_E = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+
+
+def _restitution_run(name, e_req, v, dt=None):
+    E, nu, rho = TEST3[name]
+    mat = Material(name, young=E, poisson=nu, density=rho, friction=0.0, restitution=1.0)
+    model, state = sphere_wall_model(mat, TEST3_R, (0.0, 0.0, -v), friction=0.0, restitution=e_req,
+                                     characteristic_speed=v)
+    if dt is None:
+        dt = hertz_closed_form(e_star_of(E, nu), TEST3_R, model.body_mass[0], v)[2] / DT_DIVISOR
+    run_impact(model, state, dt, "wall")
+    return state.body_velocity[0, 2] / v
+
+
+@pytest.mark.parametrize("name", sorted(TEST3))
+def test3_restitution_recovered(name):
+    # elastic reference values (verification.md Test 3, e = 1) [C]
+    E, nu, rho = TEST3[name]
+    ref = {"al_oxide": (8.089e-6, 615.4, 6.105e-6), "cast_iron": (17.19e-6, 506.8, 12.97e-6)}[name]
+    cf = hertz_closed_form(e_star_of(E, nu), TEST3_R, sphere_mass(TEST3_R, rho), 3.9)
+    assert cf == pytest.approx(ref, rel=1e-3)
+    errors = {e: _restitution_run(name, e, 3.9) - e for e in TEST3_E}
+    bad = {e: d for e, d in errors.items() if not abs(d) < 0.005}
+    assert not bad, f"|e_out - e_in| >= 0.005 for {bad}"
+
+
+@pytest.mark.parametrize("name", sorted(TEST3))
+@pytest.mark.parametrize("e_req", [0.1, 0.5, 0.9])
+def test3_restitution_speed_independent(name, e_req):
+    # one dt for all three speeds, fine enough for the fastest (t_c(39 m/s) / 100)
+    E, nu, rho = TEST3[name]
+    dt = hertz_closed_form(e_star_of(E, nu), TEST3_R, sphere_mass(TEST3_R, rho), 39.0)[2] / DT_DIVISOR
+    e_mid = _restitution_run(name, e_req, 3.9, dt)
+    for v in (0.39, 39.0):
+        assert abs(_restitution_run(name, e_req, v, dt) - e_mid) < 1e-3, v
+
+
+# ------------------------------------------------------------------------------------------
+# Test 4 - oblique impact with a rigid plane, |V| = 3.9 m/s, varying angle (verification.md 1)
+# R = 2.5 mm, omega0 = 0, mu = 0.092, e = 0.98; theta from the normal, V_n = V cos, V_t = V sin.
+# Gross sliding (theta > theta_c = 32.52 deg) closed forms [M, rigid-body impulse theory]:
+#   e_t = 1 - mu (1+e)/tan(theta);  |omega'| = (5/2) mu (1+e) V_n / R (forward rolling);
+#   rebound angle atan(V'_ct / V'_n), V'_ct = V_t - (7/2) mu (1+e) V_n, V'_n = e V_n.
+# Below theta_c: the "ref" columns of the verification.md Test 4 table (Al oxide, Kratos
+# digitised Chung & Ooi data).  Tolerance: 1 % above 35 deg; 5 % (e_t) and 10 % (omega') below
+# 30 deg, or +/- 1.5 deg on the rebound angle.
+# ------------------------------------------------------------------------------------------
+TEST4 = {
+    "al_oxide": (3.8e11, 0.23, 4000.0),
+    "al_alloy": (7.0e10, 0.33, 2700.0),
+}
+TEST4_MU, TEST4_E, TEST4_V, TEST4_R = 0.092, 0.98, 3.9, 2.5e-3
+TEST4_SLIDING = [35, 40, 50, 60, 70, 80, 85]
+# theta: (e_t ref, |omega'| ref rad/s, rebound ref deg), Al oxide, verification.md Test 4 table
+TEST4_REF = {
+    5: (0.948, 19.3, 3.76),
+    10: (0.687, 213.0, -1.56),
+    15: (0.624, 377.8, -5.54),
+    20: (0.616, 510.6, -7.54),
+    25: (0.634, 599.4, -7.54),
+    30: (0.684, 616.5, -3.55),
+}
+
+
+def _oblique(name, theta_deg):
+    E, nu, rho = TEST4[name]
+    th = math.radians(theta_deg)
+    vn, vt = TEST4_V * math.cos(th), TEST4_V * math.sin(th)
+    mat = Material(name, young=E, poisson=nu, density=rho, friction=TEST4_MU, restitution=1.0)
+    model, state = sphere_wall_model(mat, TEST4_R, (vt, 0.0, -vn), friction=TEST4_MU, restitution=TEST4_E,
+                                     characteristic_speed=TEST4_V)
+    tc = hertz_closed_form(e_star_of(E, nu), TEST4_R, model.body_mass[0], TEST4_V)[2]
+    run_impact(model, state, tc / DT_DIVISOR, "wall")
+    v = state.body_velocity[0]
+    w = state.body_angular_velocity[0]
+    # sphere moves +x, plane normal +z: friction spins it about +y (forward rolling: w_y > 0)
+    e_t = v[0] / vt
+    omega = w[1]
+    v_ct = v[0] - omega * TEST4_R
+    rebound = math.degrees(math.atan2(v_ct, v[2]))
+    assert abs(w[0]) < 1e-9 * abs(omega) and abs(w[2]) < 1e-9 * abs(omega)
+    return vn, vt, e_t, omega, rebound
+
+
+@pytest.mark.parametrize("name", sorted(TEST4))
+@pytest.mark.parametrize("theta", TEST4_SLIDING)
+def test4_oblique_gross_sliding(name, theta):
+    vn, vt, e_t, omega, rebound = _oblique(name, theta)
+    mu, e, R = TEST4_MU, TEST4_E, TEST4_R
+    th = math.radians(theta)
+    assert math.tan(th) > 3.5 * mu * (1 + e)  # gross sliding branch (theta_c = 32.52 deg)
+    e_t_cf = 1.0 - mu * (1 + e) / math.tan(th)
+    omega_cf = 2.5 * mu * (1 + e) * vn / R
+    rebound_cf = math.degrees(math.atan2(vt - 3.5 * mu * (1 + e) * vn, e * vn))
+    msg = (f"e_t {e_t:.5f} vs {e_t_cf:.5f}; omega' {omega:.3f} vs {omega_cf:.3f}; "
+           f"rebound {rebound:.4f} vs {rebound_cf:.4f} deg")
+    assert e_t == pytest.approx(e_t_cf, rel=0.01), msg
+    assert omega == pytest.approx(omega_cf, rel=0.01), msg  # positive: forward-rolling sense
+    assert rebound == pytest.approx(rebound_cf, rel=0.01), msg
+
+
+@pytest.mark.parametrize("theta", sorted(TEST4_REF))
+def test4_oblique_stick_branch_al_oxide(theta):
+    """Below theta_c against the digitised Chung & Ooi reference (Al oxide only: the table has
+    no Al alloy reference columns).  Pass when (e_t within 5 % and omega' within 10 %) or the
+    rebound angle is within +/- 1.5 deg, as the verification.md tolerance line reads."""
+    et_ref, om_ref, reb_ref = TEST4_REF[theta]
+    _, _, e_t, omega, rebound = _oblique("al_oxide", theta)
+    ok_rel = abs(e_t / et_ref - 1) <= 0.05 and abs(omega / om_ref - 1) <= 0.10
+    ok_angle = abs(rebound - reb_ref) <= 1.5
+    assert ok_rel or ok_angle, (f"e_t {e_t:.4f} vs {et_ref}; omega' {omega:.2f} vs {om_ref}; "
+                                f"rebound {rebound:.3f} vs {reb_ref} deg")
+
+
+# ------------------------------------------------------------------------------------------
+# Test 6 - impact with a rigid plane, constant V_n, varying initial spin (verification.md 1)
+# R = 0.1 m, V_n = 0.2 m/s, V_t = 0, omega0 = V_n tan(theta) / R, mu = 0.4, e = 0.5.
+# Gross sliding (omega0 > 4.2 rad/s, theta > 64.5 deg) closed form [M; LAMMPS spin_impact]:
+#   V'_t = mu (1+e) V_n = 0.12 m/s, opposite to the contact-point slip;
+#   |omega'| = omega0 - (5/2) mu (1+e) V_n / R = omega0 - 3.0 rad/s.  Tolerance 1 %.
+# ------------------------------------------------------------------------------------------
+TEST6 = {
+    "al_alloy": (7.0e10, 0.33, 2700.0),
+    "nylon": (2.5e9, 0.40, 1000.0),
+}
+
+
+@pytest.mark.parametrize("name", sorted(TEST6))
+@pytest.mark.parametrize("theta", [70, 75, 80, 85])
+def test6_spin_on_rigid_plane_gross_sliding(name, theta):
+    E, nu, rho = TEST6[name]
+    R, vn, mu, e = 0.1, 0.2, 0.4, 0.5
+    omega0 = vn * math.tan(math.radians(theta)) / R
+    # omega_y = -omega0 gives the contact point (r = -R z) the slip +omega0 R along x
+    mat = Material(name, young=E, poisson=nu, density=rho, friction=mu, restitution=1.0)
+    model, state = sphere_wall_model(mat, R, (0.0, 0.0, -vn), (0.0, -omega0, 0.0), friction=mu,
+                                     restitution=e, characteristic_speed=vn)
+    tc = hertz_closed_form(e_star_of(E, nu), R, model.body_mass[0], vn)[2]
+    run_impact(model, state, tc / DT_DIVISOR, "wall")
+    v = state.body_velocity[0]
+    w = state.body_angular_velocity[0]
+    assert omega0 * R > 3.5 * mu * (1 + e) * vn  # gross sliding (chi < 1)
+    msg = f"V't {v[0]:.5f} (expected -0.12), |omega'| {abs(w[1]):.4f} (expected {omega0 - 3.0:.4f})"
+    assert v[0] == pytest.approx(-0.12, rel=0.01), msg  # opposite to the slip (+x)
+    assert abs(w[1]) == pytest.approx(omega0 - 3.0, rel=0.01), msg
+    assert w[1] < 0.0  # same sense as omega0, reduced
+    assert abs(v[1]) < 1e-12 and abs(w[0]) < 1e-12 and abs(w[2]) < 1e-12
+
+
+# ------------------------------------------------------------------------------------------
+# Test 7 - two identical spheres, +/-0.2 m/s, spins giving zero contact slip (verification.md 1)
+# R = 0.1 m, omega0 = 2 tan(theta) rad/s (Kratos/PySPH list), mu = 0.4, e = 0.5.
+# Expected [R Kratos benchmark7_graph2.dat: omega' = omega0]: no tangential force,
+# |V'_t| < 1e-8 V_n and |omega' - omega0| < 1e-8 omega0.
+# ------------------------------------------------------------------------------------------
+TEST7 = {
+    "al_alloy": (7.0e10, 0.33, 2700.0),
+    "copper": (1.2e11, 0.35, 8900.0),
+}
+TEST7_OMEGA = [0.175, 0.353, 0.536, 0.728, 0.933, 1.155, 1.400, 1.678, 2.000, 2.384, 2.856, 3.464,
+               4.289, 5.495, 7.464, 11.343, 22.860]
+
+
+@pytest.mark.parametrize("name", sorted(TEST7))
+def test7_opposite_spins_zero_slip(name):
+    E, nu, rho = TEST7[name]
+    R, vn = 0.1, 0.2
+    for omega0 in TEST7_OMEGA:
+        mat = Material(name, young=E, poisson=nu, density=rho, friction=0.4, restitution=1.0)
+        # body 0 at -R spins +omega0 about y, body 1 at +R spins -omega0: w_i x r_ic equal
+        model, state = two_sphere_model(mat, R, vn, (0.0, omega0, 0.0), friction=0.4, restitution=0.5,
+                                        characteristic_speed=2 * vn)
+        tc = hertz_closed_form(e_star_of(E, nu, E, nu), R / 2, model.body_mass[0] / 2, 2 * vn)[2]
+        run_impact(model, state, tc / DT_DIVISOR, "pair")
+        v = state.body_velocity
+        w = state.body_angular_velocity
+        assert np.all(np.abs(v[:, 1:]) < 1e-8 * vn), (omega0, v)
+        assert abs(w[0, 1] - omega0) < 1e-8 * omega0, (omega0, w)
+        assert abs(w[1, 1] + omega0) < 1e-8 * omega0, (omega0, w)
+        assert np.all(np.abs(w[:, [0, 2]]) < 1e-8 * omega0)
+        # the normal part did bounce (e = 0.5 requested)
+        assert (v[1, 0] - v[0, 0]) / (2 * vn) == pytest.approx(0.5, abs=0.005)
