@@ -18,9 +18,9 @@ Tangential:  "total spring" history xi (m), S_t = 8 G* a, gamma_t = 2 sqrt(5/6) 
              1. carry xi to the current tangent plane: project, rotate by the mean twist
                 (dt/2) n.(w_i + w_j) about n, and rescale to its previous length;
              2. xi += v_t dt;
-             3. F_t = -S_t xi - gamma_t v_t;
-             4. if |F_t| > mu F_n: F_t <- mu F_n F_t/|F_t| and xi <- -(F_t + gamma_t v_t)/S_t
-                (history reset to the elastic part of the truncated force, LAMMPS).
+             3. F_el = -S_t xi; if |F_el| > mu F_n (sliding): F_t = mu F_n F_el/|F_el|,
+                xi <- -F_t/S_t, no damping (LIGGGHTS);
+             4. otherwise F_t = F_el - gamma_t v_t, capped at mu F_n.
 Rolling (EPSD2, LIGGGHTS ``rolling_model_epsd2.h``, Ai et al. 2011): M_r (on i) incremental,
              M_r <- P_n(M_r) - k_r w_r dt,  k_r = S_t R*^2,  w_r = tangential part of (w_i - w_j),
              |M_r| <= mu_r R* F_n.
@@ -85,34 +85,44 @@ def carry_history(hx, hy, hz, nx, ny, nz, twist):
 def mindlin_tangential(hx, hy, hz, vtx, vty, vtz, a, fn, g_star, m_star, b, mu, dt):
     """Tangential force on body i and the updated history (already carried to the plane).
 
+    Coulomb check on the elastic part (LIGGGHTS ``tangential_model_history.h``):
+    F_el = -S_t xi; if |F_el| > mu F_n the contact slides: F_t = mu F_n F_el/|F_el|, the history
+    is reset to the truncated force, xi = -F_t / S_t, and no damping acts.  Otherwise
+    F_t = F_el - gamma_t v_t, scaled down to mu F_n if the damping pushes it past the limit
+    (history unchanged).  Checking the elastic part keeps sliding friction opposed to the slip
+    even when S_t and gamma_t change with the contact radius (they scale as a and sqrt(a)).
     Returns (ftx, fty, ftz, hx, hy, hz).
     """
     hx += vtx * dt
     hy += vty * dt
     hz += vtz * dt
     s_t = 8.0 * g_star * a
-    gamma_t = DAMPING_SCALE * b * math.sqrt(s_t * m_star)
-    ftx = -s_t * hx - gamma_t * vtx
-    fty = -s_t * hy - gamma_t * vty
-    ftz = -s_t * hz - gamma_t * vtz
-    ft2 = ftx * ftx + fty * fty + ftz * ftz
+    ex = -s_t * hx
+    ey = -s_t * hy
+    ez = -s_t * hz
+    e2 = ex * ex + ey * ey + ez * ez
     fcrit = mu * fn
+    if e2 > fcrit * fcrit:
+        # gross sliding: truncate the spring, no damping
+        s = fcrit / math.sqrt(e2)
+        ftx = ex * s
+        fty = ey * s
+        ftz = ez * s
+        if s_t > 0.0:
+            hx = -ftx / s_t
+            hy = -fty / s_t
+            hz = -ftz / s_t
+        return ftx, fty, ftz, hx, hy, hz
+    gamma_t = DAMPING_SCALE * b * math.sqrt(s_t * m_star)
+    ftx = ex - gamma_t * vtx
+    fty = ey - gamma_t * vty
+    ftz = ez - gamma_t * vtz
+    ft2 = ftx * ftx + fty * fty + ftz * ftz
     if ft2 > fcrit * fcrit:
-        if ft2 > 0.0 and s_t > 0.0:
-            s = fcrit / math.sqrt(ft2)
-            ftx *= s
-            fty *= s
-            ftz *= s
-            hx = -(ftx + gamma_t * vtx) / s_t
-            hy = -(fty + gamma_t * vty) / s_t
-            hz = -(ftz + gamma_t * vtz) / s_t
-        else:
-            ftx = 0.0
-            fty = 0.0
-            ftz = 0.0
-            hx = 0.0
-            hy = 0.0
-            hz = 0.0
+        s = fcrit / math.sqrt(ft2)
+        ftx *= s
+        fty *= s
+        ftz *= s
     return ftx, fty, ftz, hx, hy, hz
 
 
