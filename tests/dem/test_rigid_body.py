@@ -214,3 +214,52 @@ def test_rolling_resistance_decelerates_rolling_sphere():
     sel = t > 0.05
     a = -np.polyfit(t[sel], v[sel], 1)[0]
     assert a == pytest.approx(5 / 7 * mu_r * G, rel=2e-2)
+
+
+def test_dimer_off_centre_impact_on_frictionless_wall():
+    """A dimer (two spheres r, centres r apart) tilted 45 deg falls onto a frictionless rigid
+    plane, e = 1 (verification.md 3.3 'clump contact torque').  Rigid-body impulse theory:
+    J = (1 + e) m_eff v_n with m_eff = 1 / (1/M + (r x n).I^-1(r x n)) (verification.md 2.1),
+    Delta L = r x J about the centre of mass; kinetic energy conserved (0.5 %).  The Hertz
+    contact lasts long enough for the body to turn a little, hence 1 % on J and Delta L."""
+    r = 0.01
+    tpl = templates.from_spheres([[-0.5 * r, 0, 0], [0.5 * r, 0, 0]], [r, r], "dimer")
+    b = ModelBuilder(gravity=(0.0, 0.0, 0.0), characteristic_speed=0.5)
+    b.add_material(Material("al", young=7e10, poisson=0.3, density=2700.0, friction=0.0, restitution=1.0))
+    b.add_material(Material("rigid", young=math.inf, poisson=0.3, friction=0.0, restitution=1.0))
+    b.set_pair("al", "rigid", friction=0.0, restitution=1.0)
+    b.add_wall((0, 0, 0), (0, 0, 1), "rigid")
+    th = math.radians(45.0)
+    q = (math.cos(th / 2), 0.0, math.sin(th / 2), 0.0)  # rotate the x axis towards -z about y
+    # lowest sphere centre: COM + R_y(45) (+r/2, 0, 0) = (r/2 cos, 0, -r/2 sin)
+    z0 = r + 0.5 * r * math.sin(th) + 1e-6
+    v = 0.5
+    b.add_particle(tpl, "al", (0.0, 0.0, z0), quaternion=q, velocity=(0.0, 0.0, -v))
+    model, state = b.build()
+    m = model.body_mass[0]
+    inertia = model.body_inertia[0]
+    arm = np.array([0.5 * r * math.cos(th), 0.0, -0.5 * r * math.sin(th) - r])  # COM -> contact point
+    n = np.array([0.0, 0.0, 1.0])
+    rxn = np.cross(arm, n)
+    rot = to_matrix(np.array(q))
+    i_world_inv = rot @ np.diag(1.0 / inertia) @ rot.T
+    m_eff = 1.0 / (1.0 / m + rxn @ i_world_inv @ rxn)
+    j_theory = 2.0 * m_eff * v
+    ke0 = 0.5 * m * v * v
+    dt = 2e-7
+    started = False
+    for _ in range(200000):
+        step(model, state, dt)
+        touching = np.any(state.wall_force != 0.0)
+        started |= touching
+        if started and not touching:
+            break
+    assert started and not np.any(state.wall_force != 0.0)
+    j = m * (state.body_velocity[0, 2] + v)
+    dl = state.body_angular_momentum[0]
+    ke = 0.5 * m * float(state.body_velocity[0] @ state.body_velocity[0]) + \
+        0.5 * float(state.body_angular_velocity[0] @ state.body_angular_momentum[0])
+    assert j == pytest.approx(j_theory, rel=1e-2)
+    assert dl[1] == pytest.approx(np.cross(arm, j_theory * n)[1], rel=1e-2)
+    assert ke == pytest.approx(ke0, rel=5e-3)
+    assert abs(state.body_velocity[0, 0]) < 1e-12 * v  # frictionless: no horizontal impulse
