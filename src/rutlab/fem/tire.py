@@ -594,7 +594,7 @@ def inflate_and_load(parameters: TireParameters | None = None, *, materials: Tir
         "elements": model.element_count, "nodes": model.node_count, "mass": tire.mass(),
         "mass_scaling": model.mass_scaling, "time_step_initial": dt0,
         "inflation_pressure": pressure, "inflation_time": inflation_time, "hold_time": hold_time,
-        "inflation_damping": inflation_damping, "load_damping": load_damping,
+        "inflation_damping": inflation_damping, "load_damping": load_damping, "target_load": target_load,
         "contact_penalty": penalty, "contact_damping": contact_damping, "friction": friction,
         "crown_growth": growth, "crown_growth_change_last_half_hold": growth - g_mid,
         "section_width_inflated": float(np.ptp(state.x[:, 1])),
@@ -620,7 +620,7 @@ def inflate_and_load(parameters: TireParameters | None = None, *, materials: Tir
     def stop():
         return hist["rim_force"][-1] >= overshoot * target_load or hist["ground_offset"][-1] - offset0 >= max_deflection
 
-    advance(np.inf, load_damping, profile, stop)
+    advance(t0 + 0.5 * acceleration_time + max_deflection / load_speed, load_damping, profile, stop)
     # 3. hold at the final deflection
     final_offset = gstate.offset
 

@@ -1,0 +1,82 @@
+"""Tire test (issue 3 part 5): inflation to 0.35 MPa and pressing onto a rigid flat ground to
+10,163 N (seed paper protocol, paper-data.md §2), coarse mesh, rutlab.fem.tire.inflate_and_load.
+
+Reference values and where they come from
+* Equilibrium and hourglass limits: verification.md §5.3 (E_hg/E_int < 10 % hard limit; LS-DYNA
+  rule of thumb) and §5.7 (energy balance drift < 1-2 %).
+* Static equilibrium of the loaded tire: the ground reaction equals the force transmitted to the
+  rigid rim (Newton; the net follower pressure on the closed cavity is zero).
+* Published vertical stiffness of 37x12.5R16.5 (HMMWV) tires, Chrono vehicle models
+  (projectchrono/chrono data/vehicle/hmmwv/tire): Pac89 326 kN/m (linear; its table gives
+  10,146 N at 30 mm), TMeasy 411 kN/m, Pac02 0.4419 x 1e6 = 442 kN/m.  Their inflation pressure is
+  not stated (HMMWV service pressures are 0.14-0.2 MPa; Chrono's ANCF tire uses 0.2 MPa) while the
+  paper uses 0.35 MPa, and the coarse test mesh has only 24 elements round the tire, so this test
+  checks a plausibility band only: secant stiffness at 10,163 N within [0.5 x 326, 3 x 442] kN/m
+  (higher pressure -> stiffer; the band is set before the run, not fitted to it).  The numbers at
+  a finer mesh are reported in the closing note of the issue.
+
+Run time: one shared run (~50 s on one core).  Numba runs on one thread here: results do not
+depend on the thread count (deterministic gathers), and the suite runs under pytest-xdist -n 2 on
+two cores, where two threads per process would oversubscribe the machine.
+"""
+
+import numba
+import numpy as np
+import pytest
+
+from rutlab.fem.tire import TireParameters, inflate_and_load
+
+COARSE = TireParameters(circumferential_elements=24, crown_elements=2, shoulder_elements=2,
+                        lower_sidewall_elements=2, bead_elements=1, rubber_layers=2)
+
+
+@pytest.fixture(scope="module")
+def result():
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        return inflate_and_load(COARSE, hold_time=0.004, load_speed=0.5, acceleration_time=0.004,
+                                overshoot=1.05, final_hold=0.010, mass_scaling_time_step=1.2e-6)
+    finally:
+        numba.set_num_threads(threads)
+
+
+@pytest.mark.slow
+def test_inflation_equilibrium(result):
+    s = result["summary"]
+    print({k: s[k] for k in ("crown_growth", "crown_growth_change_last_half_hold", "section_width_inflated",
+                             "hourglass_ratio_inflated", "inflated_kinetic", "inflated_internal", "mass_scaling")})
+    # radial growth of the crown: outward, a few mm (reported), and converged in the hold
+    assert 0.0 < s["crown_growth"] < 0.02
+    assert abs(s["crown_growth_change_last_half_hold"]) < 0.05 * s["crown_growth"]
+    # at rest: kinetic energy negligible against the stored energy
+    assert s["inflated_kinetic"] < 1e-3 * s["inflated_internal"]
+    # hourglass energy below the hard limit and not growing during the hold
+    assert s["hourglass_ratio_inflated"] < 0.10
+    assert s["hourglass_ratio_inflated"] < 1.05 * s["hourglass_ratio_end_of_ramp"]
+    assert s["energy_balance_error"] < 0.01
+    # the added (selective) mass is reported
+    assert s["mass_scaling"]["added_mass_percent"] > 0.0
+
+
+@pytest.mark.slow
+def test_load_deflection(result):
+    s = result["summary"]
+    print({k: s[k] for k in ("deflection_at_target", "deflection_at_target_ground_force", "secant_stiffness",
+                             "tangent_stiffness", "settled", "ramp_rim_force_at_settled_deflection",
+                             "patch_settled", "steps", "wall_s")})
+    settled = s["settled"]
+    assert settled["vertical_force"] > s["target_load"]
+    # static equilibrium: ground reaction = force on the rim (settled hold)
+    assert abs(settled["rim_force"] - settled["vertical_force"]) < 0.03 * settled["vertical_force"]
+    # the ramp is quasi-static: its rim force at the final deflection matches the settled value
+    assert abs(s["ramp_rim_force_at_settled_deflection"] - settled["rim_force"]) < 0.05 * settled["rim_force"]
+    # load-deflection curve: monotone (smoothed) and passing the target load
+    c = result["curve"]
+    f = np.convolve(c["rim_force"], np.ones(9) / 9, mode="valid")
+    assert np.all(np.diff(f[::8]) > -0.02 * s["target_load"])
+    assert 0.5 * 326e3 < s["secant_stiffness"] < 3 * 442e3
+    # contact patch: mean pressure of the order of the inflation pressure (membrane limit p)
+    patch = s["patch_settled"]
+    assert 0.2 * 0.35e6 < patch["mean_pressure"] < 2.0 * 0.35e6
+    assert patch["width"] < COARSE.section_width
