@@ -1,0 +1,1 @@
+"""Throughput benchmarks behind ``rutlab bench`` (they report figures, never assert a time)."""
