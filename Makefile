@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup run test bench clean
+.PHONY: setup run test clean clean-cache
 
 setup: $(STAMP)
 
@@ -22,5 +22,9 @@ run: setup
 test: setup
 	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
 
-clean:
+clean-cache:
+	find src -name '*.nbi' -o -name '*.nbc' | xargs rm -f
+	rm -rf .numba_cache
+
+clean: clean-cache
 	rm -rf $(VENV) build src/*.egg-info .pytest_cache

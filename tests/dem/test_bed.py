@@ -1,6 +1,8 @@
 """Many-particle behaviour: determinism, history across neighbour rebuilds, the benchmark
 problem against the peers, input validation."""
 
+import copy
+import dataclasses
 import math
 from pathlib import Path
 
@@ -60,18 +62,23 @@ def test_identical_runs_are_bit_identical():
 
 def test_one_and_two_threads_agree_bit_for_bit():
     """Every force sum runs in a fixed order (per-sphere gather over a sorted list, per-block
-    wall reductions), so the result does not depend on the thread count."""
+    wall reductions), so the result does not depend on the thread count.  The packed bed is
+    advanced from the same state with 1 and with 2 threads, parallel kernels forced on."""
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs 2 threads")
+    model, state = _gravel_bed(rolling=0.1)
+    run(model, state, T_BED, 2e-5)
+    model = dataclasses.replace(model, parallel_threshold=0)
     out = []
     for threads in (1, 2):
         numba.set_num_threads(threads)
         try:
-            model, state = _gravel_bed(rolling=0.1)
-            run(model, state, T_BED, 2e-5)
+            s = copy.deepcopy(state)
+            run(model, s, T_BED + 0.004, 2e-5)
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        out.append(_fingerprint(state))
+        out.append(_fingerprint(s))
+    assert s.contact_count >= 10
     assert np.array_equal(out[0], out[1])
 
 

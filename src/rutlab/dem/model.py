@@ -14,7 +14,9 @@ walls (planes), ``wall_count``
     wall_material (nw,) int64;  wall_name (nw,) names.  Their pose and velocity live in the State
     (a wall may move, e.g. a compaction plate).
 materials, ``pairs`` (:class:`rutlab.contact.materials.PairTable`), gravity (3,) m/s^2,
-skin (m, Verlet skin of the neighbour list), overlap_tolerance (relative initial overlap allowed).
+skin (m, Verlet skin of the neighbour list), overlap_tolerance (relative initial overlap allowed),
+characteristic_speed (m/s, for the Hertz time-step estimate), parallel_threshold (spheres below
+which the kernels run on one thread).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import numpy as np
 
 from rutlab.contact.materials import Material, PairOverride, PairTable
 from rutlab.core.errors import InputError, require
+from rutlab.core.threads import PARALLEL_MIN_ITEMS, serial_below
 from rutlab.dem.templates import ClumpTemplate
 
 
@@ -74,6 +77,7 @@ class Model:
     skin: float
     overlap_tolerance: float
     characteristic_speed: float
+    parallel_threshold: int
 
     @property
     def body_count(self) -> int:
@@ -132,6 +136,7 @@ class ModelBuilder:
     skin: float | None = None
     overlap_tolerance: float = 1e-3
     characteristic_speed: float = 1.0
+    parallel_threshold: int = PARALLEL_MIN_ITEMS
     _materials: list[Material] = field(default_factory=list)
     _overrides: list[PairOverride] = field(default_factory=list)
     _templates: list[ClumpTemplate] = field(default_factory=list)
@@ -310,11 +315,13 @@ class ModelBuilder:
             wall_material=np.array([mat_index[w.material] for w in self._walls], np.int64),
             gravity=grav, skin=float(skin), overlap_tolerance=float(self.overlap_tolerance),
             characteristic_speed=float(self.characteristic_speed),
+            parallel_threshold=int(self.parallel_threshold),
         )
         for a in (model.body_mass, model.body_inertia, model.body_isotropic, model.body_free,
                   model.body_sphere_start, model.body_template, model.body_material, model.sphere_body,
                   model.sphere_offset, model.sphere_radius, model.sphere_material, model.wall_material):
             a.setflags(write=False)
-        state = State.create(model, np.concatenate(pos), np.concatenate(quat), np.concatenate(vel),
+        with serial_below(ns, model.parallel_threshold):
+            state = State.create(model, np.concatenate(pos), np.concatenate(quat), np.concatenate(vel),
                              np.concatenate(omg))
         return model, state

@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from rutlab.core.threads import serial_below
 from rutlab.dem import forces, timestep
 from rutlab.dem.integrate import drift, kick
 
@@ -59,7 +60,15 @@ def compute_forces(model, state, dt_history: float) -> None:
 
 
 def step(model, state, dt: float, *, allow_unsafe_dt: bool = False) -> None:
-    """Advance ``state`` by one time step ``dt`` (s) in place."""
+    """Advance ``state`` by one time step ``dt`` (s) in place.
+
+    Models with fewer than ``model.parallel_threshold`` spheres run on one thread (same result).
+    """
+    with serial_below(model.sphere_count, model.parallel_threshold):
+        _step(model, state, dt, allow_unsafe_dt)
+
+
+def _step(model, state, dt, allow_unsafe_dt):
     if getattr(state, "_checked_dt", None) != dt:
         timestep.check(model, dt, allow_unsafe_dt)
         state._checked_dt = dt
@@ -98,8 +107,9 @@ def run(model, state, t_end: float, dt: float, callback: Callable | None = None,
     The callback may return ``False`` to stop early.
     """
     n = int(np.ceil((t_end - state.time) / dt - 1e-9))
-    for k in range(n):
-        step(model, state, dt, allow_unsafe_dt=allow_unsafe_dt)
-        if callback is not None and (k + 1) % every == 0:
-            if callback(model, state) is False:
-                break
+    with serial_below(model.sphere_count, model.parallel_threshold):
+        for k in range(n):
+            _step(model, state, dt, allow_unsafe_dt)
+            if callback is not None and (k + 1) % every == 0:
+                if callback(model, state) is False:
+                    break

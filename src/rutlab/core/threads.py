@@ -1,0 +1,30 @@
+"""Thread control for Numba kernels.
+
+Parallel kernels pay a fixed cost per launch (waking the worker threads); on a small problem,
+and much more on a loaded machine, that cost dominates.  ``serial_below(n, threshold)`` runs
+the enclosed kernels on one thread when the problem is smaller than ``threshold``.  All rutlab
+kernels sum in a fixed order, so the result is bit-identical either way.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import numba
+
+PARALLEL_MIN_ITEMS = 2000
+"""Default size (spheres, elements) below which kernels run on one thread."""
+
+
+@contextlib.contextmanager
+def serial_below(n: int, threshold: int = PARALLEL_MIN_ITEMS):
+    """Run the enclosed Numba kernels on one thread if ``n < threshold``."""
+    if n >= threshold:
+        yield
+        return
+    prev = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(prev)
