@@ -154,3 +154,22 @@ def epsd2_rolling(mx, my, mz, wrx, wry, wrz, nx, ny, nz, a, fn, g_star, r_star, 
             my *= s
             mz *= s
     return mx, my, mz
+
+
+@njit(cache=True, inline="always")
+def contact_response(delta, nx, ny, nz, vx, vy, vz, spin_n, hx, hy, hz, e_star, g_star, r_star,
+                     m_star, b, mu, dt):
+    """Full Hertz-Mindlin response of one contact: force on body i and the new history.
+
+    ``v`` is the relative contact-point velocity (i minus j), ``spin_n`` = n.(w_i + w_j) (for
+    the twist of the history).  Returns (fx, fy, fz, hx, hy, hz, fn, a).
+    """
+    vn = vx * nx + vy * ny + vz * nz
+    vtx = vx - vn * nx
+    vty = vy - vn * ny
+    vtz = vz - vn * nz
+    fn, a = hertz_normal(delta, vn, e_star, r_star, m_star, b)
+    hx, hy, hz = carry_history(hx, hy, hz, nx, ny, nz, 0.5 * dt * spin_n)
+    ftx, fty, ftz, hx, hy, hz = mindlin_tangential(hx, hy, hz, vtx, vty, vtz, a, fn, g_star,
+                                                   m_star, b, mu, dt)
+    return fn * nx + ftx, fn * ny + fty, fn * nz + ftz, hx, hy, hz, fn, a

@@ -24,10 +24,20 @@ import math
 from numba import njit, prange
 
 from rutlab.contact.effective import reduced
-from rutlab.contact.hertz_mindlin import carry_history, epsd2_rolling, hertz_normal, mindlin_tangential
+from rutlab.contact.hertz_mindlin import contact_response, epsd2_rolling
 
 GATHER_BLOCK = 1024
 """Clumps per block in the wall-reaction reduction (fixed, so results do not depend on threads)."""
+
+
+@njit(cache=True, inline="always")
+def _separate(k, hist, roll, force, rolling):
+    """A listed contact that is not touching: no force, history forgotten."""
+    for d in range(3):
+        hist[k, d] = 0.0
+        force[k, d] = 0.0
+        if rolling:
+            roll[k, d] = 0.0
 
 
 @njit(cache=True, parallel=True)
@@ -61,17 +71,7 @@ def pair_forces(spheres, bodies, table, start, col, hist, roll, force, dt, rolli
             rsum = ri + rj
             d2 = dx * dx + dy * dy + dz * dz
             if d2 >= rsum * rsum:
-                if hist[k, 0] != 0.0 or hist[k, 1] != 0.0 or hist[k, 2] != 0.0:
-                    hist[k, 0] = 0.0
-                    hist[k, 1] = 0.0
-                    hist[k, 2] = 0.0
-                force[k, 0] = 0.0
-                force[k, 1] = 0.0
-                force[k, 2] = 0.0
-                if rolling:
-                    roll[k, 0] = 0.0
-                    roll[k, 1] = 0.0
-                    roll[k, 2] = 0.0
+                _separate(k, hist, roll, force, rolling)
                 continue
             dist = math.sqrt(d2)
             inv = 1.0 / dist
@@ -100,27 +100,19 @@ def pair_forces(spheres, bodies, table, start, col, hist, roll, force, dt, rolli
             vx = (vb[bi, 0] + wiy * aiz - wiz * aiy) - (vb[bj, 0] + wjy * ajz - wjz * ajy)
             vy = (vb[bi, 1] + wiz * aix - wix * aiz) - (vb[bj, 1] + wjz * ajx - wjx * ajz)
             vz = (vb[bi, 2] + wix * aiy - wiy * aix) - (vb[bj, 2] + wjx * ajy - wjy * ajx)
-            vn = vx * nx + vy * ny + vz * nz
-            vtx = vx - vn * nx
-            vty = vy - vn * ny
-            vtz = vz - vn * nz
             mj = smat[j]
             m_star = reduced(mb[bi], mb[bj])
             r_star = reduced(ri, rj)
-            e_star = e_tab[mi, mj]
-            b = d_tab[mi, mj]
-            fn, a = hertz_normal(delta, vn, e_star, r_star, m_star, b)
-            twist = 0.5 * dt * (nx * (wix + wjx) + ny * (wiy + wjy) + nz * (wiz + wjz))
-            hx, hy, hz = carry_history(hist[k, 0], hist[k, 1], hist[k, 2], nx, ny, nz, twist)
-            ftx, fty, ftz, hx, hy, hz = mindlin_tangential(hx, hy, hz, vtx, vty, vtz, a, fn,
-                                                           g_tab[mi, mj], m_star, b,
-                                                           mu_tab[mi, mj], dt)
+            spin_n = nx * (wix + wjx) + ny * (wiy + wjy) + nz * (wiz + wjz)
+            fx, fy, fz, hx, hy, hz, fn, a = contact_response(
+                delta, nx, ny, nz, vx, vy, vz, spin_n, hist[k, 0], hist[k, 1], hist[k, 2],
+                e_tab[mi, mj], g_tab[mi, mj], r_star, m_star, d_tab[mi, mj], mu_tab[mi, mj], dt)
             hist[k, 0] = hx
             hist[k, 1] = hy
             hist[k, 2] = hz
-            force[k, 0] = fn * nx + ftx
-            force[k, 1] = fn * ny + fty
-            force[k, 2] = fn * nz + ftz
+            force[k, 0] = fx
+            force[k, 1] = fy
+            force[k, 2] = fz
             if rolling:
                 mx, my, mz = epsd2_rolling(roll[k, 0], roll[k, 1], roll[k, 2], wix - wjx,
                                            wiy - wjy, wiz - wjz, nx, ny, nz, a, fn,
@@ -154,16 +146,7 @@ def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt
             gap = (xs[i, 0] - wp[w, 0]) * nx + (xs[i, 1] - wp[w, 1]) * ny + (xs[i, 2] - wp[w, 2]) * nz
             delta = ri - gap
             if delta <= 0.0 or gap <= -ri:
-                hist[k, 0] = 0.0
-                hist[k, 1] = 0.0
-                hist[k, 2] = 0.0
-                force[k, 0] = 0.0
-                force[k, 1] = 0.0
-                force[k, 2] = 0.0
-                if rolling:
-                    roll[k, 0] = 0.0
-                    roll[k, 1] = 0.0
-                    roll[k, 2] = 0.0
+                _separate(k, hist, roll, force, rolling)
                 continue
             aix = xs[i, 0] - gap * nx - xb[bi, 0]
             aiy = xs[i, 1] - gap * ny - xb[bi, 1]
@@ -174,25 +157,17 @@ def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt
             vx = vb[bi, 0] + wiy * aiz - wiz * aiy - wv[w, 0]
             vy = vb[bi, 1] + wiz * aix - wix * aiz - wv[w, 1]
             vz = vb[bi, 2] + wix * aiy - wiy * aix - wv[w, 2]
-            vn = vx * nx + vy * ny + vz * nz
-            vtx = vx - vn * nx
-            vty = vy - vn * ny
-            vtz = vz - vn * nz
             mw = wm[w]
-            m_star = mb[bi]
-            b = d_tab[mi, mw]
-            fn, a = hertz_normal(delta, vn, e_tab[mi, mw], ri, m_star, b)
-            twist = 0.5 * dt * (nx * wix + ny * wiy + nz * wiz)
-            hx, hy, hz = carry_history(hist[k, 0], hist[k, 1], hist[k, 2], nx, ny, nz, twist)
-            ftx, fty, ftz, hx, hy, hz = mindlin_tangential(hx, hy, hz, vtx, vty, vtz, a, fn,
-                                                           g_tab[mi, mw], m_star, b,
-                                                           mu_tab[mi, mw], dt)
+            fx, fy, fz, hx, hy, hz, fn, a = contact_response(
+                delta, nx, ny, nz, vx, vy, vz, nx * wix + ny * wiy + nz * wiz,
+                hist[k, 0], hist[k, 1], hist[k, 2], e_tab[mi, mw], g_tab[mi, mw], ri, mb[bi],
+                d_tab[mi, mw], mu_tab[mi, mw], dt)
             hist[k, 0] = hx
             hist[k, 1] = hy
             hist[k, 2] = hz
-            force[k, 0] = fn * nx + ftx
-            force[k, 1] = fn * ny + fty
-            force[k, 2] = fn * nz + ftz
+            force[k, 0] = fx
+            force[k, 1] = fy
+            force[k, 2] = fz
             if rolling:
                 mx, my, mz = epsd2_rolling(roll[k, 0], roll[k, 1], roll[k, 2], wix, wiy, wiz,
                                            nx, ny, nz, a, fn, g_tab[mi, mw], ri,
