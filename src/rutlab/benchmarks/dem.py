@@ -27,10 +27,11 @@ from pathlib import Path
 
 import numba
 import numpy as np
+import psutil
 
 from rutlab.contact.materials import Material
 from rutlab.core.errors import InputError
-from rutlab.dem import templates
+from rutlab.dem import templates, timestep
 from rutlab.dem.model import ModelBuilder
 from rutlab.dem.simulation import compute_forces, step
 
@@ -165,6 +166,8 @@ def run(problem: str = "settle", n: int = 10000, steps: int = 2000, threads: int
     """Time ``steps`` steps of a benchmark problem; returns the figures measured."""
     if threads is not None:
         numba.set_num_threads(int(threads))
+    _warm_up()
+    rss0 = psutil.Process().memory_info().rss / 2**20
     model, state = build(problem, n, data)
     compute_forces(model, state, 0.0)
     step(model, state, DT)  # warm-up (compilation, first neighbour list)
@@ -175,6 +178,7 @@ def run(problem: str = "settle", n: int = 10000, steps: int = 2000, threads: int
         step(model, state, DT)
     wall = time.perf_counter() - t0
     ns, nb = model.sphere_count, model.body_count
+    est = timestep.estimates(model)
     contacts = state.contact_count
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return {
@@ -196,9 +200,24 @@ def run(problem: str = "settle", n: int = 10000, steps: int = 2000, threads: int
         "kinetic_energy": float(0.5 * (model.body_mass * (state.body_velocity**2).sum(1)).sum()),
         "stage_seconds": {k: round(v, 4) for k, v in state.stage_seconds.items()},
         "peak_rss_mb": rss,
+        "baseline_rss_mb": rss0,
+        "rss_bytes_per_sphere": (rss - rss0) * 2**20 / ns,
+        "dt_rayleigh": est["rayleigh"],
+        "dt_hertz_collision": est["hertz_collision"],
         "bytes_per_sphere_state": _state_bytes(state) / ns,
         "pid": os.getpid(),
     }
+
+
+def _warm_up() -> None:
+    """Compile the kernels on a tiny model so that memory and time exclude compilation."""
+    b = ModelBuilder(gravity=(0.0, 0.0, -9.81), skin=0.2 * R, parallel_threshold=0)
+    b.add_material(MATERIAL)
+    b.add_box((0.0, 0.0, 0.0), (0.1, 0.1, 1.0), "grain")
+    b.add_particles(templates.sphere(R), "grain", [[0.02, 0.02, R], [0.02 + 2 * R, 0.02, R]])
+    model, state = b.build()
+    for _ in range(3):
+        step(model, state, DT)
 
 
 def _state_bytes(state) -> int:

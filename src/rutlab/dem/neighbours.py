@@ -186,6 +186,26 @@ def _walls(position, radius, skin, wall_point, wall_normal, row_count, out_w, st
             row_count[i] = k
 
 
+@njit(cache=True)
+def worst_overlap(position, radius, start, col):
+    """Largest overlap (r_i + r_j - d) / min(r_i, r_j) over the listed pairs, and the pair."""
+    worst = -np.inf
+    wi = -1
+    wj = -1
+    for i in range(start.shape[0] - 1):
+        for k in range(start[i], start[i + 1]):
+            j = col[k]
+            dx = position[i, 0] - position[j, 0]
+            dy = position[i, 1] - position[j, 1]
+            dz = position[i, 2] - position[j, 2]
+            o = (radius[i] + radius[j] - np.sqrt(dx * dx + dy * dy + dz * dz)) / min(radius[i], radius[j])
+            if o > worst:
+                worst = o
+                wi = i
+                wj = j
+    return worst, wi, wj
+
+
 def build_pairs(position, radius, body, skin):
     """Sphere-sphere half list: (start (n+1,), col (p,) int32, rstart, rk, ri)."""
     n = position.shape[0]

@@ -74,12 +74,12 @@ class State:
         vel = np.ascontiguousarray(velocity, dtype=np.float64).reshape(nb, 3)
         omg = np.ascontiguousarray(angular_velocity, dtype=np.float64).reshape(nb, 3)
         # L = R I R^T omega
-        if nb:
+        if nb and np.any(omg):
             rot = to_matrix(quat)
             wb = np.einsum("nji,nj->ni", rot, omg)
             angmom = np.einsum("nij,nj->ni", rot, wb * model.body_inertia)
         else:
-            angmom = np.zeros((0, 3))
+            angmom = np.zeros((nb, 3))
         omg = omg * model.body_free[:, None]
         angmom = angmom * model.body_free[:, None]
         nw = model.wall_count
@@ -152,16 +152,11 @@ class State:
         """Reject initially interpenetrating clumps and particles outside a wall."""
         tol = model.overlap_tolerance
         x, r = self.sphere_position, model.sphere_radius
-        rows = np.repeat(np.arange(model.sphere_count), np.diff(self.pair_start))
-        cols = self.pair_col.astype(np.int64)
-        if rows.size:
-            d = np.linalg.norm(x[cols] - x[rows], axis=1)
-            over = (r[rows] + r[cols] - d) / np.minimum(r[rows], r[cols])
-            k = int(np.argmax(over))
-            if over[k] > tol:
-                bi, bj = int(model.sphere_body[rows[k]]), int(model.sphere_body[cols[k]])
-                raise InputError(f"particle[{bi}] and particle[{bj}]", f"overlap {over[k]:.3g} of the smaller radius",
-                                 f"initial overlaps up to overlap_tolerance = {tol:g} of the smaller sphere radius")
+        worst, i, j = neighbours.worst_overlap(x, r, self.pair_start, self.pair_col)
+        if worst > tol:
+            bi, bj = int(model.sphere_body[i]), int(model.sphere_body[j])
+            raise InputError(f"particle[{bi}] and particle[{bj}]", f"overlap {worst:.3g} of the smaller radius",
+                             f"initial overlaps up to overlap_tolerance = {tol:g} of the smaller sphere radius")
         for w, wall in enumerate(model.walls):
             gap = (x - self.wall_point[w]) @ self.wall_normal[w]
             over = (r - gap) / r
