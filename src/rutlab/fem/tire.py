@@ -474,13 +474,16 @@ def crown_radius(tire: TireMesh, x: np.ndarray) -> float:
     return float(np.mean(np.hypot(c[:, 0], c[:, 2])))
 
 
-def contact_patch(ground_model, contact) -> dict:
-    """Contact patch of a ground evaluation: area (m^2), length along x and width along y (m,
-    extent of the nodes in contact), mean and peak pressure (Pa), node count."""
+def contact_patch(ground_model, contact, node_position: np.ndarray) -> dict:
+    """Contact patch of a ground evaluation (``ground.ground_forces`` result): area (m^2), node
+    count, length along x and width along y (m, extent of the nodes in contact), mean
+    (area-weighted) and peak pressure (Pa)."""
     on = contact.area > 0.0
     if not on.any():
-        return {"area": 0.0, "length": 0.0, "width": 0.0, "mean_pressure": 0.0, "max_pressure": 0.0, "nodes": 0}
+        return {"area": 0.0, "nodes": 0, "length": 0.0, "width": 0.0, "mean_pressure": 0.0, "max_pressure": 0.0}
+    xc = node_position[ground_model.node_index[on]]
     return {"area": float(contact.area[on].sum()), "nodes": int(on.sum()),
+            "length": float(np.ptp(xc[:, 0])), "width": float(np.ptp(xc[:, 1])),
             "mean_pressure": float((contact.pressure[on] * contact.area[on]).sum() / contact.area[on].sum()),
             "max_pressure": float(contact.pressure[on].max())}
 
@@ -634,11 +637,7 @@ def inflate_and_load(parameters: TireParameters | None = None, *, materials: Tir
     contact = last["contact"]
     settled = {"deflection": final_offset - offset0, "vertical_force": window[0] / window[2],
                "rim_force": window[1] / window[2], "kinetic": state.energy_kinetic}
-    patch = contact_patch(ground, contact)
-    on = contact.area > 0.0
-    xc = state.x[ground.node_index[on]]
-    patch["length"] = float(np.ptp(xc[:, 0])) if on.any() else 0.0
-    patch["width"] = float(np.ptp(xc[:, 1])) if on.any() else 0.0
+    patch = contact_patch(ground, contact, state.x)
     h = {k: np.array(v) for k, v in hist.items()}
     ramp = slice(n_load, None)
     d = h["ground_offset"][ramp] - offset0
