@@ -30,7 +30,8 @@ Geometry (all in the meridian half-plane (y, r), r = distance from the axle, y =
   bottom, the ground lies towards -z) with ``circumferential_elements`` elements.
 
 Element sets: "tread", "sidewall", "bead", "carcass", "belt1", "belt2" (a partition).
-Node sets: "bead" (bead seat + rim-flange contact nodes, held by the rigid rim), "bead_left",
+Node sets: "bead" (all nodes of the bead piece below the rim-flange top, i.e. the bead bundle
+clamped between the bead seat and the flange, held rigidly by the rim), "bead_left",
 "bead_right", "crown_line" (outer nodes on the mid-plane y = 0, for the radial growth).
 Surfaces: "inner" (cavity wall, normals into the cavity, for the inflation pressure) and "outer"
 (tread and sidewall outside, the DE-FE contact segments; faces on the rim flange excluded).
@@ -338,11 +339,10 @@ def generate_tire(parameters: TireParameters | None = None,
                     enumerate(("tread", "sidewall", "bead", "carcass", "belt1", "belt2"))}
     # node sets
     kk, jj = np.meshgrid(np.arange(n_c), np.arange(n_t + 1), indexing="ij")
-    bead_left = [nid(kk, jj, 0).ravel()]
-    bead_right = [nid(kk, jj, n_s).ravel()]
-    for b in range(1, p.bead_elements + 1):  # rim-flange contact nodes on the outer surface
-        bead_left.append(nid(np.arange(n_c), n_t, b))
-        bead_right.append(nid(np.arange(n_c), n_t, n_s - b))
+    # the bead piece below the flange top (bead bundle clamped between seat and flange) is held
+    # rigidly by the rim: all its nodes
+    bead_left = [nid(kk, jj, b).ravel() for b in range(p.bead_elements + 1)]
+    bead_right = [nid(kk, jj, n_s - b).ravel() for b in range(p.bead_elements + 1)]
     bead_left = np.unique(np.concatenate(bead_left))
     bead_right = np.unique(np.concatenate(bead_right))
     node_sets = {
@@ -495,7 +495,8 @@ def inflate_and_load(parameters: TireParameters | None = None, *, materials: Tir
                      inflation_damping: float = 300.0, load_damping: float = 50.0,
                      mass_scaling_time_step: float | None = None, penalty: float = 1e9,
                      contact_damping_ratio: float = 0.7, friction: float = 0.8,
-                     hourglass_coefficient: float = 0.1, sample_interval: float = 2.5e-4) -> dict:
+                     hourglass_coefficient: float = 0.1, sample_interval: float = 2.5e-4,
+                     progress=None) -> dict:
     """Inflate the tire on a fixed rim, then press it onto a rigid flat ground; return the
     histories, the load-deflection curve and a summary.
 
@@ -522,6 +523,7 @@ def inflate_and_load(parameters: TireParameters | None = None, *, materials: Tir
 
     Returns dict with ``history`` (time, pressure, crown_growth, ground_offset, vertical_force,
     rim_force, contact_area, kinetic, internal, hourglass) and ``summary``.
+    ``progress``: optional callable ``progress(history_row: dict, state)`` called at every sample.
     """
     import time as _time
 
@@ -582,6 +584,8 @@ def inflate_and_load(parameters: TireParameters | None = None, *, materials: Tir
                                         float(state.body_force[rim, 2]), contact.contact_area,
                                         state.energy_kinetic, state.energy_internal, state.energy_hourglass)):
                     hist[k].append(v)
+                if progress is not None:
+                    progress({k: hist[k][-1] for k in names}, state)
                 if stop is not None and stop():
                     return True
         return False
