@@ -38,8 +38,8 @@ def _axis_rotation(q0, q1, q2, q3, p0, p1, p2, k, h, inertia_k):
         phi = h * p2 / inertia_k
     c = math.cos(0.5 * phi)
     s = math.sin(0.5 * phi)
-    cp = math.cos(phi)
-    sp = math.sin(phi)
+    cp = 1.0 - 2.0 * s * s  # cos(phi), sin(phi) from the half angle
+    sp = 2.0 * s * c
     if k == 0:
         q0, q1, q2, q3 = multiply(q0, q1, q2, q3, c, s, 0.0, 0.0)
         p1, p2 = cp * p1 + sp * p2, -sp * p1 + cp * p2
@@ -59,102 +59,133 @@ def angular_velocity(q0, q1, q2, q3, lx, ly, lz, i1, i2, i3):
     return rotate(q0, q1, q2, q3, bx / i1, by / i2, bz / i3)
 
 
-@njit(cache=True, parallel=True)
-def kick(body_velocity, body_angular_momentum, body_angular_velocity, body_force, body_torque,
-         body_mass, body_inertia, body_isotropic, body_quaternion, body_free, h):
-    """v += h F/m, L += h T, then omega from L (free bodies only)."""
-    for b in prange(body_velocity.shape[0]):
-        if not body_free[b]:
-            continue
-        inv_m = h / body_mass[b]
-        for d in range(3):
-            body_velocity[b, d] += inv_m * body_force[b, d]
-            body_angular_momentum[b, d] += h * body_torque[b, d]
-        if body_isotropic[b]:
-            inv_i = 1.0 / body_inertia[b, 0]
-            wx = body_angular_momentum[b, 0] * inv_i
-            wy = body_angular_momentum[b, 1] * inv_i
-            wz = body_angular_momentum[b, 2] * inv_i
-        else:
-            q = body_quaternion[b]
-            wx, wy, wz = angular_velocity(q[0], q[1], q[2], q[3], body_angular_momentum[b, 0],
-                                          body_angular_momentum[b, 1], body_angular_momentum[b, 2],
-                                          body_inertia[b, 0], body_inertia[b, 1], body_inertia[b, 2])
-        body_angular_velocity[b, 0] = wx
-        body_angular_velocity[b, 1] = wy
-        body_angular_velocity[b, 2] = wz
+@njit(cache=True, inline="always")
+def _kick_body(b, body_velocity, body_angular_momentum, body_angular_velocity, body_force,
+               body_torque, body_mass, body_inertia, body_isotropic, body_quaternion, h):
+    """v += h F/m, L += h T, then omega from L."""
+    inv_m = h / body_mass[b]
+    for d in range(3):
+        body_velocity[b, d] += inv_m * body_force[b, d]
+        body_angular_momentum[b, d] += h * body_torque[b, d]
+    if body_isotropic[b]:
+        inv_i = 1.0 / body_inertia[b, 0]
+        wx = body_angular_momentum[b, 0] * inv_i
+        wy = body_angular_momentum[b, 1] * inv_i
+        wz = body_angular_momentum[b, 2] * inv_i
+    else:
+        q = body_quaternion[b]
+        wx, wy, wz = angular_velocity(q[0], q[1], q[2], q[3], body_angular_momentum[b, 0],
+                                      body_angular_momentum[b, 1], body_angular_momentum[b, 2],
+                                      body_inertia[b, 0], body_inertia[b, 1], body_inertia[b, 2])
+    body_angular_velocity[b, 0] = wx
+    body_angular_velocity[b, 1] = wy
+    body_angular_velocity[b, 2] = wz
 
 
-@njit(cache=True, parallel=True)
-def drift(body_position, body_quaternion, body_velocity, body_angular_momentum,
-          body_angular_velocity, body_inertia, body_isotropic, body_free, dt):
+@njit(cache=True, inline="always")
+def _drift_body(b, body_position, body_quaternion, body_velocity, body_angular_momentum,
+                body_angular_velocity, body_inertia, body_isotropic, dt):
     """x += dt v; q <- free rotation over dt (NO_SQUISH, exact for isotropic bodies)."""
     half = 0.5 * dt
-    for b in prange(body_position.shape[0]):
-        if not body_free[b]:
-            continue
-        for d in range(3):
-            body_position[b, d] += dt * body_velocity[b, d]
-        lx = body_angular_momentum[b, 0]
-        ly = body_angular_momentum[b, 1]
-        lz = body_angular_momentum[b, 2]
-        if lx == 0.0 and ly == 0.0 and lz == 0.0:
-            continue
-        i1 = body_inertia[b, 0]
-        i2 = body_inertia[b, 1]
-        i3 = body_inertia[b, 2]
-        q0 = body_quaternion[b, 0]
-        q1 = body_quaternion[b, 1]
-        q2 = body_quaternion[b, 2]
-        q3 = body_quaternion[b, 3]
-        if body_isotropic[b]:
-            wx = lx / i1
-            wy = ly / i1
-            wz = lz / i1
-            w = math.sqrt(wx * wx + wy * wy + wz * wz)
-            s = math.sin(half * w) / w
-            q0, q1, q2, q3 = multiply(math.cos(half * w), s * wx, s * wy, s * wz, q0, q1, q2, q3)
-        else:
-            p0, p1, p2 = rotate_inverse(q0, q1, q2, q3, lx, ly, lz)
-            q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 2, half, i3)
-            q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 1, half, i2)
-            q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 0, dt, i1)
-            q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 1, half, i2)
-            q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 2, half, i3)
-        q0, q1, q2, q3 = normalise(q0, q1, q2, q3)
-        body_quaternion[b, 0] = q0
-        body_quaternion[b, 1] = q1
-        body_quaternion[b, 2] = q2
-        body_quaternion[b, 3] = q3
-        wx, wy, wz = angular_velocity(q0, q1, q2, q3, lx, ly, lz, i1, i2, i3)
-        body_angular_velocity[b, 0] = wx
-        body_angular_velocity[b, 1] = wy
-        body_angular_velocity[b, 2] = wz
+    for d in range(3):
+        body_position[b, d] += dt * body_velocity[b, d]
+    lx = body_angular_momentum[b, 0]
+    ly = body_angular_momentum[b, 1]
+    lz = body_angular_momentum[b, 2]
+    if lx == 0.0 and ly == 0.0 and lz == 0.0:
+        return
+    i1 = body_inertia[b, 0]
+    i2 = body_inertia[b, 1]
+    i3 = body_inertia[b, 2]
+    q0 = body_quaternion[b, 0]
+    q1 = body_quaternion[b, 1]
+    q2 = body_quaternion[b, 2]
+    q3 = body_quaternion[b, 3]
+    if body_isotropic[b]:
+        wx = lx / i1
+        wy = ly / i1
+        wz = lz / i1
+        w = math.sqrt(wx * wx + wy * wy + wz * wz)
+        s = math.sin(half * w) / w
+        q0, q1, q2, q3 = multiply(math.cos(half * w), s * wx, s * wy, s * wz, q0, q1, q2, q3)
+    else:
+        p0, p1, p2 = rotate_inverse(q0, q1, q2, q3, lx, ly, lz)
+        q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 2, half, i3)
+        q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 1, half, i2)
+        q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 0, dt, i1)
+        q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 1, half, i2)
+        q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 2, half, i3)
+    q0, q1, q2, q3 = normalise(q0, q1, q2, q3)
+    body_quaternion[b, 0] = q0
+    body_quaternion[b, 1] = q1
+    body_quaternion[b, 2] = q2
+    body_quaternion[b, 3] = q3
+    wx, wy, wz = angular_velocity(q0, q1, q2, q3, lx, ly, lz, i1, i2, i3)
+    body_angular_velocity[b, 0] = wx
+    body_angular_velocity[b, 1] = wy
+    body_angular_velocity[b, 2] = wz
+
+
+@njit(cache=True, inline="always")
+def _place_sphere(s, b, sphere_offset, body_position, body_quaternion, sphere_position,
+                  sphere_build_position, displacement2):
+    """x_s = X_b + R(q_b) o_s and the squared displacement since the last neighbour build."""
+    ox = sphere_offset[s, 0]
+    oy = sphere_offset[s, 1]
+    oz = sphere_offset[s, 2]
+    if ox == 0.0 and oy == 0.0 and oz == 0.0:
+        rx = 0.0
+        ry = 0.0
+        rz = 0.0
+    else:
+        q = body_quaternion[b]
+        rx, ry, rz = rotate(q[0], q[1], q[2], q[3], ox, oy, oz)
+    x = body_position[b, 0] + rx
+    y = body_position[b, 1] + ry
+    z = body_position[b, 2] + rz
+    sphere_position[s, 0] = x
+    sphere_position[s, 1] = y
+    sphere_position[s, 2] = z
+    dx = x - sphere_build_position[s, 0]
+    dy = y - sphere_build_position[s, 1]
+    dz = z - sphere_build_position[s, 2]
+    displacement2[s] = dx * dx + dy * dy + dz * dz
+
+
+@njit(cache=True, parallel=True)
+def kick(bodies, body_free, h):
+    """Half kick of all free bodies: v += h F/m, L += h T.
+
+    bodies = (position, quaternion, velocity, angular_momentum, angular_velocity, force,
+    torque, mass, inertia, isotropic), arrays over the clumps.
+    """
+    x, q, v, lm, w, f, t, m, inertia, iso = bodies
+    for b in prange(x.shape[0]):
+        if body_free[b]:
+            _kick_body(b, v, lm, w, f, t, m, inertia, iso, q, h)
+
+
+@njit(cache=True, parallel=True)
+def kick_drift_place(bodies, body_free, body_sphere_start, spheres, h, dt):
+    """First half kick, drift and rotation of every free body, then its spheres' positions.
+
+    spheres = (offset, position, build_position, displacement2).  One pass over the clumps
+    (one kernel launch) for stages 1-3 of the step.
+    """
+    x, q, v, lm, w, f, t, m, inertia, iso = bodies
+    off, xs, xs0, disp2 = spheres
+    for b in prange(x.shape[0]):
+        if body_free[b]:
+            _kick_body(b, v, lm, w, f, t, m, inertia, iso, q, h)
+            _drift_body(b, x, q, v, lm, w, inertia, iso, dt)
+        for s in range(body_sphere_start[b], body_sphere_start[b + 1]):
+            _place_sphere(s, b, off, x, q, xs, xs0, disp2)
 
 
 @njit(cache=True, parallel=True)
 def place_spheres(sphere_body, sphere_offset, body_position, body_quaternion, sphere_position,
                   sphere_build_position, displacement2):
-    """x_s = X_b + R(q_b) o_s; also the squared displacement since the last neighbour build."""
+    """Sphere positions from the clump poses (used when a State is created)."""
     for s in prange(sphere_body.shape[0]):
-        b = sphere_body[s]
-        ox = sphere_offset[s, 0]
-        oy = sphere_offset[s, 1]
-        oz = sphere_offset[s, 2]
-        if ox == 0.0 and oy == 0.0 and oz == 0.0:
-            rx = 0.0
-            ry = 0.0
-            rz = 0.0
-        else:
-            q = body_quaternion[b]
-            rx, ry, rz = rotate(q[0], q[1], q[2], q[3], ox, oy, oz)
-        x = body_position[b, 0] + rx
-        y = body_position[b, 1] + ry
-        z = body_position[b, 2] + rz
-        sphere_position[s, 0] = x
-        sphere_position[s, 1] = y
-        sphere_position[s, 2] = z
-        dx = x - sphere_build_position[s, 0]
-        dy = y - sphere_build_position[s, 1]
-        dz = z - sphere_build_position[s, 2]
-        displacement2[s] = dx * dx + dy * dy + dz * dz
+        _place_sphere(s, sphere_body[s], sphere_offset, body_position, body_quaternion,
+                      sphere_position, sphere_build_position, displacement2)

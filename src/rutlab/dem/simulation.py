@@ -2,9 +2,9 @@
 
 One step (velocity Verlet, see ``rutlab.dem.integrate``), in named, timed stages:
 
-1. ``kick``       v += dt/2 F/m,  L += dt/2 T           (forces of the previous step)
-2. ``drift``      x += dt v,  q <- free rotation(dt)
-3. ``place``      sphere positions from the clump poses; walls move with their velocity
+1-3. ``integrate`` (one kernel): v += dt/2 F/m, L += dt/2 T (forces of the previous step);
+                  x += dt v, q <- free rotation(dt); sphere positions from the clump poses;
+                  walls move with their velocity
 4. ``neighbours`` rebuild the lists if a sphere (or wall) moved more than skin/2
 5. ``contacts``   sphere-sphere and sphere-wall Hertz-Mindlin forces (history advanced by dt)
 6. ``gather``     per clump: force, torque about the COM, gravity; wall reactions
@@ -20,7 +20,7 @@ import numpy as np
 
 from rutlab.core.threads import serial_below
 from rutlab.dem import forces, timestep
-from rutlab.dem.integrate import drift, kick
+from rutlab.dem.integrate import kick, kick_drift_place
 
 
 def _tic(state, name, t0):
@@ -75,26 +75,22 @@ def _step(model, state, dt, allow_unsafe_dt):
     if not state.forces_current:
         compute_forces(model, state, 0.0)
     h = 0.5 * dt
+    bodies = (state.body_position, state.body_quaternion, state.body_velocity,
+              state.body_angular_momentum, state.body_angular_velocity, state.body_force,
+              state.body_torque, model.body_mass, model.body_inertia, model.body_isotropic)
+    spheres = (model.sphere_offset, state.sphere_position, state.sphere_build_position,
+               state.sphere_displacement2)
     t0 = time.perf_counter()
-    kick(state.body_velocity, state.body_angular_momentum, state.body_angular_velocity,
-         state.body_force, state.body_torque, model.body_mass, model.body_inertia,
-         model.body_isotropic, state.body_quaternion, model.body_free, h)
-    drift(state.body_position, state.body_quaternion, state.body_velocity,
-          state.body_angular_momentum, state.body_angular_velocity, model.body_inertia,
-          model.body_isotropic, model.body_free, dt)
-    t0 = _tic(state, "integrate", t0)
+    kick_drift_place(bodies, model.body_free, model.body_sphere_start, spheres, h, dt)
     if model.wall_count:
         state.wall_point += dt * state.wall_velocity
-    state.place_spheres(model)
-    t0 = _tic(state, "place", t0)
+    t0 = _tic(state, "integrate", t0)
     if state.needs_rebuild(model):
         state.rebuild_neighbours(model)
     t0 = _tic(state, "neighbours", t0)
     compute_forces(model, state, dt)
     t0 = time.perf_counter()
-    kick(state.body_velocity, state.body_angular_momentum, state.body_angular_velocity,
-         state.body_force, state.body_torque, model.body_mass, model.body_inertia,
-         model.body_isotropic, state.body_quaternion, model.body_free, h)
+    kick(bodies, model.body_free, h)
     _tic(state, "integrate", t0)
     state.time += dt
     state.step_count += 1
