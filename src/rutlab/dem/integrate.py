@@ -24,6 +24,17 @@ from rutlab.dem.quaternion import multiply, normalise, rotate, rotate_inverse
 
 
 @njit(cache=True, inline="always")
+def _half_angle(x):
+    """(cos x, sin x); for |x| < 1e-2 by Taylor series, exact to round-off (next terms below
+    x^8/40320 and x^7/5040 < 1e-19 relative), much cheaper than the library calls."""
+    if abs(x) < 1e-2:
+        x2 = x * x
+        return (1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0)),
+                x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0))))
+    return math.cos(x), math.sin(x)
+
+
+@njit(cache=True, inline="always")
 def _axis_rotation(q0, q1, q2, q3, p0, p1, p2, k, h, inertia_k):
     """Rotate the body about its principal axis k by phi = h p_k / I_k.
 
@@ -36,8 +47,7 @@ def _axis_rotation(q0, q1, q2, q3, p0, p1, p2, k, h, inertia_k):
         phi = h * p1 / inertia_k
     else:
         phi = h * p2 / inertia_k
-    c = math.cos(0.5 * phi)
-    s = math.sin(0.5 * phi)
+    c, s = _half_angle(0.5 * phi)
     cp = 1.0 - 2.0 * s * s  # cos(phi), sin(phi) from the half angle
     sp = 2.0 * s * c
     if k == 0:
@@ -106,8 +116,15 @@ def _drift_body(b, body_position, body_quaternion, body_velocity, body_angular_m
         wy = ly / i1
         wz = lz / i1
         w = math.sqrt(wx * wx + wy * wy + wz * wz)
-        s = math.sin(half * w) / w
-        q0, q1, q2, q3 = multiply(math.cos(half * w), s * wx, s * wy, s * wz, q0, q1, q2, q3)
+        c, s = _half_angle(half * w)
+        s /= w
+        q0, q1, q2, q3 = multiply(c, s * wx, s * wy, s * wz, q0, q1, q2, q3)
+        q0, q1, q2, q3 = normalise(q0, q1, q2, q3)
+        body_quaternion[b, 0] = q0
+        body_quaternion[b, 1] = q1
+        body_quaternion[b, 2] = q2
+        body_quaternion[b, 3] = q3
+        return  # omega = L / I does not change with the orientation
     else:
         p0, p1, p2 = rotate_inverse(q0, q1, q2, q3, lx, ly, lz)
         q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 2, half, i3)
