@@ -26,6 +26,11 @@ from numba import njit, prange
 from rutlab.contact.effective import reduced
 from rutlab.contact.hertz_mindlin import contact_response, epsd2_rolling
 
+FASTMATH = {"contract", "arcp"}
+"""LLVM fast-math flags of the hot kernels: fused multiply-add and reciprocal multiplication only.
+No 'nnan'/'ninf' (NaN and inf must propagate so blow-ups are detected) and no reassociation;
+the compiled code is fixed, so results stay bit-identical between runs and thread counts."""
+
 GATHER_BLOCK = 1024
 """Clumps per block in the wall-reaction reduction (fixed, so results do not depend on threads)."""
 
@@ -40,7 +45,7 @@ def _separate(k, hist, roll, force, rolling):
             roll[k, d] = 0.0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
 def pair_forces(spheres, bodies, table, start, col, hist, roll, force, dt, rolling):
     """Hertz-Mindlin forces of all listed sphere pairs.
 
@@ -122,7 +127,7 @@ def pair_forces(spheres, bodies, table, start, col, hist, roll, force, dt, rolli
                 roll[k, 2] = mz
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
 def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt, rolling):
     """Hertz-Mindlin forces of all listed sphere-plane contacts.
 
@@ -255,7 +260,7 @@ def _sphere_sum(s, xs, rad, pairs, walls, rolling):
     return fx, fy, fz, tx, ty, tz
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
 def gather(xs, rad, body_sphere_start, xb, mb, gravity, pairs, walls, rolling, body_force,
            body_torque, wall_reaction_blocks):
     """Clump force (contacts + m g) and torque about the clump centre of mass.

@@ -20,6 +20,7 @@ import math
 
 from numba import njit, prange
 
+from rutlab.dem.forces import FASTMATH
 from rutlab.dem.quaternion import multiply, normalise, rotate, rotate_inverse
 
 
@@ -169,7 +170,7 @@ def _place_sphere(s, b, sphere_offset, body_position, body_quaternion, sphere_po
     displacement2[s] = dx * dx + dy * dy + dz * dz
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
 def kick(bodies, body_free, h):
     """Half kick of all free bodies: v += h F/m, L += h T.
 
@@ -182,7 +183,7 @@ def kick(bodies, body_free, h):
             _kick_body(b, v, lm, w, f, t, m, inertia, iso, q, h)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
 def kick_drift_place(bodies, body_free, body_sphere_start, spheres, h, dt):
     """First half kick, drift and rotation of every free body, then its spheres' positions.
 
