@@ -18,7 +18,8 @@ from rutlab.dem.size_distribution import paper_default
 
 GRAVEL = Material("gravel", young=5e7, poisson=0.3, density=2600.0, friction=0.5, restitution=0.3)
 T_BED = 0.15  # s: the four-layer column falls and packs
-PEERS = Path(__file__).resolve().parents[3] / "shared" / "peers"
+PEERS = next((p / "shared" / "peers" for p in Path(__file__).resolve().parents
+              if (p / "shared" / "peers" / "gen_pack.py").is_file()), Path("shared/peers"))
 
 
 def _gravel_bed(seed=7, n=64, skin=None, rolling=0.0):
