@@ -32,6 +32,7 @@ import psutil
 from rutlab.contact.materials import Material
 from rutlab.core.errors import InputError
 from rutlab.dem import templates, timestep
+from rutlab.dem.mass_properties import quaternion_from_rotation
 from rutlab.dem.model import ModelBuilder
 from rutlab.dem.simulation import compute_forces, step
 
@@ -115,9 +116,7 @@ def _clump_model(pos, radius, mol, box):
     dm[:, 2, 2] = d
     rot = np.einsum("nji,njk,nlk->nil", vt, dm, u)
     com = c_mean - np.einsum("nij,j->ni", rot, off.mean(axis=0))
-    from rutlab.dem.quaternion import from_matrix
-
-    quat = np.array([from_matrix(r) for r in rot])
+    quat = np.array([quaternion_from_rotation(r) for r in rot])
     return tpl, com, quat
 
 

@@ -68,6 +68,7 @@ import numpy as np
 from numba import njit, prange
 
 from rutlab.core.errors import InputError
+from rutlab.dem.quaternion import to_matrix
 
 __all__ = [
     "DEFAULT_RESOLUTION",
@@ -184,14 +185,7 @@ def rotation_from_quaternion(quaternion) -> np.ndarray:
     n = np.linalg.norm(q)
     if q.shape != (4,) or not np.isfinite(n) or n == 0.0:
         raise InputError("quaternion", q.tolist(), "4 finite numbers (w, x, y, z), not all zero")
-    w, x, y, z = q / n
-    return np.array(
-        [
-            [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
-            [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
-            [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
-        ]
-    )
+    return to_matrix(q / n)
 
 
 def _principal_frame(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -10,10 +10,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 from numba import njit
 
-from rutlab.core.errors import require
+from rutlab.fem.materials.isotropic import IsotropicConstants
 
 KIND = 1
 
@@ -43,33 +42,7 @@ def svk_pk1(F, lam, mu, P):
 
 
 @dataclass(frozen=True)
-class StVenantKirchhoff:
-    """Isotropic St Venant-Kirchhoff: Young's modulus ``youngs`` > 0 [Pa], Poisson ratio
-    ``poisson`` in (-1, 0.5), ``density`` > 0 [kg/m^3]."""
-
-    youngs: float
-    poisson: float
-    density: float
+class StVenantKirchhoff(IsotropicConstants):
+    """Isotropic St Venant-Kirchhoff (see :class:`IsotropicConstants` for the constants)."""
 
     kind = KIND
-
-    def __post_init__(self) -> None:
-        require(bool(np.isfinite(self.youngs)) and self.youngs > 0.0, "material.youngs", self.youngs, "> 0")
-        require(bool(np.isfinite(self.poisson)) and -1.0 < self.poisson < 0.5, "material.poisson", self.poisson, "in (-1, 0.5)")
-        require(bool(np.isfinite(self.density)) and self.density > 0.0, "material.density", self.density, "> 0")
-
-    @property
-    def lame_lambda(self) -> float:
-        return self.youngs * self.poisson / ((1.0 + self.poisson) * (1.0 - 2.0 * self.poisson))
-
-    @property
-    def shear_modulus(self) -> float:
-        return self.youngs / (2.0 * (1.0 + self.poisson))
-
-    @property
-    def wave_modulus(self) -> float:
-        """P-wave modulus lambda + 2 mu, Pa."""
-        return self.lame_lambda + 2.0 * self.shear_modulus
-
-    def params(self) -> np.ndarray:
-        return np.array([self.lame_lambda, self.shear_modulus], dtype=np.float64)
