@@ -133,7 +133,7 @@ def _reverse(start, col, n):
         rstart[col[k] + 1] += 1
     for j in range(n):
         rstart[j + 1] += rstart[j]
-    rk = np.empty(npair, np.int64)
+    rk = np.empty(npair, np.int32)
     ri = np.empty(npair, np.int32)
     fill = rstart[:-1].copy()
     for i in range(n):
@@ -211,7 +211,7 @@ def build_pairs(position, radius, body, skin):
     n = position.shape[0]
     if n == 0:
         z = np.zeros(1, np.int64)
-        return z, np.zeros(0, np.int32), z.copy(), np.zeros(0, np.int64), np.zeros(0, np.int32)
+        return z, np.zeros(0, np.int32), z.copy(), np.zeros(0, np.int32), np.zeros(0, np.int32)
     cell = 2.0 * float(radius.max()) + skin
     cell_of, cell_start, cell_items, dims = _grid(position, cell)
     row_count = np.zeros(n, np.int64)

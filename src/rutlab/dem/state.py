@@ -109,8 +109,14 @@ class State:
                       self.sphere_displacement2)
 
     def rebuild_neighbours(self, model, inherit: bool = True) -> None:
-        """New sphere-sphere and sphere-wall lists; history carried over from the old ones."""
+        """New sphere-sphere and sphere-wall lists; history carried over from the old ones.
+
+        The contact forces are recomputed after a rebuild, so their buffers are released first
+        (lower peak memory while old and new lists coexist).
+        """
         x = self.sphere_position
+        self.pair_force = None
+        self.wall_force = None
         start, col, rstart, rk, ri = neighbours.build_pairs(x, model.sphere_radius, model.sphere_body, model.skin)
         wstart, wcol = neighbours.build_walls(x, model.sphere_radius, model.skin, self.wall_point, self.wall_normal)
         width_r = 3 if model.rolling_enabled else 0
