@@ -208,7 +208,7 @@ def test_readme_example_runs():
     import re
 
     text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
-    code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    code = re.findall(r"```python\n(.*?)```", text, re.S)[0]
     ns: dict = {}
     exec(compile(code, "README.md", "exec"), ns)
     state = ns["state"]
