@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import pytest
 
@@ -24,16 +23,6 @@ from rutlab.dem import ModelBuilder, compute_forces, step, templates
 
 REL = 1e-14
 
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_numba_thread():
-    """These systems have 1-16 spheres: the parallel kernels gain nothing from threads, and on a
-    loaded machine spin-waiting worker threads made them ~100x slower.  The kernels' results do
-    not depend on the thread count (forces.py), so run this module on one thread and restore."""
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(old)
 
 GLASS = Material("glass", young=4.8e10, poisson=0.20, density=2800, friction=10.0, restitution=0.5)
 LIME = Material("limestone", young=2.0e10, poisson=0.25, density=2500, friction=10.0, restitution=0.5)

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import pytest
 
@@ -29,16 +28,6 @@ from impact_helpers import (
 )
 from rutlab.dem import Material
 
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_numba_thread():
-    """These systems have 1-16 spheres: the parallel kernels gain nothing from threads, and on a
-    loaded machine spin-waiting worker threads made them ~100x slower.  The kernels' results do
-    not depend on the thread count (forces.py), so run this module on one thread and restore."""
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(old)
 
 DT_DIVISOR = 100  # dt = t_c / 100 (verification.md 0: Verlet error in F_max +0.007 %)
 

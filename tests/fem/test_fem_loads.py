@@ -14,7 +14,6 @@ from rutlab.core.errors import InputError
 from rutlab.fem import FemModelBuilder, FemOptions, MooneyRivlin, StVenantKirchhoff, init_state, stable_time_step, step
 from rutlab.fem import solver as S
 from rutlab.fem.box import box_mesh
-from rutlab.fem.mesh import HEX_FACES, HexMesh
 
 RUBBER = MooneyRivlin(0.5e6, 0.1e6, 60e6, 1100.0)
 

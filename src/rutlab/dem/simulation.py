@@ -33,8 +33,13 @@ def compute_forces(model, state, dt_history: float) -> None:
     """Contact forces and clump forces/torques at the current positions and velocities.
 
     ``dt_history`` is the time over which the tangential history advances (0 for an evaluation
-    that must not change it, e.g. at start-up).
+    that must not change it, e.g. at start-up).  Small models run on one thread, as in ``step``.
     """
+    with serial_below(model.sphere_count, model.parallel_threshold):
+        _compute_forces(model, state, dt_history)
+
+
+def _compute_forces(model, state, dt_history):
     t0 = time.perf_counter()
     rolling = model.rolling_enabled
     spheres = (state.sphere_position, model.sphere_radius, model.sphere_body, model.sphere_material)
@@ -73,7 +78,7 @@ def _step(model, state, dt, allow_unsafe_dt):
         timestep.check(model, dt, allow_unsafe_dt)
         state._checked_dt = dt
     if not state.forces_current:
-        compute_forces(model, state, 0.0)
+        _compute_forces(model, state, 0.0)
     h = 0.5 * dt
     bodies = (state.body_position, state.body_quaternion, state.body_velocity,
               state.body_angular_momentum, state.body_angular_velocity, state.body_force,
@@ -88,7 +93,7 @@ def _step(model, state, dt, allow_unsafe_dt):
     if state.needs_rebuild(model):
         state.rebuild_neighbours(model)
     t0 = _tic(state, "neighbours", t0)
-    compute_forces(model, state, dt)
+    _compute_forces(model, state, dt)
     t0 = time.perf_counter()
     kick(bodies, model.body_free, h)
     _tic(state, "integrate", t0)
