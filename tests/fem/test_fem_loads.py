@@ -14,6 +14,7 @@ from rutlab.core.errors import InputError
 from rutlab.fem import FemModelBuilder, FemOptions, MooneyRivlin, StVenantKirchhoff, init_state, stable_time_step, step
 from rutlab.fem import solver as S
 from rutlab.fem.box import box_mesh
+from rutlab.fem.mesh import HexMesh
 
 RUBBER = MooneyRivlin(0.5e6, 0.1e6, 60e6, 1100.0)
 
