@@ -36,10 +36,11 @@ def compute_forces(model, state, dt_history: float) -> None:
     that must not change it, e.g. at start-up).  Small models run on one thread, as in ``step``.
     """
     with serial_below(model.sphere_count, model.parallel_threshold):
-        _compute_forces(model, state, dt_history)
+        stage_forces(model, state, dt_history)
 
 
-def _compute_forces(model, state, dt_history):
+def stage_forces(model, state, dt_history: float) -> None:
+    """Stages 5-6 (contacts, gather) on the caller's thread count; see ``compute_forces``."""
     t0 = time.perf_counter()
     rolling = model.rolling_enabled
     spheres = (state.sphere_position, model.sphere_radius, model.sphere_body, model.sphere_material)
@@ -74,31 +75,50 @@ def step(model, state, dt: float, *, allow_unsafe_dt: bool = False) -> None:
 
 
 def _step(model, state, dt, allow_unsafe_dt):
+    stage_drift(model, state, dt, allow_unsafe_dt)
+    stage_forces(model, state, dt)
+    stage_kick(model, state, dt)
+
+
+def stage_drift(model, state, dt: float, allow_unsafe_dt: bool = False) -> None:
+    """Stages 1-4: half kick with the current forces, drift, sphere placement, walls, neighbours.
+
+    Leaves velocities at the half step t + dt/2 and positions at t + dt.  Exposed (with
+    ``compute_forces`` and ``stage_kick``) for drivers that add forces of their own between the
+    drift and the final kick (``rutlab.coupling``); callers must run this on the model's thread
+    count (``serial_below``), as ``step`` does.
+    """
     if getattr(state, "_checked_dt", None) != dt:
         timestep.check(model, dt, allow_unsafe_dt)
         state._checked_dt = dt
     if not state.forces_current:
-        _compute_forces(model, state, 0.0)
-    h = 0.5 * dt
-    bodies = (state.body_position, state.body_quaternion, state.body_velocity,
-              state.body_angular_momentum, state.body_angular_velocity, state.body_force,
-              state.body_torque, model.body_mass, model.body_inertia, model.body_isotropic)
+        stage_forces(model, state, 0.0)
+    bodies = _integration_arrays(model, state)
     spheres = (model.sphere_offset, state.sphere_position, state.sphere_build_position,
                state.sphere_displacement2)
     t0 = time.perf_counter()
-    kick_drift_place(bodies, model.body_free, model.body_sphere_start, spheres, h, dt)
+    kick_drift_place(bodies, model.body_free, model.body_sphere_start, spheres, 0.5 * dt, dt)
     if model.wall_count:
         state.wall_point += dt * state.wall_velocity
     t0 = _tic(state, "integrate", t0)
     if state.needs_rebuild(model):
         state.rebuild_neighbours(model)
-    t0 = _tic(state, "neighbours", t0)
-    _compute_forces(model, state, dt)
+    _tic(state, "neighbours", t0)
+
+
+def stage_kick(model, state, dt: float) -> None:
+    """Stage 7: v += dt/2 F/m, L += dt/2 T with the forces at t + dt; advance the clock."""
     t0 = time.perf_counter()
-    kick(bodies, model.body_free, h)
+    kick(_integration_arrays(model, state), model.body_free, 0.5 * dt)
     _tic(state, "integrate", t0)
     state.time += dt
     state.step_count += 1
+
+
+def _integration_arrays(model, state):
+    return (state.body_position, state.body_quaternion, state.body_velocity,
+            state.body_angular_momentum, state.body_angular_velocity, state.body_force,
+            state.body_torque, model.body_mass, model.body_inertia, model.body_isotropic)
 
 
 def run(model, state, t_end: float, dt: float, callback: Callable | None = None, every: int = 1,

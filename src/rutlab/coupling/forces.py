@@ -1,0 +1,345 @@
+"""Sphere-segment contact forces: local search, de-duplication, Hertz-Mindlin, gathers.
+
+``segment_contacts`` (parallel over domain spheres; each sphere writes only its own rows):
+
+1. Local search: every candidate segment of the sphere gives its closest feature
+   (``rutlab.coupling.inside_outside.closest_point``); it is a candidate contact when the
+   overlap delta = r - d is positive and the centre is less than one radius behind the surface
+   (d > -r).
+2. De-duplication (the double-hierarchy rule of ``reference/verification.md`` 4.2, applied per
+   member sphere, never per clump):
+   a. facet contacts are all kept (a concave corner legitimately has two or three);
+   b. an edge contact is dropped if a kept facet contact lies on a segment holding that edge,
+      or if the same global edge was already reported by the other segment;
+   c. a node contact is dropped if a kept facet or edge contact lies on a segment holding that
+      node, or if the same node was already reported by another segment;
+   d. a contact whose closest point coincides (within 1e-6 r) with a kept one is the same
+      contact (guards the classification margin).
+   On a flat or smooth mesh this leaves exactly one contact wherever the sphere is, and the
+   distance (and so the force) is continuous across edges and nodes: at the border of a facet
+   region the facet distance equals the edge distance.
+3. Tangential history per contact, keyed by (sphere, feature key): a contact keeps the history
+   of the previous step's contact with the same key; a contact whose key is new (the sphere
+   slid from one segment, edge or node to the next) takes over the history of the nearest
+   previous contact of the sphere within ``HANDOVER`` r of its contact point, carried to the new
+   tangent plane.  A genuinely new contact starts at zero.
+4. Forces: ``rutlab.contact.hertz_mindlin.contact_response`` (the same law as sphere-sphere
+   and sphere-wall), R* = r (the segment is locally flat), E*, G*, damping factor b and friction
+   mu of the sphere's material against the surface material.  Effective mass
+   1/m* = 1/m_clump + sum_I N_I^2 / m_I: the apparent mass of the lumped FE nodes at the
+   contact point for a force distributed with the shape functions N_I (a node whose three
+   components are prescribed counts as infinitely heavy, so a fixed mesh acts as a rigid wall).
+   Relative velocity of the contact point q: v_b + w_b x (q - X_b) - sum_I N_I v_I; the
+   segment's spin about n is taken as zero in the history twist.
+
+``gather`` (serial, in domain order, so bit-identical for any thread count) adds the forces and
+their torques (q - X_b) x F to the clumps and -N_I F to the nodes.  Force and moment are
+conserved exactly: the nodal forces sum to -F and, since sum N_I x_I = q, have no moment about q.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from rutlab.contact.hertz_mindlin import carry_history, contact_response
+from rutlab.coupling.inside_outside import EDGE, FACET, NO_CONTACT, NODE, closest_point, shape_functions
+from rutlab.dem.forces import FASTMATH
+
+HANDOVER = 0.5
+"""A new contact takes over the history of a previous contact of the same sphere whose contact
+point is within HANDOVER * r of its own (the contact point moves |v_t| dt per step)."""
+
+COINCIDENT = 1e-6
+"""Closest points closer than COINCIDENT * r are one contact (rule 2d)."""
+
+GEOM = 9
+"""Columns of the per-candidate scratch: u, v, q (3), n (3), delta."""
+
+
+@njit(cache=True, inline="always")
+def _holds(row, value):
+    return row[0] == value or row[1] == value or row[2] == value or row[3] == value
+
+
+@njit(cache=True, inline="always")
+def _local_search(x, seg_nodes, p, r, j, geom, k):
+    """Closest feature of segment j for a sphere (p, r); writes geom[k]; returns (kind, id)."""
+    n0 = seg_nodes[j, 0]
+    n1 = seg_nodes[j, 1]
+    n2 = seg_nodes[j, 2]
+    n3 = seg_nodes[j, 3]
+    # bounding-sphere reject at the current node positions
+    cx = 0.25 * (x[n0, 0] + x[n1, 0] + x[n2, 0] + x[n3, 0])
+    cy = 0.25 * (x[n0, 1] + x[n1, 1] + x[n2, 1] + x[n3, 1])
+    cz = 0.25 * (x[n0, 2] + x[n1, 2] + x[n2, 2] + x[n3, 2])
+    rb2 = 0.0
+    for m in range(4):
+        nm = seg_nodes[j, m]
+        dx = x[nm, 0] - cx
+        dy = x[nm, 1] - cy
+        dz = x[nm, 2] - cz
+        rb2 = max(rb2, dx * dx + dy * dy + dz * dz)
+    dx = p[0] - cx
+    dy = p[1] - cy
+    dz = p[2] - cz
+    reach = r + math.sqrt(rb2)
+    if dx * dx + dy * dy + dz * dz >= reach * reach:
+        return NO_CONTACT, -1
+    kind, local, u, v, qx, qy, qz, nx, ny, nz, d = closest_point(x, n0, n1, n2, n3, p[0], p[1], p[2])
+    if kind == NO_CONTACT or not (-r < d < r):
+        return NO_CONTACT, -1
+    geom[k, 0] = u
+    geom[k, 1] = v
+    geom[k, 2] = qx
+    geom[k, 3] = qy
+    geom[k, 4] = qz
+    geom[k, 5] = nx
+    geom[k, 6] = ny
+    geom[k, 7] = nz
+    geom[k, 8] = r - d
+    return kind, local
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt):
+    """The contacts of domain sphere s (one row of ``segment_contacts``)."""
+    xs, rad, sbody, smat = spheres
+    xb, vb, wb, mb = bodies
+    xn, vn, inv_mass = fe
+    seg_nodes, seg_edges = surface
+    e_tab, g_tab, d_tab, mu_tab = table
+    domain, start, cseg, ckind, ckey, geom = cand
+    ocount, okey, ohist, opoint = old
+    ncount, nkey, nhist, npoint, nseg, nuv, nnormal, ndelta, nforce = new
+    cap = nkey.shape[1]
+    i = domain[s]
+    p = xs[i]
+    r = rad[i]
+    a0 = start[s]
+    a1 = start[s + 1]
+    # 1. local search
+    for k in range(a0, a1):
+        j = cseg[k]
+        kind, local = _local_search(xn, seg_nodes, p, r, j, geom, k)
+        ckind[k] = kind
+        if kind == FACET:
+            ckey[k] = 3 * j + FACET
+        elif kind == EDGE:
+            ckey[k] = 3 * seg_edges[j, local] + EDGE
+        elif kind == NODE:
+            ckey[k] = 3 * seg_nodes[j, local] + NODE
+    # 2. de-duplication: edges against facets, then nodes against facets and edges
+    for k in range(a0, a1):
+        if ckind[k] != EDGE:
+            continue
+        edge = ckey[k] // 3
+        for m in range(a0, a1):
+            if m == k:
+                continue
+            if ckind[m] == FACET and _holds(seg_edges[cseg[m]], edge):
+                ckind[k] = NO_CONTACT
+                break
+            if m < k and ckind[m] == EDGE and ckey[m] == ckey[k]:
+                ckind[k] = NO_CONTACT
+                break
+    for k in range(a0, a1):
+        if ckind[k] != NODE:
+            continue
+        node = ckey[k] // 3
+        for m in range(a0, a1):
+            if m == k:
+                continue
+            if (ckind[m] == FACET or ckind[m] == EDGE) and _holds(seg_nodes[cseg[m]], node):
+                ckind[k] = NO_CONTACT
+                break
+            if m < k and ckind[m] == NODE and ckey[m] == ckey[k]:
+                ckind[k] = NO_CONTACT
+                break
+    tol2 = (COINCIDENT * r) ** 2
+    for k in range(a0, a1):
+        if ckind[k] == NO_CONTACT:
+            continue
+        for m in range(a0, k):
+            if ckind[m] == NO_CONTACT:
+                continue
+            dx = geom[k, 2] - geom[m, 2]
+            dy = geom[k, 3] - geom[m, 3]
+            dz = geom[k, 4] - geom[m, 4]
+            if dx * dx + dy * dy + dz * dz < tol2:
+                ckind[k] = NO_CONTACT
+                break
+    c = 0
+    for k in range(a0, a1):
+        if ckind[k] != NO_CONTACT:
+            c += 1
+    ncount[s] = c
+    if c > cap:
+        return  # overflow: the driver enlarges the slots and repeats the evaluation
+    # 3-4. history hand-over and forces
+    b = sbody[i]
+    mat = smat[i]
+    slot = 0
+    used = 0  # bit mask of the old slots already taken over (capacity <= 62)
+    for k in range(a0, a1):
+        if ckind[k] == NO_CONTACT:
+            continue
+        key = ckey[k]
+        u = geom[k, 0]
+        v = geom[k, 1]
+        qx = geom[k, 2]
+        qy = geom[k, 3]
+        qz = geom[k, 4]
+        nx = geom[k, 5]
+        ny = geom[k, 6]
+        nz = geom[k, 7]
+        delta = geom[k, 8]
+        hx = 0.0
+        hy = 0.0
+        hz = 0.0
+        found = -1
+        for o in range(ocount[s]):
+            if okey[s, o] == key and not (used >> o) & 1:
+                found = o
+                break
+        if found < 0:
+            best = (HANDOVER * r) ** 2
+            for o in range(ocount[s]):
+                if (used >> o) & 1:
+                    continue
+                dx = opoint[s, o, 0] - qx
+                dy = opoint[s, o, 1] - qy
+                dz = opoint[s, o, 2] - qz
+                d2 = dx * dx + dy * dy + dz * dz
+                if d2 < best:
+                    best = d2
+                    found = o
+        if found >= 0:
+            used |= 1 << found
+            hx = ohist[s, found, 0]
+            hy = ohist[s, found, 1]
+            hz = ohist[s, found, 2]
+            if okey[s, found] != key:
+                hx, hy, hz = carry_history(hx, hy, hz, nx, ny, nz, 0.0)
+        j = cseg[k]
+        w0, w1, w2, w3 = shape_functions(u, v)
+        n0 = seg_nodes[j, 0]
+        n1 = seg_nodes[j, 1]
+        n2 = seg_nodes[j, 2]
+        n3 = seg_nodes[j, 3]
+        rx = qx - xb[b, 0]
+        ry = qy - xb[b, 1]
+        rz = qz - xb[b, 2]
+        vx = vb[b, 0] + wb[b, 1] * rz - wb[b, 2] * ry
+        vy = vb[b, 1] + wb[b, 2] * rx - wb[b, 0] * rz
+        vz = vb[b, 2] + wb[b, 0] * ry - wb[b, 1] * rx
+        vx -= w0 * vn[n0, 0] + w1 * vn[n1, 0] + w2 * vn[n2, 0] + w3 * vn[n3, 0]
+        vy -= w0 * vn[n0, 1] + w1 * vn[n1, 1] + w2 * vn[n2, 1] + w3 * vn[n3, 1]
+        vz -= w0 * vn[n0, 2] + w1 * vn[n1, 2] + w2 * vn[n2, 2] + w3 * vn[n3, 2]
+        inv_star = (1.0 / mb[b] + w0 * w0 * inv_mass[n0] + w1 * w1 * inv_mass[n1]
+                    + w2 * w2 * inv_mass[n2] + w3 * w3 * inv_mass[n3])
+        spin_n = wb[b, 0] * nx + wb[b, 1] * ny + wb[b, 2] * nz
+        fx, fy, fz, hx, hy, hz, fn, _ = contact_response(
+            delta, nx, ny, nz, vx, vy, vz, spin_n, hx, hy, hz, e_tab[mat], g_tab[mat], r,
+            1.0 / inv_star, d_tab[mat], mu_tab[mat], dt)
+        nkey[s, slot] = key
+        nhist[s, slot, 0] = hx
+        nhist[s, slot, 1] = hy
+        nhist[s, slot, 2] = hz
+        npoint[s, slot, 0] = qx
+        npoint[s, slot, 1] = qy
+        npoint[s, slot, 2] = qz
+        nseg[s, slot] = j
+        nuv[s, slot, 0] = u
+        nuv[s, slot, 1] = v
+        nnormal[s, slot, 0] = nx
+        nnormal[s, slot, 1] = ny
+        nnormal[s, slot, 2] = nz
+        ndelta[s, slot] = delta
+        nforce[s, slot, 0] = fx
+        nforce[s, slot, 1] = fy
+        nforce[s, slot, 2] = fz
+        slot += 1
+
+
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def segment_contacts(spheres, bodies, fe, surface, table, cand, old, new, dt):
+    """Contacts of every domain sphere with its candidate segments (see the module docstring).
+
+    spheres = (position (ns,3), radius (ns,), body (ns,), material (ns,))
+    bodies  = (position (nb,3), velocity (nb,3), angular_velocity (nb,3), mass (nb,))
+    fe      = (node position (N,3), node velocity (N,3), node inverse mass (N,) 1/kg)
+    surface = (segment_nodes (f,4), segment_edges (f,4))
+    table   = (e_star, g_star, damping, friction), each (material_count,) against the surface
+    cand    = (domain (nd,), start (nd+1,), segment (nc,), kind (nc,) scratch, key (nc,) scratch,
+               geom (nc, GEOM) scratch)
+    old     = (count (nd,), key (nd,K), history (nd,K,3), point (nd,K,3)) of the previous step
+    new     = (count (nd,), key, history, point, segment (nd,K), uv (nd,K,2), normal (nd,K,3),
+               delta (nd,K), force (nd,K,3)); count[s] > K means the slots overflowed
+    dt      : history increment (s); 0 evaluates without advancing the history.
+    """
+    for s in prange(cand[0].shape[0]):
+        _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt)
+
+
+@njit(cache=True)
+def gather(domain, sphere_body, body_position, seg_nodes, slots, body_force, body_torque, node_force, total):
+    """Add the contact forces to the clumps (force, torque about the COM) and -N_I F to the nodes.
+
+    slots = (count (nd,), segment (nd,K), uv (nd,K,2), point (nd,K,3), force (nd,K,3)).
+    ``node_force`` (N,3) is overwritten on the touched nodes only after being zeroed by the
+    caller; ``total`` (3,) receives the total force of the spheres on the surface.
+    """
+    count, segment, uv, point, force = slots
+    for d in range(3):
+        total[d] = 0.0
+    for s in range(domain.shape[0]):
+        if count[s] == 0:
+            continue
+        b = sphere_body[domain[s]]
+        for k in range(count[s]):
+            fx = force[s, k, 0]
+            fy = force[s, k, 1]
+            fz = force[s, k, 2]
+            rx = point[s, k, 0] - body_position[b, 0]
+            ry = point[s, k, 1] - body_position[b, 1]
+            rz = point[s, k, 2] - body_position[b, 2]
+            body_force[b, 0] += fx
+            body_force[b, 1] += fy
+            body_force[b, 2] += fz
+            body_torque[b, 0] += ry * fz - rz * fy
+            body_torque[b, 1] += rz * fx - rx * fz
+            body_torque[b, 2] += rx * fy - ry * fx
+            w = shape_functions(uv[s, k, 0], uv[s, k, 1])
+            j = segment[s, k]
+            for m in range(4):
+                n = seg_nodes[j, m]
+                node_force[n, 0] -= w[m] * fx
+                node_force[n, 1] -= w[m] * fy
+                node_force[n, 2] -= w[m] * fz
+            total[0] -= fx
+            total[1] -= fy
+            total[2] -= fz
+
+
+@njit(cache=True)
+def inherit_slots(old_domain, new_index, old_slots, new_slots):
+    """Carry the contact slots of the spheres that stay in the domain across a list rebuild.
+
+    new_index (ns,) maps a sphere to its new domain row (-1 if it left the domain);
+    slots = (count (nd,), key (nd,K), history (nd,K,3), point (nd,K,3)).
+    """
+    ocount, okey, ohist, opoint = old_slots
+    ncount, nkey, nhist, npoint = new_slots
+    for s in range(old_domain.shape[0]):
+        t = new_index[old_domain[s]]
+        if t < 0:
+            continue
+        c = ocount[s]
+        ncount[t] = c
+        for k in range(c):
+            nkey[t, k] = okey[s, k]
+            for d in range(3):
+                nhist[t, k, d] = ohist[s, k, d]
+                npoint[t, k, d] = opoint[s, k, d]

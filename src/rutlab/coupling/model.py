@@ -1,0 +1,270 @@
+"""Coupled DE-FE Model and State, built by :class:`CouplingBuilder`.
+
+A :class:`CoupledModel` holds the DEM Model, the FE model and the :class:`CouplingModel` (the
+contact surface, its material against every DEM material, the nodal inverse masses, the skin,
+the FE sub-steps); a :class:`CoupledState` holds the DEM State, the FE State and the
+:class:`CouplingState` (candidate lists, contact slots with their tangential history, the
+nodal contact forces).
+
+Usage::
+
+    from rutlab.coupling import CouplingBuilder, step
+    b = CouplingBuilder(dem_model, fem_model, surface="outer",
+                        material=Material("rubber", young=20e6, poisson=0.45))
+    b.set_pair("gravel", friction=0.8, restitution=0.3)
+    model, state = b.build(dem_state, fem_state)
+    step(model, state, dt)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rutlab.contact.materials import Material, PairOverride, PairTable
+from rutlab.core.errors import InputError, require
+from rutlab.coupling.forces import GEOM, inherit_slots
+from rutlab.coupling.search import build_candidates, largest_displacement
+from rutlab.coupling.segments import SurfaceTopology
+from rutlab.core.threads import PARALLEL_MIN_ITEMS
+
+MAX_SLOTS = 62
+"""Largest number of simultaneous surface contacts of one sphere (bit mask in the kernel)."""
+
+
+@dataclass(frozen=True)
+class CouplingModel:
+    """What does not change: surface topology, pair properties, nodal inverse masses.
+
+    pair_e_star, pair_g_star (Pa), pair_damping (b), pair_friction (mu), pair_restitution (e):
+    (material_count,) arrays of every DEM material against ``material``.
+    node_inverse_mass (N,) 1/kg, 0 for nodes whose three components are prescribed.
+    skin (m): Verlet skin of the candidate list; margin (m): widening of the contact domain.
+    """
+
+    surface: str
+    topology: SurfaceTopology
+    material: Material
+    pair_e_star: np.ndarray
+    pair_g_star: np.ndarray
+    pair_damping: np.ndarray
+    pair_friction: np.ndarray
+    pair_restitution: np.ndarray
+    node_inverse_mass: np.ndarray
+    skin: float
+    margin: float
+    initial_slots: int
+    parallel_threshold: int
+
+    def table(self):
+        return (self.pair_e_star, self.pair_g_star, self.pair_damping, self.pair_friction)
+
+
+@dataclass(frozen=True)
+class CoupledModel:
+    """DEM Model + FE model + coupling; ``fe_substeps`` FE steps of dt / fe_substeps per step."""
+
+    dem: object
+    fem: object
+    coupling: CouplingModel
+    fe_substeps: int = 1
+
+
+def _slots(nd: int, cap: int) -> dict:
+    return {
+        "count": np.zeros(nd, np.int64), "key": np.full((nd, cap), -1, np.int64),
+        "history": np.zeros((nd, cap, 3)), "point": np.zeros((nd, cap, 3)),
+        "segment": np.zeros((nd, cap), np.int64), "uv": np.zeros((nd, cap, 2)),
+        "normal": np.zeros((nd, cap, 3)), "delta": np.zeros((nd, cap)), "force": np.zeros((nd, cap, 3)),
+    }
+
+
+@dataclass(eq=False)
+class CouplingState:
+    """What changes: candidate lists and contact slots (SI units).
+
+    domain (nd,) sphere ids in the contact domain (ascending); cand_start (nd+1,), cand_segment
+    (nc,) candidate segments; build_sphere (nd,3), build_node (m,3) positions at the build;
+    slots: dict of (nd, K[, d]) arrays, count (nd,) contacts per domain sphere, key (feature
+    key, ``rutlab.coupling.segments``), history (m), point (contact point, m), segment, uv,
+    normal, delta (overlap, m), force (on the sphere, N); previous: count/key/history/point of
+    the previous step; node_force (N,3) contact force on the FE nodes (N), surface_force (3,)
+    total force of the spheres on the surface (N); builds, dem_builds (DEM neighbour builds at
+    this build), stage_seconds.
+    """
+
+    domain: np.ndarray
+    cand_start: np.ndarray
+    cand_segment: np.ndarray
+    cand_kind: np.ndarray
+    cand_key: np.ndarray
+    cand_geom: np.ndarray
+    build_sphere: np.ndarray
+    build_node: np.ndarray
+    slots: dict
+    previous: dict
+    node_force: np.ndarray
+    surface_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    builds: int = 0
+    dem_builds: int = -1
+    stage_seconds: dict = field(default_factory=dict)
+
+    @property
+    def capacity(self) -> int:
+        return int(self.slots["key"].shape[1])
+
+    @property
+    def contact_count(self) -> int:
+        return int(self.slots["count"].sum())
+
+    def rebuild(self, cm: CouplingModel, dem_model, dem_state, fem_state) -> None:
+        """New domain and candidate lists at the current positions; contact history kept."""
+        topo = cm.topology
+        domain, start, seg = build_candidates(dem_state.sphere_position, dem_model.sphere_radius,
+                                              fem_state.x, topo, cm.skin, cm.margin)
+        nd, nc, cap = domain.shape[0], seg.shape[0], self.capacity
+        new_index = np.full(dem_model.sphere_count, -1, np.int64)
+        new_index[domain] = np.arange(nd)
+        fresh = _slots(nd, cap)
+        inherit_slots(self.domain, new_index, _old(self.slots), _old(fresh))
+        self.domain, self.cand_start, self.cand_segment = domain, start, seg
+        self.cand_kind = np.zeros(nc, np.int64)
+        self.cand_key = np.zeros(nc, np.int64)
+        self.cand_geom = np.zeros((nc, GEOM))
+        self.build_sphere = dem_state.sphere_position[domain].copy()
+        self.build_node = fem_state.x[topo.node_ids].copy()
+        self.slots = fresh
+        self.previous = _slots(nd, cap)
+        self.builds += 1
+        self.dem_builds = dem_state.neighbour_builds
+
+    def needs_rebuild(self, cm: CouplingModel, dem_state, fem_state) -> bool:
+        if dem_state.neighbour_builds != self.dem_builds:
+            return True
+        ds = largest_displacement(dem_state.sphere_position, self.build_sphere, self.domain)
+        dn = largest_displacement(fem_state.x, self.build_node, cm.topology.node_ids)
+        return ds + dn >= cm.skin
+
+    def grow(self) -> None:
+        """Double the slot capacity (after an overflow), keeping the previous step's contacts."""
+        nd, cap = self.domain.shape[0], min(2 * max(self.capacity, int(self.slots["count"].max())), MAX_SLOTS)
+        if cap <= self.capacity:
+            raise InputError("coupling slots", int(self.slots["count"].max()),
+                             f"at most {MAX_SLOTS} surface contacts per sphere")
+        bigger = _slots(nd, cap)
+        for name in ("key", "history", "point"):
+            bigger[name][:, :self.capacity] = self.previous[name]
+        bigger["count"][:] = self.previous["count"]
+        self.previous = bigger
+        self.slots = _slots(nd, cap)
+
+    def contacts(self) -> dict:
+        """Active sphere-segment contacts as flat arrays: sphere, segment, kind (0 facet,
+        1 edge, 2 node), feature key, point (k,3), normal (k,3), overlap (k,), force on the
+        sphere (k,3)."""
+        count = self.slots["count"]
+        rows = np.repeat(np.arange(self.domain.shape[0]), count)
+        cols = np.concatenate([np.arange(c) for c in count]) if rows.size else np.zeros(0, np.int64)
+        key = self.slots["key"][rows, cols]
+        return {
+            "sphere": self.domain[rows], "segment": self.slots["segment"][rows, cols],
+            "kind": key % 3, "key": key, "point": self.slots["point"][rows, cols],
+            "normal": self.slots["normal"][rows, cols], "overlap": self.slots["delta"][rows, cols],
+            "force": self.slots["force"][rows, cols],
+        }
+
+
+def _old(slots: dict):
+    return (slots["count"], slots["key"], slots["history"], slots["point"])
+
+
+@dataclass(eq=False)
+class CoupledState:
+    """DEM State + FE State + CouplingState; ``time`` (s) and ``step_count`` of the coupled run."""
+
+    dem: object
+    fem: object
+    coupling: CouplingState
+    time: float = 0.0
+    step_count: int = 0
+    forces_current: bool = False
+
+
+class CouplingBuilder:
+    """Couple a DEM model and an FE model through the FE surface ``surface``.
+
+    material : the contact material of the surface (its E and nu enter E*, G*; its friction and
+        restitution are mixed with each DEM material's by the geometric mean unless
+        ``set_pair`` gives them).
+    skin : Verlet skin of the candidate list (m); default the DEM model's skin.
+    fe_substeps : FE steps per coupled step (the FE step is dt / fe_substeps; the contact
+        force is held over the sub-steps, so momentum stays exactly balanced).
+    """
+
+    def __init__(self, dem_model, fem_model, *, surface: str = "outer", material: Material,
+                 skin: float | None = None, fe_substeps: int = 1, slots: int = 4,
+                 parallel_threshold: int = PARALLEL_MIN_ITEMS):
+        if not isinstance(material, Material):
+            raise InputError("coupling.material", type(material).__name__, "a rutlab Material")
+        if surface not in fem_model.mesh.surfaces:
+            raise InputError("coupling.surface", surface, f"one of {sorted(fem_model.mesh.surfaces)}")
+        if material.name in {m.name for m in dem_model.materials}:
+            raise InputError("coupling.material.name", material.name,
+                             f"a name different from the DEM materials {[m.name for m in dem_model.materials]}")
+        if isinstance(fe_substeps, bool) or not isinstance(fe_substeps, (int, np.integer)) or fe_substeps < 1:
+            raise InputError("coupling.fe_substeps", fe_substeps, "an integer >= 1")
+        skin = dem_model.skin if skin is None else skin
+        require(isinstance(skin, (int, float)) and math.isfinite(skin) and skin >= 0, "coupling.skin", skin,
+                "a Verlet skin >= 0 m")
+        require(isinstance(slots, int) and 1 <= slots <= MAX_SLOTS, "coupling.slots", slots,
+                f"an integer in [1, {MAX_SLOTS}]")
+        self.dem_model, self.fem_model = dem_model, fem_model
+        self.surface, self.material, self.skin = surface, material, float(skin)
+        self.fe_substeps, self.slots, self.parallel_threshold = int(fe_substeps), slots, parallel_threshold
+        self._overrides: list[PairOverride] = []
+
+    def set_pair(self, dem_material: str, *, friction=None, restitution=None) -> "CouplingBuilder":
+        """Friction and restitution of ``dem_material`` against the surface material."""
+        names = [m.name for m in self.dem_model.materials]
+        if dem_material not in names:
+            raise InputError("coupling pair material", dem_material, f"one of {names}")
+        self._overrides.append(PairOverride(dem_material, self.material.name, friction=friction,
+                                            restitution=restitution))
+        return self
+
+    def build(self, dem_state, fem_state) -> tuple[CoupledModel, CoupledState]:
+        dm, fm = self.dem_model, self.fem_model
+        table = PairTable.build(list(dm.materials) + [self.material], self._overrides)
+        k = len(dm.materials)
+
+        def row(a):
+            out = np.ascontiguousarray(a[:k, k], dtype=np.float64)
+            out.setflags(write=False)
+            return out
+
+        topo = SurfaceTopology.build(fm.mesh.surfaces[self.surface], fm.node_count)
+        inv = np.where(np.all(fm.node_dof_table >= 0, axis=1), 0.0, 1.0 / fm.node_mass)
+        inv.setflags(write=False)
+        r_max = float(dm.sphere_radius.max()) if dm.sphere_count else 0.0
+        cm = CouplingModel(
+            surface=self.surface, topology=topo, material=self.material,
+            pair_e_star=row(table.e_star), pair_g_star=row(table.g_star),
+            pair_damping=row(table.damping), pair_friction=row(table.friction),
+            pair_restitution=row(table.restitution), node_inverse_mass=inv, skin=self.skin,
+            margin=r_max + self.skin + dm.skin, initial_slots=self.slots,
+            parallel_threshold=self.parallel_threshold)
+        model = CoupledModel(dm, fm, cm, self.fe_substeps)
+        empty = np.zeros(0, np.int64)
+        cs = CouplingState(domain=empty, cand_start=np.zeros(1, np.int64), cand_segment=empty,
+                           cand_kind=empty, cand_key=empty, cand_geom=np.zeros((0, GEOM)),
+                           build_sphere=np.zeros((0, 3)), build_node=np.zeros((0, 3)),
+                           slots=_slots(0, self.slots), previous=_slots(0, self.slots),
+                           node_force=np.zeros((fm.node_count, 3)))
+        cs.rebuild(cm, dm, dem_state, fem_state)
+        state = CoupledState(dem_state, fem_state, cs, time=float(dem_state.time))
+        if abs(dem_state.time - fem_state.time) > 1e-12 * max(1.0, abs(dem_state.time)):
+            raise InputError("coupled state time", (dem_state.time, fem_state.time),
+                             "DEM and FE states at the same time")
+        return model, state

@@ -1,0 +1,151 @@
+"""The coupled DE-FE step: ``step(model, state, dt)`` and ``run(model, state, t_end, dt)``.
+
+Both solvers are explicit and second order with velocities at half steps (DEM velocity Verlet,
+FE central difference), so they are advanced side by side and the contact force is evaluated
+once per step, at the common configuration t_{n+1}::
+
+    1. DEM: v_{n+1/2} = v_n + dt/2 F_n/m,  x_{n+1} = x_n + dt v_{n+1/2}   (stage_drift)
+    2. FE:  fe_substeps steps of dt/k with the nodal contact force f_n held constant
+    3. DEM contacts and walls at x_{n+1}                                     (stage_forces)
+    4. coupling: candidate lists (rebuilt if needed), sphere-segment forces at x_{n+1} with the
+       half-step velocities of both sides, added to the clumps; f_{n+1} = nodal reactions
+    5. DEM: v_{n+1} = v_{n+1/2} + dt/2 F_{n+1}/m                            (stage_kick)
+
+The clump receives F_{n+1} dt in total (two half kicks) and the FE nodes -F_{n+1} dt (over the
+next step's sub-steps), so linear and angular momentum are exchanged exactly.  The time step
+must satisfy the DEM limits (``rutlab.dem.timestep``), the FE Courant limit for dt/k (checked by
+the FE step) and t_c/10 of the stiffest sphere-surface Hertz contact (``time_step_estimates``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from rutlab.core.errors import InputError
+from rutlab.core.threads import serial_below
+from rutlab.coupling.forces import gather, segment_contacts
+from rutlab.dem import simulation as dem_sim
+from rutlab.dem import timestep as dem_timestep
+from rutlab.fem import step as fem_step
+
+
+def _tic(cs, name, t0):
+    t1 = time.perf_counter()
+    cs.stage_seconds[name] = cs.stage_seconds.get(name, 0.0) + (t1 - t0)
+    return t1
+
+
+def coupling_forces(model, state, dt_history: float) -> None:
+    """Sphere-segment contact forces at the current positions, added to the DEM clump forces
+    (which must hold this step's DEM forces) and stored as ``state.coupling.node_force``."""
+    dm, cm, cs = model.dem, model.coupling, state.coupling
+    ds, fs = state.dem, state.fem
+    t0 = time.perf_counter()
+    if cs.needs_rebuild(cm, ds, fs):
+        cs.rebuild(cm, dm, ds, fs)
+    t0 = _tic(cs, "search", t0)
+    cs.previous, cs.slots = cs.slots, cs.previous
+    spheres = (ds.sphere_position, dm.sphere_radius, dm.sphere_body, dm.sphere_material)
+    bodies = (ds.body_position, ds.body_velocity, ds.body_angular_velocity, dm.body_mass)
+    fe = (fs.x, fs.v, cm.node_inverse_mass)
+    surface = (cm.topology.segment_nodes, cm.topology.segment_edges)
+    cand = (cs.domain, cs.cand_start, cs.cand_segment, cs.cand_kind, cs.cand_key, cs.cand_geom)
+    with serial_below(int(cs.cand_segment.shape[0]), cm.parallel_threshold):
+        while True:
+            p, n = cs.previous, cs.slots
+            old = (p["count"], p["key"], p["history"], p["point"])
+            new = (n["count"], n["key"], n["history"], n["point"], n["segment"], n["uv"], n["normal"],
+                   n["delta"], n["force"])
+            segment_contacts(spheres, bodies, fe, surface, cm.table(), cand, old, new, dt_history)
+            if cs.domain.shape[0] == 0 or int(n["count"].max()) <= cs.capacity:
+                break
+            cs.grow()
+    t0 = _tic(cs, "contacts", t0)
+    cs.node_force[cm.topology.node_ids] = 0.0
+    n = cs.slots
+    gather(cs.domain, dm.sphere_body, ds.body_position, cm.topology.segment_nodes,
+           (n["count"], n["segment"], n["uv"], n["point"], n["force"]), ds.body_force, ds.body_torque,
+           cs.node_force, cs.surface_force)
+    _tic(cs, "gather", t0)
+
+
+def time_step_estimates(model) -> dict:
+    """Time-step limits (s): the DEM estimates, the FE stable step (times fe_substeps) and the
+    Hertz collision time of the lightest clump's smallest sphere on the surface (rigid surface,
+    m* = clump mass, R* = r, at the DEM characteristic speed), t_c = 2.868 (m*^2/(R* E*^2 v))^(1/5)."""
+    dm, cm = model.dem, model.coupling
+    est = dem_timestep.estimates(dm)
+    t_c = math.inf
+    if dm.body_count:
+        b = int(np.argmin(dm.body_mass))
+        s0, s1 = dm.body_sphere_start[b], dm.body_sphere_start[b + 1]
+        s = s0 + int(np.argmin(dm.sphere_radius[s0:s1]))
+        e_star = float(cm.pair_e_star[dm.sphere_material[s]])
+        m, r, v = float(dm.body_mass[b]), float(dm.sphere_radius[s]), dm.characteristic_speed
+        t_c = 2.868 * (m * m / (r * e_star * e_star * v)) ** 0.2
+    est["surface_collision"] = t_c
+    est["coupled_max"] = min(est["max"], t_c / dem_timestep.COLLISION_STEPS)
+    return est
+
+
+def _check(model, state, dt, allow_unsafe_dt):
+    if getattr(state, "_checked_dt", None) == dt:
+        return
+    est = time_step_estimates(model)
+    if dt > est["surface_collision"] / dem_timestep.COLLISION_STEPS and not allow_unsafe_dt:
+        raise InputError("dt", dt, f"<= {est['surface_collision'] / dem_timestep.COLLISION_STEPS:.3g} s "
+                         f"(a tenth of the sphere-surface Hertz collision time "
+                         f"{est['surface_collision']:.3g} s; allow_unsafe_dt=True overrides)")
+    state._checked_dt = dt
+
+
+def _initial_forces(model, state):
+    dem_sim.stage_forces(model.dem, state.dem, 0.0)
+    coupling_forces(model, state, 0.0)
+    state.forces_current = True
+
+
+def step(model, state, dt: float, *, allow_unsafe_dt: bool = False) -> None:
+    """Advance the coupled state by dt (s) in place (see the module docstring)."""
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise InputError("dt", dt, "a time step > 0 s")
+    _check(model, state, dt, allow_unsafe_dt)
+    dm = model.dem
+    with serial_below(dm.sphere_count, dm.parallel_threshold):
+        _step(model, state, dt, allow_unsafe_dt)
+
+
+def _step(model, state, dt, allow_unsafe_dt):
+    dm, ds = model.dem, state.dem
+    if not state.forces_current:
+        _initial_forces(model, state)
+    dem_sim.stage_drift(dm, ds, dt, allow_unsafe_dt)
+    sub = dt / model.fe_substeps
+    for _ in range(model.fe_substeps):
+        fem_step(model.fem, state.fem, sub, state.coupling.node_force)
+    dem_sim.stage_forces(dm, ds, dt)
+    coupling_forces(model, state, dt)
+    dem_sim.stage_kick(dm, ds, dt)
+    state.time = ds.time
+    state.step_count += 1
+
+
+def run(model, state, t_end: float, dt: float, callback: Callable | None = None, every: int = 1,
+        *, allow_unsafe_dt: bool = False) -> None:
+    """Step until ``state.time`` reaches ``t_end``; ``callback(model, state)`` every ``every``
+    steps may return False to stop early."""
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise InputError("dt", dt, "a time step > 0 s")
+    _check(model, state, dt, allow_unsafe_dt)
+    n = int(np.ceil((t_end - state.time) / dt - 1e-9))
+    dm = model.dem
+    with serial_below(dm.sphere_count, dm.parallel_threshold):
+        for k in range(n):
+            _step(model, state, dt, allow_unsafe_dt)
+            if callback is not None and (k + 1) % every == 0:
+                if callback(model, state) is False:
+                    break
