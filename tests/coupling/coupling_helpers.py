@@ -47,6 +47,14 @@ def surface_model(node_position, quads, *, fixed=True):
     return model, init_state(model)
 
 
+def v_groove(alpha):
+    """Two fixed quads inclined +-alpha to the horizontal meeting along the y axis (concave)."""
+    t = np.tan(alpha)
+    x = np.array([[-1.0, 0.0, t], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 1.0, t],
+                  [1.0, 0.0, t], [1.0, 1.0, t]])
+    return surface_model(x, [[0, 1, 2, 3], [1, 4, 5, 2]])
+
+
 def one_sphere(radius, position, *, material=GRAVEL, velocity=(0, 0, 0), gravity=(0, 0, 0), fixed=False,
                template=None):
     b = ModelBuilder(gravity=gravity)
@@ -68,6 +76,8 @@ def place(model, state, position, velocity=(0, 0, 0), dt=0.0):
     ds.body_position[0] = position
     ds.body_velocity[0] = velocity
     ds.place_spheres(model.dem)
+    if ds.needs_rebuild(model.dem):      # as a DEM step would (the coupling lists follow it)
+        ds.rebuild_neighbours(model.dem)
     ds.body_force[:] = 0.0
     ds.body_torque[:] = 0.0
     coupling_forces(model, state, dt)

@@ -88,7 +88,7 @@ def time_step_estimates(model) -> dict:
         m, r, v = float(dm.body_mass[b]), float(dm.sphere_radius[s]), dm.characteristic_speed
         t_c = 2.868 * (m * m / (r * e_star * e_star * v)) ** 0.2
     est["surface_collision"] = t_c
-    est["coupled_max"] = min(est["max"], t_c / dem_timestep.COLLISION_STEPS)
+    est["coupled_max_stable"] = min(est["max_stable"], t_c / dem_timestep.COLLISION_STEPS)
     return est
 
 

@@ -1,0 +1,260 @@
+"""Sphere (and clump) against meshed surfaces: continuity across edges and nodes, no double
+counting, true normals.  Expected values: ``reference/verification.md`` 4.4 (C1-C4, C8), with
+K = (4/3) E* sqrt(R) for a sphere of radius R on a rigid (fixed-node) surface, F_n = K delta^1.5.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from coupling_helpers import couple, fixed_plate, one_sphere, place, surface_model, v_groove
+from rutlab.contact.materials import Material
+from rutlab.coupling import run
+from rutlab.coupling.inside_outside import EDGE, FACET, NODE
+from rutlab.dem import ModelBuilder, templates
+
+R = 0.1
+DELTA = 1e-3
+
+
+def _stiffness(model):
+    return 4.0 / 3.0 * model.coupling.pair_e_star[0] * math.sqrt(R)
+
+
+def _path(start, end, n):
+    return [np.asarray(start) + t * (np.asarray(end) - np.asarray(start)) for t in np.linspace(0, 1, n)]
+
+
+# ---------------------------------------------------------------------------------------------
+# C1: constant force across a flat mesh of 4 x 4 quads (z = 0, fixed nodes); the centre moves
+# kinematically at height R - delta0.  Expected: F_n = K delta0^1.5 constant (1e-10 relative),
+# exactly one contact at all times, force exactly along +z; with friction |F_t| = mu F_n.
+# ---------------------------------------------------------------------------------------------
+PATHS = {
+    "17_degrees": ((0.02, 0.05), (0.02 + 0.95 * math.cos(math.radians(17)), 0.05 + 0.95 * math.sin(math.radians(17)))),
+    "along_a_mesh_line": ((0.01, 0.5), (0.99, 0.5)),
+    "through_a_node": ((0.05, 0.05), (0.95, 0.95)),   # diagonal through the nodes (0.25, 0.25) ...
+}
+
+
+@pytest.mark.parametrize("name", sorted(PATHS))
+def test_c1_constant_normal_force_across_edges_and_nodes(name):
+    a, b = PATHS[name]
+    z = R - DELTA
+    model, state = couple(one_sphere(R, (a[0], a[1], z), fixed=True), fixed_plate(), "z1")
+    expected = _stiffness(model) * DELTA**1.5
+    kinds = set()
+    for p in _path((a[0], a[1], z), (b[0], b[1], z), 401):
+        c = place(model, state, p)
+        assert c["force"].shape[0] == 1, f"{c['force'].shape[0]} contacts at {p}"
+        f = c["force"][0]
+        assert f[2] == pytest.approx(expected, rel=1e-10)
+        assert abs(f[0]) <= 1e-10 * expected and abs(f[1]) <= 1e-10 * expected
+        np.testing.assert_allclose(state.coupling.surface_force, -f, rtol=0, atol=1e-12 * expected)
+        kinds.add(int(c["kind"][0]))
+    if name == "17_degrees":
+        assert kinds == {FACET}
+    else:
+        assert EDGE in kinds or NODE in kinds  # the path really visits the shared features
+
+
+def test_c1_sliding_friction_is_constant_and_smooth():
+    """Imposed sliding at 0.5 m/s along the 17-degree path with mu = 0.5: after the spring has
+    loaded (a few steps), |F_t| = mu F_n at every step, also across edges and nodes (history
+    handed over between segments, no spikes)."""
+    mu, v = 0.5, 0.5
+    ang = math.radians(17)
+    direction = np.array([math.cos(ang), math.sin(ang), 0.0])
+    z = R - DELTA
+    start = np.array([0.02, 0.05, z])
+    model, state = couple(one_sphere(R, start, fixed=True), fixed_plate(), "z1")
+    fn = _stiffness(model) * DELTA**1.5
+    dt = 1e-3
+    ft = []
+    for k in range(int(0.95 / (v * dt))):
+        c = place(model, state, start + v * dt * k * direction, velocity=v * direction, dt=dt)
+        assert c["force"].shape[0] == 1
+        ft.append(c["force"][0, :2])
+    ft = np.array(ft[20:])
+    np.testing.assert_allclose(np.linalg.norm(ft, axis=1), mu * fn, rtol=1e-9)
+    # friction opposes the sliding direction
+    np.testing.assert_allclose(ft / np.linalg.norm(ft, axis=1)[:, None],
+                               np.broadcast_to(-direction[:2], ft.shape), atol=1e-9)
+
+
+def test_c1_stick_spring_survives_the_handover_between_segments():
+    """Slow imposed sliding that stays in the stick range across an edge: the elastic spring
+    keeps growing linearly (S_t * v t) as the contact passes from segment to segment."""
+    v, dt = 1e-4, 1e-3
+    z = R - DELTA
+    start = np.array([0.25 - 1e-5, 0.1, z])    # crosses the edge x = 0.25 after 100 steps
+    model, state = couple(one_sphere(R, start, fixed=True), fixed_plate(), "z1")
+    a = math.sqrt(R * DELTA)
+    s_t = 8.0 * model.coupling.pair_g_star[0] * a
+    keys = set()
+    for k in range(200):
+        c = place(model, state, start + (v * dt * k, 0, 0), velocity=(v, 0, 0), dt=dt)
+        keys.add(int(c["key"][0]))
+        # elastic spring after k + 1 increments of v dt, plus the damping term -gamma_t v
+        assert -c["force"][0, 0] > s_t * v * dt * (k + 1) * (1 - 1e-9)
+    assert len([k for k in keys if k % 3 == FACET]) == 2  # handed over to the next facet
+    assert -c["force"][0, 0] == pytest.approx(s_t * v * dt * 200, rel=0.05)
+
+
+# ---------------------------------------------------------------------------------------------
+# C2: a sphere at rest under gravity on a node shared by 4 quads, and on an edge shared by 2:
+# equilibrium overlap delta = (m g / K)^(2/3) and total force m g.  Double counting would give
+# 4^(-2/3) = 0.397 (node) or 2^(-2/3) = 0.63 (edge) of that overlap.
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("where, kind", [((0.5, 0.5), NODE), ((0.5, 0.375), EDGE), ((0.375, 0.375), FACET)])
+def test_c2_resting_sphere_on_node_edge_facet(where, kind):
+    g = 9.81
+    soft = Material("gravel", young=1e7, poisson=0.3, density=2600.0, friction=0.5, restitution=0.1)
+    dem = one_sphere(R, (where[0], where[1], R), material=soft, gravity=(0, 0, -g))
+    model, state = couple(dem, fixed_plate(), "z1", material=Material("plate", young=1e7, poisson=0.3,
+                                                                      restitution=0.1))
+    m = model.dem.body_mass[0]
+    K = _stiffness(model)
+    delta_eq = (m * g / K) ** (2.0 / 3.0)
+    dt = 2e-5
+    run(model, state, 0.3, dt)
+    c = state.coupling.contacts()
+    assert c["force"].shape[0] == 1 and int(c["kind"][0]) == kind
+    assert c["overlap"][0] == pytest.approx(delta_eq, rel=1e-3)
+    assert c["force"][0, 2] == pytest.approx(m * g, rel=1e-3)
+    assert abs(state.dem.body_velocity[0, 2]) < 1e-4
+
+
+# ---------------------------------------------------------------------------------------------
+# C3: convex ridge, two quads meeting at a 160-degree dihedral angle along the y axis.
+# A sphere translated across the ridge at constant height above the ridge line keeps |F|
+# continuous; the normal turns smoothly from n1 through the edge normal to n2; the edge
+# contact is active only where the centre lies in the wedge outside both facet prisms.
+# ---------------------------------------------------------------------------------------------
+def _ridge(half_angle_deg=10.0):
+    s = math.tan(math.radians(half_angle_deg))
+    x = np.array([[-1.0, 0.0, -s], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 1.0, -s],
+                  [1.0, 0.0, -s], [1.0, 1.0, -s]])
+    quads = [[0, 1, 2, 3], [1, 4, 5, 2]]
+    return surface_model(x, quads)
+
+
+def test_c3_convex_ridge_force_is_continuous():
+    """Closed form along the path (ridge along y at the origin, facets inclined 10 degrees,
+    centre at height z): in the wedge |x| < z tan 10 the closest point is the edge, distance
+    sqrt(x^2 + z^2), normal (x, 0, z)/|.|; outside, the facet, distance |x| sin 10 + z cos 10,
+    normal (+-sin 10, 0, cos 10).  Both agree on the wedge border, so |F| = K (R - dist)^1.5 is
+    continuous; the computed force must follow it everywhere."""
+    fem = _ridge()
+    z = R - 0.01
+    model, state = couple(one_sphere(R, (-0.3, 0.5, z), fixed=True), fem, "top")
+    K = _stiffness(model)
+    sn, cs = math.sin(math.radians(10)), math.cos(math.radians(10))
+    wedge = z * math.tan(math.radians(10))
+    kinds = []
+    for x in np.linspace(-0.07, 0.07, 1401):
+        c = place(model, state, (x, 0.5, z))
+        if abs(x) < wedge:
+            dist, n = math.hypot(x, z), np.array([x, 0.0, z]) / math.hypot(x, z)
+        else:
+            dist, n = abs(x) * sn + z * cs, np.array([math.copysign(sn, x), 0.0, cs])
+        if dist >= R:
+            assert c["force"].shape[0] == 0
+            continue
+        assert c["force"].shape[0] == 1
+        kinds.append(int(c["kind"][0]))
+        if abs(abs(x) - wedge) > 1e-9:
+            assert kinds[-1] == (EDGE if abs(x) < wedge else FACET)
+        np.testing.assert_allclose(c["force"][0], K * (R - dist) ** 1.5 * n, rtol=1e-9, atol=1e-9 * K * R**1.5)
+    assert EDGE in kinds and FACET in kinds
+
+
+# ---------------------------------------------------------------------------------------------
+# C4: concave V-groove with faces inclined +-30 degrees: the sphere rests with two facet
+# contacts, each N = m g / (2 cos 30) = 0.5774 m g; vertical sum m g, horizontal sum 0.
+# ---------------------------------------------------------------------------------------------
+def test_c4_concave_groove_two_facet_contacts():
+    alpha = math.radians(30)
+    fem = v_groove(alpha)
+    g = 9.81
+    soft = Material("gravel", young=1e7, poisson=0.3, density=2600.0, friction=0.0, restitution=0.1)
+    z0 = R / math.cos(alpha)
+    dem = one_sphere(R, (0.0, 0.5, z0), material=soft, gravity=(0, 0, -g))
+    model, state = couple(dem, fem, "top", material=Material("plate", young=1e7, poisson=0.3,
+                                                             friction=0.0, restitution=0.1))
+    m = model.dem.body_mass[0]
+    run(model, state, 0.3, 2e-5)
+    c = state.coupling.contacts()
+    assert c["force"].shape[0] == 2 and set(c["kind"].tolist()) == {FACET}
+    normal = np.linalg.norm(c["force"], axis=1)
+    np.testing.assert_allclose(normal, m * g / (2 * math.cos(alpha)), rtol=1e-3)
+    total = c["force"].sum(axis=0)
+    assert total[2] == pytest.approx(m * g, rel=1e-3)
+    assert abs(total[0]) < 1e-3 * m * g
+
+
+# ---------------------------------------------------------------------------------------------
+# Curved surface: a cylinder of radius 0.5 meshed with 24 x 4 quads (outward normals).  The
+# contact force points along the line from the closest point of the meshed surface to the
+# centre (facet normal inside a facet, the edge normal at an edge) and its magnitude is
+# K delta^1.5 with delta = R - distance.
+# ---------------------------------------------------------------------------------------------
+def test_force_along_the_true_normal_on_a_meshed_cylinder():
+    rc, na, nz = 0.5, 24, 4
+    th = np.linspace(0, 2 * np.pi, na, endpoint=False)
+    zs = np.linspace(0.0, 1.0, nz + 1)
+    x = np.array([[rc * math.cos(t), rc * math.sin(t), z] for z in zs for t in th])
+    quads = []
+    for k in range(nz):
+        for i in range(na):
+            a, b = k * na + i, k * na + (i + 1) % na
+            quads.append([a, b, b + na, a + na])
+    fem = surface_model(x, quads)
+    model, state = couple(one_sphere(R, (0.7, 0.0, 0.5), fixed=True), fem, "top")
+    K = _stiffness(model)
+    seg_x = state.fem.x
+    rng = np.random.default_rng(3)
+    for phi in rng.uniform(0, 2 * np.pi, 30):
+        p = np.array([(rc + R - 0.01) * math.cos(phi), (rc + R - 0.01) * math.sin(phi), 0.5])
+        c = place(model, state, p)
+        assert c["force"].shape[0] == 1
+        q = c["point"][0]
+        f = c["force"][0]
+        # the closest point: brute force over all segments' closest points
+        from rutlab.coupling.inside_outside import closest_point
+        best = min(closest_point(seg_x, *sg, *p)[-1] for sg in model.coupling.topology.segment_nodes)
+        assert np.linalg.norm(p - q) == pytest.approx(best, rel=1e-12)
+        np.testing.assert_allclose(f / np.linalg.norm(f), (p - q) / np.linalg.norm(p - q), atol=1e-12)
+        assert np.linalg.norm(f) == pytest.approx(K * (R - best) ** 1.5, rel=1e-10)
+
+
+# ---------------------------------------------------------------------------------------------
+# C8: a dimer lying across a quad edge, one member on each quad: two contacts, each M g / 2,
+# no rotation; slid along the edge direction the forces stay constant.
+# ---------------------------------------------------------------------------------------------
+def test_c8_dimer_across_an_edge():
+    g = 9.81
+    r = 0.05
+    dimer = templates.from_spheres([(-0.06, 0, 0), (0.06, 0, 0)], [r, r])
+    soft = Material("gravel", young=1e7, poisson=0.3, density=2600.0, friction=0.5, restitution=0.1)
+    b = ModelBuilder(gravity=(0, 0, -g))
+    b.add_material(soft)
+    b.add_particle(dimer, "gravel", (0.25, 0.4, r))   # members at x = 0.19 and 0.31, edge x = 0.25
+    dem = b.build()
+    model, state = couple(dem, fixed_plate(), "z1", material=Material("plate", young=1e7, poisson=0.3,
+                                                                      restitution=0.1))
+    M = model.dem.body_mass[0]
+    run(model, state, 0.3, 2e-5)
+    c = state.coupling.contacts()
+    assert c["force"].shape[0] == 2
+    assert sorted(c["segment"].tolist()) != [c["segment"][0]] * 2   # one member on each quad
+    np.testing.assert_allclose(c["force"][:, 2], M * g / 2, rtol=1e-3)
+    np.testing.assert_allclose(state.dem.body_angular_velocity[0], 0.0, atol=1e-8)
+    # kinematic slide along y (across the edges y = 0.5, 0.75): both forces unchanged
+    x0 = state.dem.body_position[0].copy()
+    fz = place(model, state, x0)["force"][:, 2].copy()
+    for y in np.linspace(0.0, 0.45, 91):
+        c = place(model, state, x0 + (0, y, 0))
+        assert c["force"].shape[0] == 2
+        np.testing.assert_allclose(np.sort(c["force"][:, 2]), np.sort(fz), rtol=1e-9)
