@@ -25,3 +25,17 @@ def test_bad_input_exits_2_without_traceback():
     assert r.returncode == 2
     assert "Traceback" not in r.stderr
     assert "--n = 1234" in r.stderr and "multiple of 2000" in r.stderr
+
+
+def test_bench_coupled_prints_one_json_object():
+    r = _rutlab("bench", "coupled", "--elements", "600", "--steps", "3", "--threads", "1", "--length", "0.5",
+                "--width", "0.35", "--layers", "2", "--press-depth", "0.003", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    for key in ("coupling_over_dem", "dem_ms_per_step", "coupling_ms_per_step", "fem_ms_per_step",
+                "contacts_mean", "domain_spheres", "spheres", "fe_substeps", "wall_s", "peak_rss_mb"):
+        assert key in out
+    assert out["steps"] == 3 and out["threads"] == 1
+    assert out["contacts_mean"] > 0                      # the tire really touches the bed
+    assert out["domain_spheres"] < out["spheres"]        # only spheres near the tire are searched
+    assert out["terrain_force_z_N"] > 0                  # the bed pushes the tire up

@@ -3,6 +3,8 @@
     rutlab bench dem [--problem settle|clumps] [--n N] [--steps S] [--threads T] [--data FILE]
                      [--peers DIR] [--json]
     rutlab bench fem [--elements N] [--steps S] [--threads T] [--json]
+    rutlab bench coupled [--elements N] [--steps S] [--threads T] [--length L] [--width W]
+                         [--layers K] [--press-depth D] [--json]
 
 User errors (:class:`rutlab.core.errors.InputError`) print one line and exit with status 2.
 """
@@ -31,6 +33,13 @@ def _bench_fem(args) -> dict:
     from rutlab.benchmarks import fem
 
     return fem.run(args.elements, args.steps, args.threads)
+
+
+def _bench_coupled(args) -> dict:
+    from rutlab.benchmarks import coupled
+
+    return coupled.run(args.elements, args.steps, args.threads, args.length, args.width, args.layers,
+                       args.press_depth)
 
 
 def _print(result: dict, as_json: bool) -> None:
@@ -69,6 +78,16 @@ def parser() -> argparse.ArgumentParser:
     f.add_argument("--threads", type=int, default=None)
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=_bench_fem)
+    c = bsub.add_parser("coupled", help="FE tire pressed into a settled bed (DE-FE coupling cost)")
+    c.add_argument("--elements", type=int, default=5000, help="approximate tire element count")
+    c.add_argument("--steps", type=int, default=200)
+    c.add_argument("--threads", type=int, default=None)
+    c.add_argument("--length", type=float, default=0.8, help="bed length along the travel, m")
+    c.add_argument("--width", type=float, default=0.45, help="bed width, m")
+    c.add_argument("--layers", type=int, default=6, help="lattice layers of the bed")
+    c.add_argument("--press-depth", type=float, default=0.01, help="depth the tire is pressed in, m")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=_bench_coupled)
     return p
 
 
