@@ -68,7 +68,7 @@ def test_c9_chung_test2_on_a_meshed_plane(where, kind):
 RUBBER = MooneyRivlin(c10=0.5e6, c01=0.1e6, bulk=50e6, density=1100.0)
 
 
-def _rubber_cube(friction, restitution):
+def _rubber_cube(friction, restitution, fe_substeps=1):
     mesh = box_mesh((3, 3, 3), (0.1, 0.1, 0.1), (0.0, 0.0, -0.1))
     opts = FemOptions(bulk_viscosity_quadratic=0.0, bulk_viscosity_linear=0.0)
     fm = FemModelBuilder(mesh, {"all": RUBBER}, options=opts).build()
@@ -78,7 +78,7 @@ def _rubber_cube(friction, restitution):
     v = np.array([0.3, -0.2, -1.0])
     dem = one_sphere(r, (0.035, 0.06, r), material=stone, velocity=v)
     skin = Material("rubber", young=3.6e6, poisson=0.45, friction=friction, restitution=restitution)
-    return couple(dem, (fm, fs), "z1", material=skin)
+    return couple(dem, (fm, fs), "z1", material=skin, fe_substeps=fe_substeps)
 
 
 def _momenta(model, state):
@@ -135,6 +135,38 @@ def test_c7_elastic_impact_conserves_energy():
     assert abs(e1 - e0) <= 0.01 * e0
     # a real impact: the cube took a good share of the energy
     assert state.fem.energies()["kinetic"] + state.fem.energies()["internal"] > 0.05 * e0
+
+
+def _impact(model, state, dt):
+    touched, f_max = False, 0.0
+    for _ in range(1500):
+        step(model, state, dt)
+        f_max = max(f_max, float(np.linalg.norm(state.coupling.surface_force)))
+        touched |= state.coupling.contact_count > 0
+        if touched and state.coupling.contact_count == 0:
+            return f_max
+    raise AssertionError("impact did not end")
+
+
+def test_fe_substeps_conserve_momentum_and_do_not_change_the_impact():
+    """Sub-cycling the FE solver (4 FE steps per coupled step, contact force held) keeps the
+    linear momentum exchange exact and changes the impact (peak force, rebound velocity) by
+    well under 1 %.  Angular momentum is exact without sub-steps; with them the nodal forces are
+    held while the nodes move, an O(dt) moment error (measured 1e-5 of |L| here)."""
+    out = []
+    for k in (1, 4):
+        model, state = _rubber_cube(0.5, 0.5, fe_substeps=k)
+        p0, L0 = _momenta(model, state)
+        f_max = _impact(model, state, 2e-5)
+        step(model, state, 2e-5)
+        p1, L1 = _momenta(model, state)
+        np.testing.assert_allclose(p1, p0, rtol=0, atol=1e-12)
+        tol = 1e-13 if k == 1 else 1e-4 * np.linalg.norm(L0)
+        np.testing.assert_allclose(L1, L0, rtol=0, atol=tol)
+        assert state.fem.step_count == k * state.step_count
+        out.append((f_max, state.dem.body_velocity[0].copy()))
+    assert out[1][0] == pytest.approx(out[0][0], rel=5e-3)
+    np.testing.assert_allclose(out[1][1], out[0][1], rtol=0, atol=5e-3 * np.linalg.norm(out[0][1]))
 
 
 def test_c6_nodal_reactions_balance_the_contact_force():

@@ -200,7 +200,8 @@ class CouplingBuilder:
         ``set_pair`` gives them).
     skin : Verlet skin of the candidate list (m); default the DEM model's skin.
     fe_substeps : FE steps per coupled step (the FE step is dt / fe_substeps; the contact
-        force is held over the sub-steps, so momentum stays exactly balanced).
+        force is held over the sub-steps: linear momentum stays exactly balanced, angular
+        momentum to O(dt), see ``rutlab.coupling.simulation``).
     """
 
     def __init__(self, dem_model, fem_model, *, surface: str = "outer", material: Material,

@@ -12,7 +12,9 @@ once per step, at the common configuration t_{n+1}::
     5. DEM: v_{n+1} = v_{n+1/2} + dt/2 F_{n+1}/m                            (stage_kick)
 
 The clump receives F_{n+1} dt in total (two half kicks) and the FE nodes -F_{n+1} dt (over the
-next step's sub-steps), so linear and angular momentum are exchanged exactly.  The time step
+next step's sub-steps), so linear momentum is exchanged exactly; angular momentum too when
+fe_substeps = 1 (with sub-steps the nodal forces are held while the nodes move: an O(dt) error
+in the moment, tested).  The time step
 must satisfy the DEM limits (``rutlab.dem.timestep``), the FE Courant limit for dt/k (checked by
 the FE step) and t_c/10 of the stiffest sphere-surface Hertz contact (``time_step_estimates``).
 """
