@@ -1,0 +1,349 @@
+"""Checkpoints: the complete Model and State of a run in one HDF5 file, written atomically.
+
+Example::
+
+    from rutlab.core.checkpoint import load_checkpoint, save_checkpoint
+
+    save_checkpoint(run_dir / "checkpoint.h5", model=model, state=state, rng=rng)
+    saved = load_checkpoint(run_dir / "checkpoint.h5")   # {"model": ..., "state": ..., "rng": ...}
+
+What can be saved: any tree of
+
+* instances of dataclasses defined at module level in the ``rutlab`` package, frozen or not.
+  Their ``__dict__`` is saved, so ``init=False`` fields and private attributes set later
+  (``State._checked_dt``, ``FemState._acc``) come back too.  Loading looks the class up by
+  ``module:qualname`` (nothing outside ``rutlab``, nothing unpickled or evaluated), creates the
+  instance with ``object.__new__`` and restores the ``__dict__`` as it was: ``__init__`` and
+  ``__post_init__`` are not run again;
+* ``numpy.ndarray`` of bool, integer, unsigned, float or complex dtype (dtype, shape and the
+  read-only flag kept; the memory order is not, arrays come back C-contiguous) and NumPy scalars
+  of those dtypes;
+* ``None``, ``bool``, ``int`` (any size), ``float`` (inf, nan, -0.0 exact), ``str``;
+* ``tuple``, ``list``, ``dict`` with ``str`` keys (order kept);
+* ``numpy.random.Generator`` (its ``bit_generator.state``: the stream continues where it was).
+
+Everything reads back bit-identical.  An object reached twice (one array or Generator in two
+places) is stored once and read back as one object; a reference cycle is refused.  Anything else
+(sets, dicts with other keys, foreign classes, subclasses of the types above) raises
+:class:`InputError` naming its place in the tree, e.g. ``state.stage_seconds[1]``.
+
+Layout (``h5ls -r`` shows it): one HDF5 node per object, named by its keyword (top level) or
+attribute name (dataclasses); items of tuples, lists and dicts are numbered children ``0, 1, ...``,
+a dict item keeps its key in the attribute ``key``.  Every node has an attribute ``type``
+(``dataclass`` with ``class``, ``ndarray``, ``dict``, ..., ``ref`` with ``target``, the HDF5 path
+of an object stored earlier).  The root has ``format``, ``format_version`` and
+``rutlab_version``.  The first 512 bytes (an HDF5 user block, skipped by HDF5 tools) hold
+``rutlab-checkpoint sha256 <hex digest of the rest of the file>``.
+
+Atomicity: the file is written as ``.<name>.<pid>.<random>.tmp`` in the same directory, sealed
+with its SHA-256 and fsynced, renamed onto ``path`` (``os.replace``) and the directory fsynced.
+A crash at any moment leaves the previous checkpoint or the new one, never a mix; a writer killed
+mid-write leaves its temporary file, which nothing reads and which may be deleted.  Loading
+checks the digest before HDF5 parses anything, so a truncated or damaged file gives an
+:class:`InputError` (HDF5 itself can hang on a damaged header).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib
+import os
+import secrets
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+import rutlab
+from rutlab.core.errors import InputError
+
+FORMAT = "rutlab-checkpoint"
+FORMAT_VERSION = 1
+"""Version of the file layout; files with a newer version are refused by :func:`load_checkpoint`."""
+
+COMPRESS_MIN_BYTES = 1 << 16
+"""With ``save_checkpoint(..., compress=True)``, arrays of at least this size (bytes) are stored
+gzip level 1 + shuffle compressed; smaller ones are not worth a chunked layout."""
+
+_SUPPORTED = ("a rutlab dataclass, numpy array or scalar (bool/int/uint/float/complex), None, bool, "
+             "int, float, str, tuple, list, dict with str keys or numpy.random.Generator")
+_CLASS_ALLOWED = "a dataclass defined at module level in the rutlab package"
+_BIT_GENERATORS = ("MT19937", "PCG64", "PCG64DXSM", "Philox", "SFC64")
+_NUMERIC_KINDS = "biufc"
+_HEADER_BYTES = 512  # HDF5 user block, ignored by HDF5 tools
+_MAGIC = b"rutlab-checkpoint sha256 "
+
+
+# --------------------------------------------------------------------------------------------
+# public API
+# --------------------------------------------------------------------------------------------
+def save_checkpoint(path: str | os.PathLike, *, compress: bool = False, **objects) -> None:
+    """Write ``objects`` (name -> object tree) to the HDF5 file ``path`` atomically.
+
+    The previous file at ``path`` stays intact until the new one is complete on disk.
+    ``compress``: store arrays of at least :data:`COMPRESS_MIN_BYTES` gzip level 1 + shuffle
+    compressed (for a 50k-sphere DEM state 1.7x smaller but 6x slower to write; off by default,
+    see docs/checkpoint.md).  Raises :class:`InputError` for an object that cannot be saved; the
+    previous file is then left as it was.
+    """
+    path = Path(path)
+    if not path.parent.is_dir() or path.is_dir():
+        raise InputError("checkpoint", str(path), "a file name in an existing directory")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    try:
+        with h5py.File(tmp, "x", userblock_size=_HEADER_BYTES, track_order=True) as f:
+            f.attrs["format"] = FORMAT
+            f.attrs["format_version"] = FORMAT_VERSION
+            f.attrs["rutlab_version"] = rutlab.__version__
+            writer = _Writer(compress)
+            for name, obj in objects.items():
+                writer.write(f, _link_name(name, name), obj, name)
+        _seal(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    _fsync_directory(path.parent)
+
+
+def load_checkpoint(path: str | os.PathLike) -> dict:
+    """Read a file written by :func:`save_checkpoint`; returns {name: object} in saved order.
+
+    Raises :class:`InputError` naming the file for a missing, truncated or corrupt file (checked
+    against the SHA-256 in its header before HDF5 reads it), a file of a newer format version, or
+    a class outside the rutlab package.
+    """
+    path = Path(path)
+    field = f"checkpoint {path}"
+    if not path.is_file():
+        raise InputError("checkpoint", str(path), "an existing checkpoint file written by save_checkpoint")
+    allowed = "a complete checkpoint file written by save_checkpoint (this one is truncated or corrupt)"
+    with open(path, "rb") as fh:
+        header = fh.read(_HEADER_BYTES)
+        if len(header) < _HEADER_BYTES or not header.startswith(_MAGIC):
+            raise InputError(field, "no rutlab checkpoint header", allowed)
+        if header[len(_MAGIC):len(_MAGIC) + 64] != _sha256(fh).encode():
+            raise InputError(field, "SHA-256 mismatch", allowed)
+    try:
+        with h5py.File(path, "r") as f:
+            version = int(f.attrs["format_version"])
+            if version > FORMAT_VERSION:
+                raise InputError(f"{field}: format_version", version,
+                                 f"<= {FORMAT_VERSION} (written by rutlab {f.attrs.get('rutlab_version')}, "
+                                 f"this is rutlab {rutlab.__version__}: update rutlab)")
+            reader = _Reader()
+            return {name: reader.read(f, name, name) for name in f}
+    except InputError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError) as exc:
+        raise InputError(field, f"unreadable ({type(exc).__name__}: {exc})", allowed) from None
+
+
+def _sha256(fh) -> str:
+    """Hex SHA-256 of the rest of the open binary file ``fh``."""
+    return hashlib.file_digest(fh, "sha256").hexdigest()
+
+
+def _seal(path: Path) -> None:
+    """Write the header (magic + SHA-256 of everything after it) into the HDF5 user block and
+    flush the file to disk."""
+    with open(path, "r+b") as fh:
+        fh.seek(_HEADER_BYTES)
+        header = _MAGIC + _sha256(fh).encode() + b"\n"
+        fh.seek(0)
+        fh.write(header.ljust(_HEADER_BYTES, b"\0"))
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+# --------------------------------------------------------------------------------------------
+# writing
+# --------------------------------------------------------------------------------------------
+class _Writer:
+    """Writes one object tree; ``memo`` maps id -> (object, HDF5 path) of every container written
+    (the object is held so that its id is not reused), ``active`` the ids on the current branch."""
+
+    def __init__(self, compress: bool) -> None:
+        self.compress = compress
+        self.memo: dict[int, tuple[object, str]] = {}
+        self.active: set[int] = set()
+
+    def write(self, group: h5py.Group, name: str, obj, path: str) -> None:
+        kind = type(obj)
+        if obj is None:
+            _scalar(group, name, h5py.Empty("i1"), "none")
+        elif kind is bool:
+            _scalar(group, name, np.bool_(obj), "bool")
+        elif kind is int:
+            _scalar(group, name, np.int64(obj) if -(2**63) <= obj < 2**63 else str(obj), "int")
+        elif kind is float:
+            _scalar(group, name, np.float64(obj), "float")
+        elif kind is str:
+            _scalar(group, name, obj, "str")
+        elif isinstance(obj, np.generic) and obj.dtype.kind in _NUMERIC_KINDS:
+            _scalar(group, name, obj, "numpy_scalar")
+        elif id(obj) in self.active:
+            raise InputError(path, kind, "an object tree without reference cycles")
+        elif id(obj) in self.memo:
+            _scalar(group, name, h5py.Empty("i1"), "ref").attrs["target"] = self.memo[id(obj)][1]
+        else:
+            self.memo[id(obj)] = (obj, f"{group.name.rstrip('/')}/{name}")
+            self.active.add(id(obj))
+            self._write_container(group, name, obj, path)
+            self.active.discard(id(obj))
+
+    def _write_container(self, group, name, obj, path) -> None:
+        kind = type(obj)
+        if kind is np.ndarray:
+            if obj.dtype.kind not in _NUMERIC_KINDS:
+                raise InputError(path, f"array of dtype {obj.dtype}",
+                                 "an array of bool, integer, float or complex dtype")
+            big = self.compress and obj.nbytes >= COMPRESS_MIN_BYTES
+            ds = group.create_dataset(name, data=obj, compression="gzip" if big else None,
+                                      compression_opts=1 if big else None, shuffle=big)
+            ds.attrs["type"] = "ndarray"
+            if not obj.flags.writeable:
+                ds.attrs["readonly"] = True
+        elif kind in (tuple, list):
+            g = _group(group, name, kind.__name__)
+            for k, item in enumerate(obj):
+                self.write(g, str(k), item, f"{path}[{k}]")
+        elif kind is dict:
+            g = _group(group, name, "dict")
+            self._write_items(g, obj, path)
+        elif kind is np.random.Generator:
+            state = obj.bit_generator.state
+            if state["bit_generator"] not in _BIT_GENERATORS:
+                raise InputError(path, state["bit_generator"], f"a Generator over one of {_BIT_GENERATORS}")
+            self._write_items(_group(group, name, "generator"), state, path)
+        elif dataclasses.is_dataclass(obj) and not isinstance(obj, type) and hasattr(obj, "__dict__"):
+            cls_name = f"{kind.__module__}:{kind.__qualname__}"
+            if _resolve_class(cls_name, path) is not kind:
+                raise InputError(path, cls_name, _CLASS_ALLOWED)
+            g = _group(group, name, "dataclass")
+            g.attrs["class"] = cls_name
+            for attr, value in vars(obj).items():
+                self.write(g, _link_name(attr, f"{path}.{attr}"), value, f"{path}.{attr}")
+        else:
+            raise InputError(path, kind, _SUPPORTED)
+
+    def _write_items(self, g: h5py.Group, items: dict, path: str) -> None:
+        for k, (key, value) in enumerate(items.items()):
+            if type(key) is not str:
+                raise InputError(f"{path}[{key!r}]", key, "a str dict key (dicts must have str keys)")
+            self.write(g, str(k), value, f"{path}[{key!r}]")
+            g[str(k)].attrs["key"] = key
+
+
+def _scalar(group: h5py.Group, name: str, value, type_name: str) -> h5py.Dataset:
+    dtype = h5py.string_dtype() if isinstance(value, str) else None
+    ds = group.create_dataset(name, data=value, dtype=dtype)
+    ds.attrs["type"] = type_name
+    return ds
+
+
+def _group(group: h5py.Group, name: str, type_name: str) -> h5py.Group:
+    g = group.create_group(name, track_order=True)
+    g.attrs["type"] = type_name
+    return g
+
+
+def _link_name(name: str, path: str) -> str:
+    """A top-level or attribute name as an HDF5 link name (no '/', not '' or '.')."""
+    if "/" in name or name in ("", "."):
+        raise InputError(path, name, "a name without '/' that is not '' or '.'")
+    return name
+
+
+def _fsync_directory(directory: Path) -> None:
+    """Make the rename durable (POSIX); directories cannot be opened on Windows."""
+    if os.name == "posix":
+        fd = os.open(directory, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+# --------------------------------------------------------------------------------------------
+# reading
+# --------------------------------------------------------------------------------------------
+class _Reader:
+    """Reads one file; ``memo`` maps HDF5 path -> object read, for the ``ref`` nodes of shared objects."""
+
+    def __init__(self) -> None:
+        self.memo: dict[str, object] = {}
+
+    def read(self, group: h5py.Group, name: str, path: str):
+        node = group[name]
+        kind = node.attrs.get("type")
+        if kind == "ref":
+            target = node.attrs["target"]
+            if target not in self.memo:
+                raise InputError(path, target, "a reference to an object stored earlier in the file")
+            return self.memo[target]
+        obj = self._read_node(node, kind, path)
+        self.memo[node.name] = obj
+        return obj
+
+    def _read_node(self, node, kind, path: str):
+        if kind == "none":
+            return None
+        if kind == "bool":
+            return bool(node[()])
+        if kind == "int":
+            return int(node.asstr()[()]) if h5py.check_string_dtype(node.dtype) else int(node[()])
+        if kind == "float":
+            return float(node[()])
+        if kind == "str":
+            return node.asstr()[()]
+        if kind == "numpy_scalar":
+            return node[()]
+        if kind == "ndarray":
+            a = node[...]
+            if node.attrs.get("readonly", False):
+                a.setflags(write=False)
+            return a
+        if kind in ("tuple", "list"):
+            items = [self.read(node, k, f"{path}[{i}]") for i, k in enumerate(node)]
+            return tuple(items) if kind == "tuple" else items
+        if kind in ("dict", "generator"):
+            items = {}
+            for k in node:
+                key = node[k].attrs["key"]
+                items[key] = self.read(node, k, f"{path}[{key!r}]")
+            return items if kind == "dict" else _generator(items, path)
+        if kind == "dataclass":
+            cls = _resolve_class(node.attrs["class"], path)
+            obj = object.__new__(cls)
+            for attr in node:
+                object.__setattr__(obj, attr, self.read(node, attr, f"{path}.{attr}"))
+            return obj
+        raise InputError(path, kind, "a node type written by save_checkpoint (none, bool, int, float, str, "
+                                     "numpy_scalar, ndarray, tuple, list, dict, generator, dataclass)")
+
+
+def _resolve_class(name: str, path: str) -> type:
+    """The rutlab dataclass named ``module:qualname``; nothing outside the rutlab package."""
+    module, _, qualname = str(name).partition(":")
+    if module != "rutlab" and not module.startswith("rutlab."):
+        raise InputError(path, name, _CLASS_ALLOWED)
+    try:
+        cls = importlib.import_module(module)
+        for part in qualname.split("."):
+            cls = getattr(cls, part)
+    except (ImportError, AttributeError):
+        raise InputError(path, name, _CLASS_ALLOWED) from None
+    if not (isinstance(cls, type) and dataclasses.is_dataclass(cls)):
+        raise InputError(path, name, _CLASS_ALLOWED)
+    return cls
+
+
+def _generator(state: dict, path: str) -> np.random.Generator:
+    name = state.get("bit_generator")
+    if name not in _BIT_GENERATORS:
+        raise InputError(path, name, f"a Generator over one of {_BIT_GENERATORS}")
+    bit_generator = getattr(np.random, name)()
+    bit_generator.state = state
+    return np.random.Generator(bit_generator)
