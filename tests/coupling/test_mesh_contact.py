@@ -195,6 +195,40 @@ def test_c4_concave_groove_two_facet_contacts():
 
 
 # ---------------------------------------------------------------------------------------------
+# Shallow concave crease (a dent): faces inclined +-1.5 degrees.  A sphere pressed into it must
+# act as one contact, not two (rule 2e of rutlab.coupling.forces): the deepest facet contact
+# has weight 1, the neighbouring one w = (1 - cos 3 deg)/(1 - cos 45 deg) = 0.00468, so along a
+# traverse F = sum_i w_i K delta_i^1.5 n_i with delta_i = R - d_i (closed form per facet).
+# ---------------------------------------------------------------------------------------------
+def test_shallow_concave_crease_acts_as_one_contact():
+    beta = math.radians(1.5)
+    fem = v_groove(beta)
+    z = R - DELTA
+    model, state = couple(one_sphere(R, (0.0, 0.5, z), fixed=True), fem, "top")
+    K = _stiffness(model)
+    w_small = (1 - math.cos(2 * beta)) / (1 - math.cos(math.radians(45)))
+    normals = [np.array([math.sin(beta), 0, math.cos(beta)]), np.array([-math.sin(beta), 0, math.cos(beta)])]
+    for x in np.linspace(-0.02, 0.02, 81):
+        c = place(model, state, (x, 0.5, z))
+        p = np.array([x, z])
+        d = [p @ n[[0, 2]] for n in normals]          # both faces pass through the crease line
+        # face i is touched on its facet while the centre projects onto it (|x| <= z tan beta on
+        # the far side); beyond that its closest point is the crease edge, dropped (rule 2b)
+        on_face = [x <= z * math.tan(beta), x >= -z * math.tan(beta)]
+        delta = [R - di if ok else 0.0 for di, ok in zip(d, on_face)]
+        order = np.argsort([-dl for dl in delta])       # the deeper one first
+        expected = np.zeros(3)
+        for rank, i in enumerate(order):
+            if delta[i] > 0:
+                expected += (1.0 if rank == 0 else w_small) * K * delta[i] ** 1.5 * normals[i]
+        np.testing.assert_allclose(c["force"].sum(axis=0), expected, rtol=1e-9, atol=1e-9 * K * DELTA**1.5)
+    # at the crease line the total is (1 + w) K delta^1.5 cos(beta), not twice that
+    c = place(model, state, (0.0, 0.5, z))
+    assert c["force"].sum(axis=0)[2] == pytest.approx((1 + w_small) * K * (R - z * math.cos(beta)) ** 1.5
+                                                      * math.cos(beta), rel=1e-9)
+
+
+# ---------------------------------------------------------------------------------------------
 # Curved surface: a cylinder of radius 0.5 meshed with 24 x 4 quads (outward normals).  The
 # contact force points along the line from the closest point of the meshed surface to the
 # centre (facet normal inside a facet, the edge normal at an edge) and its magnitude is

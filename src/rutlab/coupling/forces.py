@@ -14,7 +14,15 @@
    c. a node contact is dropped if a kept facet or edge contact lies on a segment holding that
       node, or if the same node was already reported by another segment;
    d. a contact whose closest point coincides (within 1e-6 r) with a kept one is the same
-      contact (guards the classification margin).
+      contact (guards the classification margin);
+   e. concave creases: a facet contact on a segment that shares a node with a deeper facet
+      contact of the same sphere carries the weight w = min(1, (1 - n.n_deep)/(1 - cos theta_c))
+      (n_deep the normal of the deepest such neighbour, theta_c the crease angle, default 45
+      degrees).  A sphere pressed into a dented (nearly flat, concave) part of the mesh then
+      acts as one contact (w -> 0 as the crease flattens) instead of two half-depth ones, a
+      genuine concave corner (normals 45 degrees or more apart) keeps full contacts, and the
+      total force stays continuous when the deepest contact changes (the two overlaps are then
+      equal).
    On a flat or smooth mesh this leaves exactly one contact wherever the sphere is, and the
    distance (and so the force) is continuous across edges and nodes: at the border of a facet
    region the facet distance equals the edge distance.
@@ -54,13 +62,22 @@ point is within HANDOVER * r of its own (the contact point moves |v_t| dt per st
 COINCIDENT = 1e-6
 """Closest points closer than COINCIDENT * r are one contact (rule 2d)."""
 
-GEOM = 9
-"""Columns of the per-candidate scratch: u, v, q (3), n (3), delta."""
+GEOM = 10
+"""Columns of the per-candidate scratch: u, v, q (3), n (3), delta, weight."""
 
 
 @njit(cache=True, inline="always")
 def _holds(row, value):
     return row[0] == value or row[1] == value or row[2] == value or row[3] == value
+
+
+@njit(cache=True, inline="always")
+def _neighbours(seg_nodes, a, b):
+    """Whether segments a and b share a node."""
+    for i in range(4):
+        if _holds(seg_nodes[b], seg_nodes[a, i]):
+            return True
+    return False
 
 
 @njit(cache=True, inline="always")
@@ -103,7 +120,7 @@ def _local_search(x, seg_nodes, p, r, j, geom, k):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt):
+def _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt, cos_crease):
     """The contacts of domain sphere s (one row of ``segment_contacts``)."""
     xs, rad, sbody, smat = spheres
     xb, vb, wb, mb = bodies
@@ -170,6 +187,23 @@ def _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt)
             if dx * dx + dy * dy + dz * dz < tol2:
                 ckind[k] = NO_CONTACT
                 break
+    # e. concave creases: weight of a facet contact against its deepest neighbouring one
+    for k in range(a0, a1):
+        if ckind[k] == NO_CONTACT:
+            continue
+        geom[k, 9] = 1.0
+        if ckind[k] != FACET:
+            continue
+        deepest = -1
+        for m in range(a0, a1):
+            if m == k or ckind[m] != FACET:
+                continue
+            if geom[m, 8] > geom[k, 8] or (geom[m, 8] == geom[k, 8] and m < k):
+                if _neighbours(seg_nodes, cseg[k], cseg[m]) and (deepest < 0 or geom[m, 8] > geom[deepest, 8]):
+                    deepest = m
+        if deepest >= 0:
+            cos_nm = geom[k, 5] * geom[deepest, 5] + geom[k, 6] * geom[deepest, 6] + geom[k, 7] * geom[deepest, 7]
+            geom[k, 9] = min(1.0, max(0.0, (1.0 - cos_nm) / (1.0 - cos_crease)))
     c = 0
     for k in range(a0, a1):
         if ckind[k] != NO_CONTACT:
@@ -243,6 +277,10 @@ def _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt)
         fx, fy, fz, hx, hy, hz, fn, _ = contact_response(
             delta, nx, ny, nz, vx, vy, vz, spin_n, hx, hy, hz, e_tab[mat], g_tab[mat], r,
             1.0 / inv_star, d_tab[mat], mu_tab[mat], dt)
+        wk = geom[k, 9]
+        fx *= wk
+        fy *= wk
+        fz *= wk
         nkey[s, slot] = key
         nhist[s, slot, 0] = hx
         nhist[s, slot, 1] = hy
@@ -264,7 +302,7 @@ def _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def segment_contacts(spheres, bodies, fe, surface, table, cand, old, new, dt):
+def segment_contacts(spheres, bodies, fe, surface, table, cand, old, new, dt, cos_crease):
     """Contacts of every domain sphere with its candidate segments (see the module docstring).
 
     spheres = (position (ns,3), radius (ns,), body (ns,), material (ns,))
@@ -278,9 +316,10 @@ def segment_contacts(spheres, bodies, fe, surface, table, cand, old, new, dt):
     new     = (count (nd,), key, history, point, segment (nd,K), uv (nd,K,2), normal (nd,K,3),
                delta (nd,K), force (nd,K,3)); count[s] > K means the slots overflowed
     dt      : history increment (s); 0 evaluates without advancing the history.
+    cos_crease : cosine of the crease angle of rule 2e.
     """
     for s in prange(cand[0].shape[0]):
-        _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt)
+        _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt, cos_crease)
 
 
 @njit(cache=True)

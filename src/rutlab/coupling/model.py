@@ -42,6 +42,8 @@ class CouplingModel:
     (material_count,) arrays of every DEM material against ``material``.
     node_inverse_mass (N,) 1/kg, 0 for nodes whose three components are prescribed.
     skin (m): Verlet skin of the candidate list; margin (m): widening of the contact domain.
+    crease_angle (rad): normals at least this far apart make two full contacts at a concave
+    crease (``rutlab.coupling.forces`` rule 2e).
     """
 
     surface: str
@@ -57,6 +59,7 @@ class CouplingModel:
     margin: float
     initial_slots: int
     parallel_threshold: int
+    crease_angle: float = math.radians(45.0)
 
     def table(self):
         return (self.pair_e_star, self.pair_g_star, self.pair_damping, self.pair_friction)
@@ -199,6 +202,7 @@ class CouplingBuilder:
         restitution are mixed with each DEM material's by the geometric mean unless
         ``set_pair`` gives them).
     skin : Verlet skin of the candidate list (m); default the DEM model's skin.
+    crease_angle : rad, in (0, pi/2]; see ``CouplingModel``.
     fe_substeps : FE steps per coupled step (the FE step is dt / fe_substeps; the contact
         force is held over the sub-steps: linear momentum stays exactly balanced, angular
         momentum to O(dt), see ``rutlab.coupling.simulation``).
@@ -206,7 +210,7 @@ class CouplingBuilder:
 
     def __init__(self, dem_model, fem_model, *, surface: str = "outer", material: Material,
                  skin: float | None = None, fe_substeps: int = 1, slots: int = 4,
-                 parallel_threshold: int = PARALLEL_MIN_ITEMS):
+                 crease_angle: float = math.radians(45.0), parallel_threshold: int = PARALLEL_MIN_ITEMS):
         if not isinstance(material, Material):
             raise InputError("coupling.material", type(material).__name__, "a rutlab Material")
         if surface not in fem_model.mesh.surfaces:
@@ -221,6 +225,9 @@ class CouplingBuilder:
                 "a Verlet skin >= 0 m")
         require(isinstance(slots, int) and 1 <= slots <= MAX_SLOTS, "coupling.slots", slots,
                 f"an integer in [1, {MAX_SLOTS}]")
+        require(isinstance(crease_angle, (int, float)) and 0.0 < crease_angle <= 0.5 * math.pi,
+                "coupling.crease_angle", crease_angle, "an angle in (0, pi/2] rad")
+        self.crease_angle = float(crease_angle)
         self.dem_model, self.fem_model = dem_model, fem_model
         self.surface, self.material, self.skin = surface, material, float(skin)
         self.fe_substeps, self.slots, self.parallel_threshold = int(fe_substeps), slots, parallel_threshold
@@ -255,7 +262,7 @@ class CouplingBuilder:
             pair_damping=row(table.damping), pair_friction=row(table.friction),
             pair_restitution=row(table.restitution), node_inverse_mass=inv, skin=self.skin,
             margin=r_max + self.skin + dm.skin, initial_slots=self.slots,
-            parallel_threshold=self.parallel_threshold)
+            parallel_threshold=self.parallel_threshold, crease_angle=self.crease_angle)
         model = CoupledModel(dm, fm, cm, self.fe_substeps)
         empty = np.zeros(0, np.int64)
         cs = CouplingState(domain=empty, cand_start=np.zeros(1, np.int64), cand_segment=empty,

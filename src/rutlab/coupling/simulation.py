@@ -62,7 +62,8 @@ def coupling_forces(model, state, dt_history: float) -> None:
             old = (p["count"], p["key"], p["history"], p["point"])
             new = (n["count"], n["key"], n["history"], n["point"], n["segment"], n["uv"], n["normal"],
                    n["delta"], n["force"])
-            segment_contacts(spheres, bodies, fe, surface, cm.table(), cand, old, new, dt_history)
+            segment_contacts(spheres, bodies, fe, surface, cm.table(), cand, old, new, dt_history,
+                             math.cos(cm.crease_angle))
             if cs.domain.shape[0] == 0 or int(n["count"].max()) <= cs.capacity:
                 break
             cs.grow()
