@@ -1,6 +1,7 @@
 """Sphere-segment contact forces: local search, de-duplication, Hertz-Mindlin, gathers.
 
-``segment_contacts`` (parallel over domain spheres; each sphere writes only its own rows):
+``local_search`` then ``segment_contacts`` (both parallel over domain spheres, each sphere
+writing only its own rows; serial twins for small lists, so no thread-count switch is needed):
 
 1. Local search: every candidate segment of the sphere gives its closest feature
    (``rutlab.coupling.inside_outside.closest_point``); it is a candidate contact when the
@@ -104,6 +105,22 @@ def _local_search(x, seg_nodes, p, r, j, geom, k):
     reach = r + math.sqrt(rb2)
     if dx * dx + dy * dy + dz * dz >= reach * reach:
         return NO_CONTACT, -1
+    # slab reject: the bilinear surface lies within the nodes' spread h about the centre plane,
+    # so a centre farther than r + h from that plane cannot be within r of the segment
+    ax = x[n2, 0] - x[n0, 0]
+    ay = x[n2, 1] - x[n0, 1]
+    az = x[n2, 2] - x[n0, 2]
+    bx = x[n3, 0] - x[n1, 0]
+    by = x[n3, 1] - x[n1, 1]
+    bz = x[n3, 2] - x[n1, 2]
+    mx = ay * bz - az * by
+    my = az * bx - ax * bz
+    mz = ax * by - ay * bx
+    mn = math.sqrt(mx * mx + my * my + mz * mz)
+    if mn > 0.0:
+        h = abs((x[n0, 0] - cx) * mx + (x[n0, 1] - cy) * my + (x[n0, 2] - cz) * mz) / mn
+        if abs(dx * mx + dy * my + dz * mz) / mn >= r + h:
+            return NO_CONTACT, -1
     kind, local, u, v, qx, qy, qz, nx, ny, nz, d = closest_point(x, n0, n1, n2, n3, p[0], p[1], p[2])
     if kind == NO_CONTACT or not (-r < d < r):
         return NO_CONTACT, -1
@@ -119,191 +136,39 @@ def _local_search(x, seg_nodes, p, r, j, geom, k):
     return kind, local
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt, cos_crease):
-    """The contacts of domain sphere s (one row of ``segment_contacts``)."""
-    xs, rad, sbody, smat = spheres
-    xb, vb, wb, mb = bodies
-    xn, vn, inv_mass = fe
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def local_search(position, radius, node_position, surface, cand):
+    """Step 1 for every candidate (sphere, segment) pair: kind, feature key and geometry.
+
+    cand = (domain, start, segment, kind, key, geom) as in ``segment_contacts``; writes kind,
+    key and geom.  A separate tight pass (it is most of the work: one closest-point search per
+    candidate, most of them rejected early).
+    """
     seg_nodes, seg_edges = surface
-    e_tab, g_tab, d_tab, mu_tab = table
     domain, start, cseg, ckind, ckey, geom = cand
-    ocount, okey, ohist, opoint = old
-    ncount, nkey, nhist, npoint, nseg, nuv, nnormal, ndelta, nforce = new
-    cap = nkey.shape[1]
-    i = domain[s]
-    p = xs[i]
-    r = rad[i]
-    a0 = start[s]
-    a1 = start[s + 1]
-    # 1. local search
-    for k in range(a0, a1):
-        j = cseg[k]
-        kind, local = _local_search(xn, seg_nodes, p, r, j, geom, k)
-        ckind[k] = kind
-        if kind == FACET:
-            ckey[k] = 3 * j + FACET
-        elif kind == EDGE:
-            ckey[k] = 3 * seg_edges[j, local] + EDGE
-        elif kind == NODE:
-            ckey[k] = 3 * seg_nodes[j, local] + NODE
-    # 2. de-duplication: edges against facets, then nodes against facets and edges
-    for k in range(a0, a1):
-        if ckind[k] != EDGE:
-            continue
-        edge = ckey[k] // 3
-        for m in range(a0, a1):
-            if m == k:
-                continue
-            if ckind[m] == FACET and _holds(seg_edges[cseg[m]], edge):
-                ckind[k] = NO_CONTACT
-                break
-            if m < k and ckind[m] == EDGE and ckey[m] == ckey[k]:
-                ckind[k] = NO_CONTACT
-                break
-    for k in range(a0, a1):
-        if ckind[k] != NODE:
-            continue
-        node = ckey[k] // 3
-        for m in range(a0, a1):
-            if m == k:
-                continue
-            if (ckind[m] == FACET or ckind[m] == EDGE) and _holds(seg_nodes[cseg[m]], node):
-                ckind[k] = NO_CONTACT
-                break
-            if m < k and ckind[m] == NODE and ckey[m] == ckey[k]:
-                ckind[k] = NO_CONTACT
-                break
-    tol2 = (COINCIDENT * r) ** 2
-    for k in range(a0, a1):
-        if ckind[k] == NO_CONTACT:
-            continue
-        for m in range(a0, k):
-            if ckind[m] == NO_CONTACT:
-                continue
-            dx = geom[k, 2] - geom[m, 2]
-            dy = geom[k, 3] - geom[m, 3]
-            dz = geom[k, 4] - geom[m, 4]
-            if dx * dx + dy * dy + dz * dz < tol2:
-                ckind[k] = NO_CONTACT
-                break
-    # e. concave creases: weight of a facet contact against its deepest neighbouring one
-    for k in range(a0, a1):
-        if ckind[k] == NO_CONTACT:
-            continue
-        geom[k, 9] = 1.0
-        if ckind[k] != FACET:
-            continue
-        deepest = -1
-        for m in range(a0, a1):
-            if m == k or ckind[m] != FACET:
-                continue
-            if geom[m, 8] > geom[k, 8] or (geom[m, 8] == geom[k, 8] and m < k):
-                if _neighbours(seg_nodes, cseg[k], cseg[m]) and (deepest < 0 or geom[m, 8] > geom[deepest, 8]):
-                    deepest = m
-        if deepest >= 0:
-            cos_nm = geom[k, 5] * geom[deepest, 5] + geom[k, 6] * geom[deepest, 6] + geom[k, 7] * geom[deepest, 7]
-            geom[k, 9] = min(1.0, max(0.0, (1.0 - cos_nm) / (1.0 - cos_crease)))
-    c = 0
-    for k in range(a0, a1):
-        if ckind[k] != NO_CONTACT:
-            c += 1
-    ncount[s] = c
-    if c > cap:
-        return  # overflow: the driver enlarges the slots and repeats the evaluation
-    # 3-4. history hand-over and forces
-    b = sbody[i]
-    mat = smat[i]
-    slot = 0
-    used = 0  # bit mask of the old slots already taken over (capacity <= 62)
-    for k in range(a0, a1):
-        if ckind[k] == NO_CONTACT:
-            continue
-        key = ckey[k]
-        u = geom[k, 0]
-        v = geom[k, 1]
-        qx = geom[k, 2]
-        qy = geom[k, 3]
-        qz = geom[k, 4]
-        nx = geom[k, 5]
-        ny = geom[k, 6]
-        nz = geom[k, 7]
-        delta = geom[k, 8]
-        hx = 0.0
-        hy = 0.0
-        hz = 0.0
-        found = -1
-        for o in range(ocount[s]):
-            if okey[s, o] == key and not (used >> o) & 1:
-                found = o
-                break
-        if found < 0:
-            best = (HANDOVER * r) ** 2
-            for o in range(ocount[s]):
-                if (used >> o) & 1:
-                    continue
-                dx = opoint[s, o, 0] - qx
-                dy = opoint[s, o, 1] - qy
-                dz = opoint[s, o, 2] - qz
-                d2 = dx * dx + dy * dy + dz * dz
-                if d2 < best:
-                    best = d2
-                    found = o
-        if found >= 0:
-            used |= 1 << found
-            hx = ohist[s, found, 0]
-            hy = ohist[s, found, 1]
-            hz = ohist[s, found, 2]
-            if okey[s, found] != key:
-                hx, hy, hz = carry_history(hx, hy, hz, nx, ny, nz, 0.0)
-        j = cseg[k]
-        w0, w1, w2, w3 = shape_functions(u, v)
-        n0 = seg_nodes[j, 0]
-        n1 = seg_nodes[j, 1]
-        n2 = seg_nodes[j, 2]
-        n3 = seg_nodes[j, 3]
-        rx = qx - xb[b, 0]
-        ry = qy - xb[b, 1]
-        rz = qz - xb[b, 2]
-        vx = vb[b, 0] + wb[b, 1] * rz - wb[b, 2] * ry
-        vy = vb[b, 1] + wb[b, 2] * rx - wb[b, 0] * rz
-        vz = vb[b, 2] + wb[b, 0] * ry - wb[b, 1] * rx
-        vx -= w0 * vn[n0, 0] + w1 * vn[n1, 0] + w2 * vn[n2, 0] + w3 * vn[n3, 0]
-        vy -= w0 * vn[n0, 1] + w1 * vn[n1, 1] + w2 * vn[n2, 1] + w3 * vn[n3, 1]
-        vz -= w0 * vn[n0, 2] + w1 * vn[n1, 2] + w2 * vn[n2, 2] + w3 * vn[n3, 2]
-        inv_star = (1.0 / mb[b] + w0 * w0 * inv_mass[n0] + w1 * w1 * inv_mass[n1]
-                    + w2 * w2 * inv_mass[n2] + w3 * w3 * inv_mass[n3])
-        spin_n = wb[b, 0] * nx + wb[b, 1] * ny + wb[b, 2] * nz
-        fx, fy, fz, hx, hy, hz, fn, _ = contact_response(
-            delta, nx, ny, nz, vx, vy, vz, spin_n, hx, hy, hz, e_tab[mat], g_tab[mat], r,
-            1.0 / inv_star, d_tab[mat], mu_tab[mat], dt)
-        wk = geom[k, 9]
-        fx *= wk
-        fy *= wk
-        fz *= wk
-        nkey[s, slot] = key
-        nhist[s, slot, 0] = hx
-        nhist[s, slot, 1] = hy
-        nhist[s, slot, 2] = hz
-        npoint[s, slot, 0] = qx
-        npoint[s, slot, 1] = qy
-        npoint[s, slot, 2] = qz
-        nseg[s, slot] = j
-        nuv[s, slot, 0] = u
-        nuv[s, slot, 1] = v
-        nnormal[s, slot, 0] = nx
-        nnormal[s, slot, 1] = ny
-        nnormal[s, slot, 2] = nz
-        ndelta[s, slot] = delta
-        nforce[s, slot, 0] = fx
-        nforce[s, slot, 1] = fy
-        nforce[s, slot, 2] = fz
-        slot += 1
+    for s in prange(domain.shape[0]):
+        i = domain[s]
+        p = position[i]
+        r = radius[i]
+        for k in range(start[s], start[s + 1]):
+            j = cseg[k]
+            kind, local = _local_search(node_position, seg_nodes, p, r, j, geom, k)
+            ckind[k] = kind
+            if kind == FACET:
+                ckey[k] = 3 * j + FACET
+            elif kind == EDGE:
+                ckey[k] = 3 * seg_edges[j, local] + EDGE
+            elif kind == NODE:
+                ckey[k] = 3 * seg_nodes[j, local] + NODE
+
+
+local_search_serial = njit(cache=True, fastmath=FASTMATH)(local_search.py_func)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def segment_contacts(spheres, bodies, fe, surface, table, cand, old, new, dt, cos_crease):
-    """Contacts of every domain sphere with its candidate segments (see the module docstring).
+    """Steps 2-4 (de-duplication, history, forces) of every domain sphere, from the candidate
+    kinds, keys and geometry that ``local_search`` wrote (see the module docstring).
 
     spheres = (position (ns,3), radius (ns,), body (ns,), material (ns,))
     bodies  = (position (nb,3), velocity (nb,3), angular_velocity (nb,3), mass (nb,))
@@ -318,8 +183,179 @@ def segment_contacts(spheres, bodies, fe, surface, table, cand, old, new, dt, co
     dt      : history increment (s); 0 evaluates without advancing the history.
     cos_crease : cosine of the crease angle of rule 2e.
     """
-    for s in prange(cand[0].shape[0]):
-        _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt, cos_crease)
+    _, rad, sbody, smat = spheres
+    xb, vb, wb, mb = bodies
+    _, vn, inv_mass = fe
+    seg_nodes, seg_edges = surface
+    e_tab, g_tab, d_tab, mu_tab = table
+    domain, start, cseg, ckind, ckey, geom = cand
+    ocount, okey, ohist, opoint = old
+    ncount, nkey, nhist, npoint, nseg, nuv, nnormal, ndelta, nforce = new
+    cap = nkey.shape[1]
+    for s in prange(start.shape[0] - 1):
+        if start[s + 1] == start[s]:
+            ncount[s] = 0  # no candidate segment: no contact (most domain spheres)
+        else:
+            i = domain[s]
+            r = rad[i]
+            a0 = start[s]
+            a1 = start[s + 1]
+            # 2. de-duplication: edges against facets, then nodes against facets and edges
+            for k in range(a0, a1):
+                if ckind[k] != EDGE:
+                    continue
+                edge = ckey[k] // 3
+                for m in range(a0, a1):
+                    if m == k:
+                        continue
+                    if ckind[m] == FACET and _holds(seg_edges[cseg[m]], edge):
+                        ckind[k] = NO_CONTACT
+                        break
+                    if m < k and ckind[m] == EDGE and ckey[m] == ckey[k]:
+                        ckind[k] = NO_CONTACT
+                        break
+            for k in range(a0, a1):
+                if ckind[k] != NODE:
+                    continue
+                node = ckey[k] // 3
+                for m in range(a0, a1):
+                    if m == k:
+                        continue
+                    if (ckind[m] == FACET or ckind[m] == EDGE) and _holds(seg_nodes[cseg[m]], node):
+                        ckind[k] = NO_CONTACT
+                        break
+                    if m < k and ckind[m] == NODE and ckey[m] == ckey[k]:
+                        ckind[k] = NO_CONTACT
+                        break
+            tol2 = (COINCIDENT * r) ** 2
+            for k in range(a0, a1):
+                if ckind[k] == NO_CONTACT:
+                    continue
+                for m in range(a0, k):
+                    if ckind[m] == NO_CONTACT:
+                        continue
+                    dx = geom[k, 2] - geom[m, 2]
+                    dy = geom[k, 3] - geom[m, 3]
+                    dz = geom[k, 4] - geom[m, 4]
+                    if dx * dx + dy * dy + dz * dz < tol2:
+                        ckind[k] = NO_CONTACT
+                        break
+            # e. concave creases: weight of a facet contact against its deepest neighbouring one
+            for k in range(a0, a1):
+                if ckind[k] == NO_CONTACT:
+                    continue
+                geom[k, 9] = 1.0
+                if ckind[k] != FACET:
+                    continue
+                deepest = -1
+                for m in range(a0, a1):
+                    if m == k or ckind[m] != FACET:
+                        continue
+                    if geom[m, 8] > geom[k, 8] or (geom[m, 8] == geom[k, 8] and m < k):
+                        if _neighbours(seg_nodes, cseg[k], cseg[m]) and (deepest < 0 or geom[m, 8] > geom[deepest, 8]):
+                            deepest = m
+                if deepest >= 0:
+                    cos_nm = geom[k, 5] * geom[deepest, 5] + geom[k, 6] * geom[deepest, 6] + geom[k, 7] * geom[deepest, 7]
+                    geom[k, 9] = min(1.0, max(0.0, (1.0 - cos_nm) / (1.0 - cos_crease)))
+            c = 0
+            for k in range(a0, a1):
+                if ckind[k] != NO_CONTACT:
+                    c += 1
+            ncount[s] = c
+            if c <= cap:  # else overflow: the driver enlarges the slots and repeats the evaluation
+                # 3-4. history hand-over and forces
+                b = sbody[i]
+                mat = smat[i]
+                slot = 0
+                used = 0  # bit mask of the old slots already taken over (capacity <= 62)
+                for k in range(a0, a1):
+                    if ckind[k] == NO_CONTACT:
+                        continue
+                    key = ckey[k]
+                    u = geom[k, 0]
+                    v = geom[k, 1]
+                    qx = geom[k, 2]
+                    qy = geom[k, 3]
+                    qz = geom[k, 4]
+                    nx = geom[k, 5]
+                    ny = geom[k, 6]
+                    nz = geom[k, 7]
+                    delta = geom[k, 8]
+                    hx = 0.0
+                    hy = 0.0
+                    hz = 0.0
+                    found = -1
+                    for o in range(ocount[s]):
+                        if okey[s, o] == key and not (used >> o) & 1:
+                            found = o
+                            break
+                    if found < 0:
+                        best = (HANDOVER * r) ** 2
+                        for o in range(ocount[s]):
+                            if (used >> o) & 1:
+                                continue
+                            dx = opoint[s, o, 0] - qx
+                            dy = opoint[s, o, 1] - qy
+                            dz = opoint[s, o, 2] - qz
+                            d2 = dx * dx + dy * dy + dz * dz
+                            if d2 < best:
+                                best = d2
+                                found = o
+                    if found >= 0:
+                        used |= 1 << found
+                        hx = ohist[s, found, 0]
+                        hy = ohist[s, found, 1]
+                        hz = ohist[s, found, 2]
+                        if okey[s, found] != key:
+                            hx, hy, hz = carry_history(hx, hy, hz, nx, ny, nz, 0.0)
+                    j = cseg[k]
+                    w0, w1, w2, w3 = shape_functions(u, v)
+                    n0 = seg_nodes[j, 0]
+                    n1 = seg_nodes[j, 1]
+                    n2 = seg_nodes[j, 2]
+                    n3 = seg_nodes[j, 3]
+                    rx = qx - xb[b, 0]
+                    ry = qy - xb[b, 1]
+                    rz = qz - xb[b, 2]
+                    vx = vb[b, 0] + wb[b, 1] * rz - wb[b, 2] * ry
+                    vy = vb[b, 1] + wb[b, 2] * rx - wb[b, 0] * rz
+                    vz = vb[b, 2] + wb[b, 0] * ry - wb[b, 1] * rx
+                    vx -= w0 * vn[n0, 0] + w1 * vn[n1, 0] + w2 * vn[n2, 0] + w3 * vn[n3, 0]
+                    vy -= w0 * vn[n0, 1] + w1 * vn[n1, 1] + w2 * vn[n2, 1] + w3 * vn[n3, 1]
+                    vz -= w0 * vn[n0, 2] + w1 * vn[n1, 2] + w2 * vn[n2, 2] + w3 * vn[n3, 2]
+                    inv_star = (1.0 / mb[b] + w0 * w0 * inv_mass[n0] + w1 * w1 * inv_mass[n1]
+                                + w2 * w2 * inv_mass[n2] + w3 * w3 * inv_mass[n3])
+                    spin_n = wb[b, 0] * nx + wb[b, 1] * ny + wb[b, 2] * nz
+                    fx, fy, fz, hx, hy, hz, fn, _ = contact_response(
+                        delta, nx, ny, nz, vx, vy, vz, spin_n, hx, hy, hz, e_tab[mat], g_tab[mat], r,
+                        1.0 / inv_star, d_tab[mat], mu_tab[mat], dt)
+                    wk = geom[k, 9]
+                    fx *= wk
+                    fy *= wk
+                    fz *= wk
+                    nkey[s, slot] = key
+                    nhist[s, slot, 0] = hx
+                    nhist[s, slot, 1] = hy
+                    nhist[s, slot, 2] = hz
+                    npoint[s, slot, 0] = qx
+                    npoint[s, slot, 1] = qy
+                    npoint[s, slot, 2] = qz
+                    nseg[s, slot] = j
+                    nuv[s, slot, 0] = u
+                    nuv[s, slot, 1] = v
+                    nnormal[s, slot, 0] = nx
+                    nnormal[s, slot, 1] = ny
+                    nnormal[s, slot, 2] = nz
+                    ndelta[s, slot] = delta
+                    nforce[s, slot, 0] = fx
+                    nforce[s, slot, 1] = fy
+                    nforce[s, slot, 2] = fz
+                    slot += 1
+
+
+segment_contacts_serial = njit(cache=True, fastmath=FASTMATH)(segment_contacts.py_func)
+"""The same kernel compiled without threads, for small candidate lists (no thread-pool launch and
+no change of the thread count, which is costly with the TBB layer)."""
 
 
 @njit(cache=True)

@@ -98,7 +98,7 @@ def _surface_normal(x, n0, n1, n2, n3, u, v):
     return 0.0, 0.0, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def closest_point(x, n0, n1, n2, n3, px, py, pz):
     """Closest point of p on the bilinear segment with nodes (n0, n1, n2, n3) of ``x`` (N, 3).
 

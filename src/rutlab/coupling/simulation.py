@@ -29,7 +29,8 @@ import numpy as np
 
 from rutlab.core.errors import InputError
 from rutlab.core.threads import serial_below
-from rutlab.coupling.forces import gather, segment_contacts
+from rutlab.coupling.forces import (gather, local_search, local_search_serial, segment_contacts,
+                                    segment_contacts_serial)
 from rutlab.dem import simulation as dem_sim
 from rutlab.dem import timestep as dem_timestep
 from rutlab.fem import step as fem_step
@@ -56,17 +57,18 @@ def coupling_forces(model, state, dt_history: float) -> None:
     fe = (fs.x, fs.v, cm.node_inverse_mass)
     surface = (cm.topology.segment_nodes, cm.topology.segment_edges)
     cand = (cs.domain, cs.cand_start, cs.cand_segment, cs.cand_kind, cs.cand_key, cs.cand_geom)
-    with serial_below(int(cs.cand_segment.shape[0]), cm.parallel_threshold):
-        while True:
-            p, n = cs.previous, cs.slots
-            old = (p["count"], p["key"], p["history"], p["point"])
-            new = (n["count"], n["key"], n["history"], n["point"], n["segment"], n["uv"], n["normal"],
-                   n["delta"], n["force"])
-            segment_contacts(spheres, bodies, fe, surface, cm.table(), cand, old, new, dt_history,
-                             math.cos(cm.crease_angle))
-            if cs.domain.shape[0] == 0 or int(n["count"].max()) <= cs.capacity:
-                break
-            cs.grow()
+    parallel = cs.cand_segment.shape[0] >= cm.parallel_threshold
+    (local_search if parallel else local_search_serial)(ds.sphere_position, dm.sphere_radius, fs.x, surface, cand)
+    kernel = segment_contacts if parallel else segment_contacts_serial
+    while True:
+        p, n = cs.previous, cs.slots
+        old = (p["count"], p["key"], p["history"], p["point"])
+        new = (n["count"], n["key"], n["history"], n["point"], n["segment"], n["uv"], n["normal"],
+               n["delta"], n["force"])
+        kernel(spheres, bodies, fe, surface, cm.table(), cand, old, new, dt_history, math.cos(cm.crease_angle))
+        if cs.domain.shape[0] == 0 or int(n["count"].max()) <= cs.capacity:
+            break
+        cs.grow()
     t0 = _tic(cs, "contacts", t0)
     cs.node_force[cm.topology.node_ids] = 0.0
     n = cs.slots
