@@ -49,6 +49,7 @@ conserved exactly: the nodal forces sum to -F and, since sum N_I x_I = q, have n
 from __future__ import annotations
 
 import math
+import types
 
 from numba import njit, prange
 
@@ -162,7 +163,198 @@ def local_search(position, radius, node_position, surface, cand):
                 ckey[k] = 3 * seg_nodes[j, local] + NODE
 
 
-local_search_serial = njit(cache=True, fastmath=FASTMATH)(local_search.py_func)
+def _serial_twin(kernel, name):
+    """The same Python function compiled without threads, under its own name: two dispatchers of
+    one function would share (and overwrite) one on-disk cache entry."""
+    func = types.FunctionType(kernel.py_func.__code__, kernel.py_func.__globals__, name,
+                              kernel.py_func.__defaults__, kernel.py_func.__closure__)
+    func.__qualname__ = name
+    func.__doc__ = kernel.py_func.__doc__
+    return njit(cache=True, fastmath=FASTMATH)(func)
+
+
+local_search_serial = _serial_twin(local_search, "local_search_serial")
+
+
+@njit(cache=True, inline="always")
+def _any_overlap(ckind, a0, a1):
+    for k in range(a0, a1):
+        if ckind[k] != NO_CONTACT:
+            return True
+    return False
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt, cos_crease):
+    """Steps 2-4 for domain sphere s, called only for spheres with an overlapping candidate.
+
+    A separate (not inlined) function: with this body inside the ``prange`` loop, Numba's parfor
+    pass mistook the per-sphere counters for reductions (the contacts were lost).
+    """
+    _, rad, sbody, smat = spheres
+    xb, vb, wb, mb = bodies
+    _, vn, inv_mass = fe
+    seg_nodes, seg_edges = surface
+    e_tab, g_tab, d_tab, mu_tab = table
+    domain, start, cseg, ckind, ckey, geom = cand
+    ocount, okey, ohist, opoint = old
+    ncount, nkey, nhist, npoint, nseg, nuv, nnormal, ndelta, nforce = new
+    cap = nkey.shape[1]
+    i = domain[s]
+    r = rad[i]
+    a0 = start[s]
+    a1 = start[s + 1]
+    # 2. de-duplication: edges against facets, then nodes against facets and edges
+    for k in range(a0, a1):
+        if ckind[k] != EDGE:
+            continue
+        edge = ckey[k] // 3
+        for m in range(a0, a1):
+            if m == k:
+                continue
+            if ckind[m] == FACET and _holds(seg_edges[cseg[m]], edge):
+                ckind[k] = NO_CONTACT
+                break
+            if m < k and ckind[m] == EDGE and ckey[m] == ckey[k]:
+                ckind[k] = NO_CONTACT
+                break
+    for k in range(a0, a1):
+        if ckind[k] != NODE:
+            continue
+        node = ckey[k] // 3
+        for m in range(a0, a1):
+            if m == k:
+                continue
+            if (ckind[m] == FACET or ckind[m] == EDGE) and _holds(seg_nodes[cseg[m]], node):
+                ckind[k] = NO_CONTACT
+                break
+            if m < k and ckind[m] == NODE and ckey[m] == ckey[k]:
+                ckind[k] = NO_CONTACT
+                break
+    tol2 = (COINCIDENT * r) ** 2
+    for k in range(a0, a1):
+        if ckind[k] == NO_CONTACT:
+            continue
+        for m in range(a0, k):
+            if ckind[m] == NO_CONTACT:
+                continue
+            dx = geom[k, 2] - geom[m, 2]
+            dy = geom[k, 3] - geom[m, 3]
+            dz = geom[k, 4] - geom[m, 4]
+            if dx * dx + dy * dy + dz * dz < tol2:
+                ckind[k] = NO_CONTACT
+                break
+    # e. concave creases: weight of a facet contact against its deepest neighbouring one
+    for k in range(a0, a1):
+        if ckind[k] == NO_CONTACT:
+            continue
+        geom[k, 9] = 1.0
+        if ckind[k] != FACET:
+            continue
+        deepest = -1
+        for m in range(a0, a1):
+            if m == k or ckind[m] != FACET:
+                continue
+            if geom[m, 8] > geom[k, 8] or (geom[m, 8] == geom[k, 8] and m < k):
+                if _neighbours(seg_nodes, cseg[k], cseg[m]) and (deepest < 0 or geom[m, 8] > geom[deepest, 8]):
+                    deepest = m
+        if deepest >= 0:
+            cos_nm = geom[k, 5] * geom[deepest, 5] + geom[k, 6] * geom[deepest, 6] + geom[k, 7] * geom[deepest, 7]
+            geom[k, 9] = min(1.0, max(0.0, (1.0 - cos_nm) / (1.0 - cos_crease)))
+    c = 0
+    for k in range(a0, a1):
+        if ckind[k] != NO_CONTACT:
+            c += 1
+    ncount[s] = c
+    if c <= cap:  # else overflow: the driver enlarges the slots and repeats the evaluation
+        # 3-4. history hand-over and forces
+        b = sbody[i]
+        mat = smat[i]
+        slot = 0
+        used = 0  # bit mask of the old slots already taken over (capacity <= 62)
+        for k in range(a0, a1):
+            if ckind[k] == NO_CONTACT:
+                continue
+            key = ckey[k]
+            u = geom[k, 0]
+            v = geom[k, 1]
+            qx = geom[k, 2]
+            qy = geom[k, 3]
+            qz = geom[k, 4]
+            nx = geom[k, 5]
+            ny = geom[k, 6]
+            nz = geom[k, 7]
+            delta = geom[k, 8]
+            hx = 0.0
+            hy = 0.0
+            hz = 0.0
+            found = -1
+            for o in range(ocount[s]):
+                if okey[s, o] == key and not (used >> o) & 1:
+                    found = o
+                    break
+            if found < 0:
+                best = (HANDOVER * r) ** 2
+                for o in range(ocount[s]):
+                    if (used >> o) & 1:
+                        continue
+                    dx = opoint[s, o, 0] - qx
+                    dy = opoint[s, o, 1] - qy
+                    dz = opoint[s, o, 2] - qz
+                    d2 = dx * dx + dy * dy + dz * dz
+                    if d2 < best:
+                        best = d2
+                        found = o
+            if found >= 0:
+                used |= 1 << found
+                hx = ohist[s, found, 0]
+                hy = ohist[s, found, 1]
+                hz = ohist[s, found, 2]
+                if okey[s, found] != key:
+                    hx, hy, hz = carry_history(hx, hy, hz, nx, ny, nz, 0.0)
+            j = cseg[k]
+            w0, w1, w2, w3 = shape_functions(u, v)
+            n0 = seg_nodes[j, 0]
+            n1 = seg_nodes[j, 1]
+            n2 = seg_nodes[j, 2]
+            n3 = seg_nodes[j, 3]
+            rx = qx - xb[b, 0]
+            ry = qy - xb[b, 1]
+            rz = qz - xb[b, 2]
+            vx = vb[b, 0] + wb[b, 1] * rz - wb[b, 2] * ry
+            vy = vb[b, 1] + wb[b, 2] * rx - wb[b, 0] * rz
+            vz = vb[b, 2] + wb[b, 0] * ry - wb[b, 1] * rx
+            vx -= w0 * vn[n0, 0] + w1 * vn[n1, 0] + w2 * vn[n2, 0] + w3 * vn[n3, 0]
+            vy -= w0 * vn[n0, 1] + w1 * vn[n1, 1] + w2 * vn[n2, 1] + w3 * vn[n3, 1]
+            vz -= w0 * vn[n0, 2] + w1 * vn[n1, 2] + w2 * vn[n2, 2] + w3 * vn[n3, 2]
+            inv_star = (1.0 / mb[b] + w0 * w0 * inv_mass[n0] + w1 * w1 * inv_mass[n1]
+                        + w2 * w2 * inv_mass[n2] + w3 * w3 * inv_mass[n3])
+            spin_n = wb[b, 0] * nx + wb[b, 1] * ny + wb[b, 2] * nz
+            fx, fy, fz, hx, hy, hz, fn, _ = contact_response(
+                delta, nx, ny, nz, vx, vy, vz, spin_n, hx, hy, hz, e_tab[mat], g_tab[mat], r,
+                1.0 / inv_star, d_tab[mat], mu_tab[mat], dt)
+            wk = geom[k, 9]
+            fx *= wk
+            fy *= wk
+            fz *= wk
+            nkey[s, slot] = key
+            nhist[s, slot, 0] = hx
+            nhist[s, slot, 1] = hy
+            nhist[s, slot, 2] = hz
+            npoint[s, slot, 0] = qx
+            npoint[s, slot, 1] = qy
+            npoint[s, slot, 2] = qz
+            nseg[s, slot] = j
+            nuv[s, slot, 0] = u
+            nuv[s, slot, 1] = v
+            nnormal[s, slot, 0] = nx
+            nnormal[s, slot, 1] = ny
+            nnormal[s, slot, 2] = nz
+            ndelta[s, slot] = delta
+            nforce[s, slot, 0] = fx
+            nforce[s, slot, 1] = fy
+            nforce[s, slot, 2] = fz
+            slot += 1
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -183,179 +375,19 @@ def segment_contacts(spheres, bodies, fe, surface, table, cand, old, new, dt, co
     dt      : history increment (s); 0 evaluates without advancing the history.
     cos_crease : cosine of the crease angle of rule 2e.
     """
-    _, rad, sbody, smat = spheres
-    xb, vb, wb, mb = bodies
-    _, vn, inv_mass = fe
-    seg_nodes, seg_edges = surface
-    e_tab, g_tab, d_tab, mu_tab = table
-    domain, start, cseg, ckind, ckey, geom = cand
-    ocount, okey, ohist, opoint = old
-    ncount, nkey, nhist, npoint, nseg, nuv, nnormal, ndelta, nforce = new
-    cap = nkey.shape[1]
+    start = cand[1]
+    ckind = cand[3]
+    ncount = new[0]
     for s in prange(start.shape[0] - 1):
-        if start[s + 1] == start[s]:
-            ncount[s] = 0  # no candidate segment: no contact (most domain spheres)
+        if _any_overlap(ckind, start[s], start[s + 1]):
+            _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt, cos_crease)
         else:
-            i = domain[s]
-            r = rad[i]
-            a0 = start[s]
-            a1 = start[s + 1]
-            # 2. de-duplication: edges against facets, then nodes against facets and edges
-            for k in range(a0, a1):
-                if ckind[k] != EDGE:
-                    continue
-                edge = ckey[k] // 3
-                for m in range(a0, a1):
-                    if m == k:
-                        continue
-                    if ckind[m] == FACET and _holds(seg_edges[cseg[m]], edge):
-                        ckind[k] = NO_CONTACT
-                        break
-                    if m < k and ckind[m] == EDGE and ckey[m] == ckey[k]:
-                        ckind[k] = NO_CONTACT
-                        break
-            for k in range(a0, a1):
-                if ckind[k] != NODE:
-                    continue
-                node = ckey[k] // 3
-                for m in range(a0, a1):
-                    if m == k:
-                        continue
-                    if (ckind[m] == FACET or ckind[m] == EDGE) and _holds(seg_nodes[cseg[m]], node):
-                        ckind[k] = NO_CONTACT
-                        break
-                    if m < k and ckind[m] == NODE and ckey[m] == ckey[k]:
-                        ckind[k] = NO_CONTACT
-                        break
-            tol2 = (COINCIDENT * r) ** 2
-            for k in range(a0, a1):
-                if ckind[k] == NO_CONTACT:
-                    continue
-                for m in range(a0, k):
-                    if ckind[m] == NO_CONTACT:
-                        continue
-                    dx = geom[k, 2] - geom[m, 2]
-                    dy = geom[k, 3] - geom[m, 3]
-                    dz = geom[k, 4] - geom[m, 4]
-                    if dx * dx + dy * dy + dz * dz < tol2:
-                        ckind[k] = NO_CONTACT
-                        break
-            # e. concave creases: weight of a facet contact against its deepest neighbouring one
-            for k in range(a0, a1):
-                if ckind[k] == NO_CONTACT:
-                    continue
-                geom[k, 9] = 1.0
-                if ckind[k] != FACET:
-                    continue
-                deepest = -1
-                for m in range(a0, a1):
-                    if m == k or ckind[m] != FACET:
-                        continue
-                    if geom[m, 8] > geom[k, 8] or (geom[m, 8] == geom[k, 8] and m < k):
-                        if _neighbours(seg_nodes, cseg[k], cseg[m]) and (deepest < 0 or geom[m, 8] > geom[deepest, 8]):
-                            deepest = m
-                if deepest >= 0:
-                    cos_nm = geom[k, 5] * geom[deepest, 5] + geom[k, 6] * geom[deepest, 6] + geom[k, 7] * geom[deepest, 7]
-                    geom[k, 9] = min(1.0, max(0.0, (1.0 - cos_nm) / (1.0 - cos_crease)))
-            c = 0
-            for k in range(a0, a1):
-                if ckind[k] != NO_CONTACT:
-                    c += 1
-            ncount[s] = c
-            if c <= cap:  # else overflow: the driver enlarges the slots and repeats the evaluation
-                # 3-4. history hand-over and forces
-                b = sbody[i]
-                mat = smat[i]
-                slot = 0
-                used = 0  # bit mask of the old slots already taken over (capacity <= 62)
-                for k in range(a0, a1):
-                    if ckind[k] == NO_CONTACT:
-                        continue
-                    key = ckey[k]
-                    u = geom[k, 0]
-                    v = geom[k, 1]
-                    qx = geom[k, 2]
-                    qy = geom[k, 3]
-                    qz = geom[k, 4]
-                    nx = geom[k, 5]
-                    ny = geom[k, 6]
-                    nz = geom[k, 7]
-                    delta = geom[k, 8]
-                    hx = 0.0
-                    hy = 0.0
-                    hz = 0.0
-                    found = -1
-                    for o in range(ocount[s]):
-                        if okey[s, o] == key and not (used >> o) & 1:
-                            found = o
-                            break
-                    if found < 0:
-                        best = (HANDOVER * r) ** 2
-                        for o in range(ocount[s]):
-                            if (used >> o) & 1:
-                                continue
-                            dx = opoint[s, o, 0] - qx
-                            dy = opoint[s, o, 1] - qy
-                            dz = opoint[s, o, 2] - qz
-                            d2 = dx * dx + dy * dy + dz * dz
-                            if d2 < best:
-                                best = d2
-                                found = o
-                    if found >= 0:
-                        used |= 1 << found
-                        hx = ohist[s, found, 0]
-                        hy = ohist[s, found, 1]
-                        hz = ohist[s, found, 2]
-                        if okey[s, found] != key:
-                            hx, hy, hz = carry_history(hx, hy, hz, nx, ny, nz, 0.0)
-                    j = cseg[k]
-                    w0, w1, w2, w3 = shape_functions(u, v)
-                    n0 = seg_nodes[j, 0]
-                    n1 = seg_nodes[j, 1]
-                    n2 = seg_nodes[j, 2]
-                    n3 = seg_nodes[j, 3]
-                    rx = qx - xb[b, 0]
-                    ry = qy - xb[b, 1]
-                    rz = qz - xb[b, 2]
-                    vx = vb[b, 0] + wb[b, 1] * rz - wb[b, 2] * ry
-                    vy = vb[b, 1] + wb[b, 2] * rx - wb[b, 0] * rz
-                    vz = vb[b, 2] + wb[b, 0] * ry - wb[b, 1] * rx
-                    vx -= w0 * vn[n0, 0] + w1 * vn[n1, 0] + w2 * vn[n2, 0] + w3 * vn[n3, 0]
-                    vy -= w0 * vn[n0, 1] + w1 * vn[n1, 1] + w2 * vn[n2, 1] + w3 * vn[n3, 1]
-                    vz -= w0 * vn[n0, 2] + w1 * vn[n1, 2] + w2 * vn[n2, 2] + w3 * vn[n3, 2]
-                    inv_star = (1.0 / mb[b] + w0 * w0 * inv_mass[n0] + w1 * w1 * inv_mass[n1]
-                                + w2 * w2 * inv_mass[n2] + w3 * w3 * inv_mass[n3])
-                    spin_n = wb[b, 0] * nx + wb[b, 1] * ny + wb[b, 2] * nz
-                    fx, fy, fz, hx, hy, hz, fn, _ = contact_response(
-                        delta, nx, ny, nz, vx, vy, vz, spin_n, hx, hy, hz, e_tab[mat], g_tab[mat], r,
-                        1.0 / inv_star, d_tab[mat], mu_tab[mat], dt)
-                    wk = geom[k, 9]
-                    fx *= wk
-                    fy *= wk
-                    fz *= wk
-                    nkey[s, slot] = key
-                    nhist[s, slot, 0] = hx
-                    nhist[s, slot, 1] = hy
-                    nhist[s, slot, 2] = hz
-                    npoint[s, slot, 0] = qx
-                    npoint[s, slot, 1] = qy
-                    npoint[s, slot, 2] = qz
-                    nseg[s, slot] = j
-                    nuv[s, slot, 0] = u
-                    nuv[s, slot, 1] = v
-                    nnormal[s, slot, 0] = nx
-                    nnormal[s, slot, 1] = ny
-                    nnormal[s, slot, 2] = nz
-                    ndelta[s, slot] = delta
-                    nforce[s, slot, 0] = fx
-                    nforce[s, slot, 1] = fy
-                    nforce[s, slot, 2] = fz
-                    slot += 1
+            ncount[s] = 0  # no overlapping candidate (most domain spheres)
 
 
-segment_contacts_serial = njit(cache=True, fastmath=FASTMATH)(segment_contacts.py_func)
-"""The same kernel compiled without threads, for small candidate lists (no thread-pool launch and
-no change of the thread count, which is costly with the TBB layer)."""
+segment_contacts_serial = _serial_twin(segment_contacts, "segment_contacts_serial")
+"""The kernels' serial twins serve small candidate lists: no thread-pool launch and no change of
+the thread count (which is costly with the TBB threading layer)."""
 
 
 @njit(cache=True)
