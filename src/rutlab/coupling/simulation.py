@@ -17,6 +17,15 @@ fe_substeps = 1 (with sub-steps the nodal forces are held while the nodes move: 
 in the moment, tested).  The time step
 must satisfy the DEM limits (``rutlab.dem.timestep``), the FE Courant limit for dt/k (checked by
 the FE step) and t_c/10 of the stiffest sphere-surface Hertz contact (``time_step_estimates``).
+
+Health checks (``rutlab.coupling.health``): every ``check_every`` coupled steps (default
+``rutlab.dem.health.CHECK_EVERY``, counted on ``state.step_count``; 0 switches them off) and
+after the last step of ``run``: sphere-segment overlap beyond ``health.overlap`` (default 0.2 of
+the sphere radius), then the DEM checks (non-finite, sphere-sphere / sphere-wall overlap, energy
+growth).  The FE step checks its own state at every sub-step (non-finite node, inverted element,
+Courant limit).  A failed check raises :class:`rutlab.core.errors.NumericalError` with the
+diagnosis; the coupled State then holds the step that failed (an FE failure: the DEM drifted,
+the FE at the failing sub-step), and the caller keeps its last good checkpoint.
 """
 
 from __future__ import annotations
@@ -29,9 +38,12 @@ import numpy as np
 
 from rutlab.core.errors import InputError
 from rutlab.core.threads import serial_below
+from rutlab.coupling import health as coupling_health
 from rutlab.coupling.forces import (gather, local_search, local_search_serial, segment_contacts,
                                     segment_contacts_serial)
+from rutlab.dem import health as dem_health
 from rutlab.dem import simulation as dem_sim
+from rutlab.dem.health import CHECK_EVERY, HealthBounds
 from rutlab.dem import timestep as dem_timestep
 from rutlab.fem import step as fem_step
 
@@ -114,14 +126,22 @@ def _initial_forces(model, state):
     state.forces_current = True
 
 
-def step(model, state, dt: float, *, allow_unsafe_dt: bool = False) -> None:
-    """Advance the coupled state by dt (s) in place (see the module docstring)."""
+def step(model, state, dt: float, *, allow_unsafe_dt: bool = False, check_every: int = CHECK_EVERY,
+         health: HealthBounds | None = None) -> None:
+    """Advance the coupled state by dt (s) in place (see the module docstring); health check
+    (bounds ``health``) after the step when ``state.step_count`` is a multiple of
+    ``check_every``."""
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise InputError("dt", dt, "a time step > 0 s")
+    check_every = dem_health.check_every_value(check_every)
     _check(model, state, dt, allow_unsafe_dt)
     dm = model.dem
     with serial_below(dm.sphere_count, dm.parallel_threshold):
+        if check_every:
+            coupling_health.record(model, state, health)
         _step(model, state, dt, allow_unsafe_dt)
+        if check_every and state.step_count % check_every == 0:
+            coupling_health.check(model, state, dt, health)
 
 
 def _step(model, state, dt, allow_unsafe_dt):
@@ -140,17 +160,28 @@ def _step(model, state, dt, allow_unsafe_dt):
 
 
 def run(model, state, t_end: float, dt: float, callback: Callable | None = None, every: int = 1,
-        *, allow_unsafe_dt: bool = False) -> None:
+        *, allow_unsafe_dt: bool = False, check_every: int = CHECK_EVERY, health: HealthBounds | None = None) -> None:
     """Step until ``state.time`` reaches ``t_end``; ``callback(model, state)`` every ``every``
-    steps may return False to stop early."""
+    steps may return False to stop early.  Health checks as in ``step`` and always after the
+    last step."""
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise InputError("dt", dt, "a time step > 0 s")
+    check_every = dem_health.check_every_value(check_every)
     _check(model, state, dt, allow_unsafe_dt)
     n = int(np.ceil((t_end - state.time) / dt - 1e-9))
     dm = model.dem
     with serial_below(dm.sphere_count, dm.parallel_threshold):
+        if check_every:
+            coupling_health.record(model, state, health)
+        checked = True
         for k in range(n):
             _step(model, state, dt, allow_unsafe_dt)
+            checked = False
+            if check_every and state.step_count % check_every == 0:
+                coupling_health.check(model, state, dt, health)
+                checked = True
             if callback is not None and (k + 1) % every == 0:
                 if callback(model, state) is False:
                     break
+        if check_every and not checked:
+            coupling_health.check(model, state, dt, health, update=False)

@@ -9,6 +9,15 @@ One step (velocity Verlet, see ``rutlab.dem.integrate``), in named, timed stages
 5. ``contacts``   sphere-sphere and sphere-wall Hertz-Mindlin forces (history advanced by dt)
 6. ``gather``     per clump: force, torque about the COM, gravity; wall reactions
 7. ``kick``       v += dt/2 F/m,  L += dt/2 T
+
+Health checks (``rutlab.dem.health``): ``step`` and ``run`` check the State for non-finite
+values, overlaps beyond ``health.overlap`` (default 0.2 of the smaller radius) and kinetic
+energy beyond ``health.energy_factor`` x the energy budget of each clump, every ``check_every``
+steps (default ``rutlab.dem.health.CHECK_EVERY`` = 20, counted on ``state.step_count``;
+0 switches them off) and ``run`` also after its last step.  A failed check raises
+:class:`rutlab.core.errors.NumericalError` with the diagnosis (``error.diagnostic``); the State
+then holds the step that failed, nothing else is modified, and the caller (the run layer)
+keeps its last good checkpoint.
 """
 
 from __future__ import annotations
@@ -20,6 +29,8 @@ import numpy as np
 
 from rutlab.core.threads import serial_below
 from rutlab.dem import forces, timestep
+from rutlab.dem import health as dem_health
+from rutlab.dem.health import CHECK_EVERY, HealthBounds
 from rutlab.dem.integrate import kick, kick_drift_place
 
 
@@ -65,13 +76,22 @@ def stage_forces(model, state, dt_history: float) -> None:
     state.forces_current = True
 
 
-def step(model, state, dt: float, *, allow_unsafe_dt: bool = False) -> None:
+def step(model, state, dt: float, *, allow_unsafe_dt: bool = False, check_every: int = CHECK_EVERY,
+         health: HealthBounds | None = None) -> None:
     """Advance ``state`` by one time step ``dt`` (s) in place.
 
     Models with fewer than ``model.parallel_threshold`` spheres run on one thread (same result).
+    After the step the State is checked (``rutlab.dem.health.check``, bounds ``health``) when
+    ``state.step_count`` is a multiple of ``check_every`` (0: never); a failed check raises
+    NumericalError and leaves the State at the step that failed.
     """
+    check_every = dem_health.check_every_value(check_every)
     with serial_below(model.sphere_count, model.parallel_threshold):
+        if check_every:
+            dem_health.record(model, state, health or dem_health.DEFAULT_BOUNDS)
         _step(model, state, dt, allow_unsafe_dt)
+        if check_every and state.step_count % check_every == 0:
+            dem_health.check(model, state, dt, health)
 
 
 def _step(model, state, dt, allow_unsafe_dt):
@@ -122,15 +142,27 @@ def _integration_arrays(model, state):
 
 
 def run(model, state, t_end: float, dt: float, callback: Callable | None = None, every: int = 1,
-        *, allow_unsafe_dt: bool = False) -> None:
+        *, allow_unsafe_dt: bool = False, check_every: int = CHECK_EVERY, health: HealthBounds | None = None) -> None:
     """Step until ``state.time`` reaches ``t_end``; ``callback(model, state)`` every ``every`` steps.
 
-    The callback may return ``False`` to stop early.
+    The callback may return ``False`` to stop early.  Health checks as in ``step`` (every
+    ``check_every`` steps, bounds ``health``) and always after the last step (also when the
+    callback stopped the run); a failed check raises NumericalError.
     """
+    check_every = dem_health.check_every_value(check_every)
     n = int(np.ceil((t_end - state.time) / dt - 1e-9))
     with serial_below(model.sphere_count, model.parallel_threshold):
+        if check_every:
+            dem_health.record(model, state, health or dem_health.DEFAULT_BOUNDS)
+        checked = True
         for k in range(n):
             _step(model, state, dt, allow_unsafe_dt)
+            checked = False
+            if check_every and state.step_count % check_every == 0:
+                dem_health.check(model, state, dt, health)
+                checked = True
             if callback is not None and (k + 1) % every == 0:
                 if callback(model, state) is False:
                     break
+        if check_every and not checked:
+            dem_health.check(model, state, dt, health, update=False)

@@ -24,7 +24,10 @@ Time step: ``stable_time_step`` = safety * min_e L_e / (Q + sqrt(Q^2 + c^2)) at 
 configuration (:mod:`rutlab.fem.kernels`).  With ``options.check_time_step`` a step whose dt
 exceeds the un-factored limit of the worst element (the Courant limit itself) raises
 NumericalError naming that element, and an inverted element (J <= 0 or NaN) raises
-NumericalError naming the element; the state is left at t_n (unchanged positions and velocities).
+NumericalError naming the element; a non-finite node position or velocity raises NumericalError
+naming the node (checked first).  The errors carry a structured diagnosis (``error.diagnostic``:
+element / node, position, J, time, step, likely cause, hint; see :mod:`rutlab.fem.health`); the
+state is left at t_n (unchanged positions and velocities).
 """
 
 from __future__ import annotations
@@ -35,7 +38,8 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from rutlab.core.errors import InputError, NumericalError
+from rutlab.core.errors import InputError
+from rutlab.fem import health as H
 from rutlab.fem import kernels as K
 from rutlab.fem.model import FemModel
 
@@ -159,23 +163,22 @@ def stage_element_forces(model: FemModel, state: FemState) -> None:
                       state.element_viscous_power, state.element_time_step, state.element_jacobian))
 
 
-def stage_check(model: FemModel, state: FemState, dt: float) -> tuple[float, float, float]:
-    """Reduce element outputs; raise NumericalError for an inverted element or an unstable dt.
-    Returns (internal energy, hourglass energy, viscous power)."""
+def stage_check(model: FemModel, state: FemState, dt: float, external: np.ndarray = None,
+                has_external: bool = False) -> tuple[float, float, float]:
+    """Reduce element outputs; raise NumericalError for a non-finite node position / velocity,
+    an inverted element or an unstable dt (``rutlab.fem.health``; ``external`` only serves the
+    diagnosis).  Returns (internal energy, hourglass energy, viscous power)."""
+    node, what = H.first_non_finite_node(state.x, state.v)
+    if node >= 0:
+        raise H.non_finite_node(model, state, node, what, dt, external, has_external)
     u, h, pw, dmin, idt, jmin, ij = K.reduce_elements(
         state.element_internal_energy, state.element_hourglass_energy, state.element_viscous_power,
         state.element_time_step, state.element_jacobian)
     if not jmin > 0.0:
-        raise NumericalError(
-            f"element {ij} inverted or non-finite at t = {state.time:.9g} s (J = {jmin!r}, nodes "
-            f"{model.element_nodes[ij].tolist()}, material set {model.material_names[model.element_material[ij]]!r}); "
-            f"reduce the time step or check loads")
+        raise H.inverted_element(model, state, ij, jmin, dt)
     state.stable_time_step = model.options.time_step_safety * dmin
     if model.options.check_time_step and dt > dmin * (1.0 + 1e-12):
-        raise NumericalError(
-            f"time step {dt:.6g} s exceeds the stability limit {dmin:.6g} s of element {idt} at t = {state.time:.9g} s "
-            f"(stable estimate x{model.options.time_step_safety} = {state.stable_time_step:.6g} s); use "
-            f"state.stable_time_step, or mass scaling")
+        raise H.unstable_time_step(model, state, idt, dt, dmin)
     return u, h, pw
 
 
@@ -279,7 +282,7 @@ def _step(model, state, dt, ext, has_ext):
     t0 = _time.perf_counter()
     stage_element_forces(model, state)
     t1 = _time.perf_counter()
-    u, h, pw = stage_check(model, state, dt)
+    u, h, pw = stage_check(model, state, dt, ext, has_ext)
     t2 = _time.perf_counter()
     stage_pressure(model, state)
     t3 = _time.perf_counter()
@@ -312,7 +315,7 @@ def stable_time_step(model: FemModel, state: FemState) -> float:
         state.element_internal_energy, state.element_hourglass_energy, state.element_viscous_power,
         state.element_time_step, state.element_jacobian)
     if not jmin > 0.0:
-        raise NumericalError(f"element {ij} inverted or non-finite (J = {jmin!r})")
+        raise H.inverted_element(model, state, ij, jmin, 0.0)
     state.stable_time_step = model.options.time_step_safety * dmin
     return state.stable_time_step
 

@@ -1,0 +1,124 @@
+"""Blow-up detection of the coupled DE-FE step.
+
+``check(model, state, dt, bounds)`` (called by ``rutlab.coupling.simulation.step``/``run``
+every ``check_every`` steps and after the last step of ``run``) raises
+:class:`rutlab.core.errors.NumericalError` when
+
+1. **overlap** ("overlap", solver "coupling"): a sphere-segment contact overlaps by more than
+   ``bounds.overlap`` (default 0.2, as for sphere-sphere contacts, see ``rutlab.dem.health``)
+   of the sphere radius, delta / r with delta = ``state.coupling.slots["delta"]``.  Named: the
+   sphere, its clump, the segment, its four FE nodes, the feature (facet / edge / node), the
+   contact point and normal.  A sphere this deep in the surface has been driven through it by
+   a time step too coarse for the sphere-surface collision (``time_step_estimates``), by a
+   surface too soft for the load, or it is about to pass through a thin mesh.
+2. the DEM checks of ``rutlab.dem.health`` (non-finite, sphere-sphere / sphere-wall overlap,
+   energy growth), with the fastest FE surface node counted as a drive (a surface moving at v
+   throws particles off at up to 2v).
+
+The FE solver checks its own state every FE step (non-finite node, inverted element, Courant
+limit: ``rutlab.fem.health``).  The sphere-segment pass is serial over the spheres in the
+contact domain (a few per cent of the DEM spheres), so its cost is small against the DEM pass.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from rutlab.core.errors import NumericalError
+from rutlab.coupling.inside_outside import EDGE, FACET, NODE
+from rutlab.dem import health as dem_health
+from rutlab.dem import timestep as dem_timestep
+
+_KIND = {FACET: "facet", EDGE: "edge", NODE: "node"}
+
+
+@njit(cache=True)
+def worst_segment_overlap(domain, count, delta, radius):
+    """Largest delta / r over the active sphere-segment contacts: (value, domain row, slot),
+    (-inf, -1, -1) if there are none.  Serial, in domain order (deterministic)."""
+    worst = -np.inf
+    wd = -1
+    wk = -1
+    for d in range(domain.shape[0]):
+        r = radius[domain[d]]
+        for k in range(count[d]):
+            o = delta[d, k] / r
+            if o > worst:
+                worst = o
+                wd = d
+                wk = k
+    return worst, wd, wk
+
+
+def surface_speed(model, state) -> float:
+    """Largest speed (m/s) of the FE surface nodes."""
+    nodes = model.coupling.topology.node_ids
+    v = state.fem.v[nodes]
+    return float(np.sqrt((v * v).sum(axis=1).max())) if nodes.size else 0.0
+
+
+def check(model, state, dt: float, bounds=None, *, update: bool = True) -> None:
+    """Sphere-segment overlap, then the DEM checks (see the module docstring)."""
+    bounds = dem_health.DEFAULT_BOUNDS if bounds is None else bounds
+    dm, cs = model.dem, state.coupling
+    n = cs.slots
+    worst, d, k = worst_segment_overlap(cs.domain, n["count"], n["delta"], dm.sphere_radius)
+    if worst > bounds.overlap:
+        raise _segment_overlap(model, state, dt, worst, d, k, bounds.overlap)
+    dem_health.check(dm, state.dem, dt, bounds, extra_speed=surface_speed(model, state), update=update)
+
+
+def record(model, state, bounds=None) -> None:
+    """Create the DEM health reference (``state.dem._health``) if there is none yet."""
+    dem_health.record(model.dem, state.dem, bounds or dem_health.DEFAULT_BOUNDS, surface_speed(model, state))
+
+
+def _segment_overlap(model, state, dt, value, d, k, bound) -> NumericalError:
+    from rutlab.coupling.simulation import time_step_estimates  # simulation imports this module
+
+    dm, cm, cs, ds, fs = model.dem, model.coupling, state.coupling, state.dem, state.fem
+    n = cs.slots
+    s = int(cs.domain[d])
+    b = int(dm.sphere_body[s])
+    seg = int(n["segment"][d, k])
+    nodes = cm.topology.segment_nodes[seg]
+    key = int(n["key"][d, k])
+    point, normal = n["point"][d, k].copy(), n["normal"][d, k].copy()
+    uv = n["uv"][d, k]
+    shape = np.array([(1 - uv[0]) * (1 - uv[1]), uv[0] * (1 - uv[1]), uv[0] * uv[1], (1 - uv[0]) * uv[1]])
+    v_surface = shape @ fs.v[nodes]
+    v_rel = ds.body_velocity[b] + np.cross(ds.body_angular_velocity[b], point - ds.body_position[b]) - v_surface
+    approach = float(-(v_rel @ normal))
+    speed = float(np.linalg.norm(v_rel))
+    est = time_step_estimates(model)
+    lim = est["coupled_max_stable"]
+    vc = float(dm.characteristic_speed)
+    mat = dm.materials[int(dm.sphere_material[s])].name
+    if dt > lim:
+        cause = (f"time step {dt:.3g} s is {dt / lim:.3g}x the coupled limit {lim:.3g} s (DEM limit "
+                 f"{est['max_stable']:.3g} s, sphere-surface Hertz collision time {est['surface_collision']:.3g} s "
+                 f"/ {dem_timestep.COLLISION_STEPS:g})", f"reduce dt to at most {lim:.3g} s")
+    elif speed > vc and dt > est["surface_collision"] * (vc / speed) ** 0.2 / dem_timestep.COLLISION_STEPS:
+        tc = est["surface_collision"] * (vc / speed) ** 0.2
+        cause = (f"time step {dt:.3g} s is {dt * dem_timestep.COLLISION_STEPS / tc:.3g}x a tenth of the "
+                 f"sphere-surface Hertz collision time {tc:.3g} s at the measured speed {speed:.3g} m/s "
+                 f"(the limit was set for characteristic_speed {vc:g} m/s)",
+                 f"reduce dt to at most {tc / dem_timestep.COLLISION_STEPS:.3g} s or set characteristic_speed "
+                 f">= {speed:.3g} m/s")
+    else:
+        cause = (f"the sphere-surface contact is too soft for its load or impact speed ({speed:.3g} m/s; "
+                 f"dt {dt:.3g} s is within the coupled limit {lim:.3g} s; stiffness of {mat!r} against the "
+                 f"surface material {cm.material.name!r}, E = {cm.material.young:.3g} Pa)",
+                 "raise the Young's modulus of the surface or gravel material, reduce the load or impact "
+                 "speed, or raise health.overlap if such overlaps are intended")
+    return NumericalError(
+        f"coupling overlap: sphere {s} (clump {b}) is {value:.3g} of its radius deep in segment {seg} "
+        f"(nodes {nodes.tolist()}) at t = {ds.time:.9g} s",
+        what="overlap", solver="coupling", entity="sphere", index=s, position=point,
+        time=float(ds.time), step=int(state.step_count), quantity="overlap / sphere radius", value=float(value),
+        bound=float(bound), cause=cause[0], hint=cause[1],
+        related={"body": b, "segment": seg, "segment_nodes": nodes.tolist(), "feature": _KIND.get(key % 3, "?"),
+                 "normal": normal, "radius": float(dm.sphere_radius[s]), "approach_speed": approach,
+                 "surface": cm.surface})
+

@@ -1,0 +1,521 @@
+"""Blow-up detection for the DEM: one kernel pass over the clumps and the contact lists.
+
+``check(model, state, dt)`` raises :class:`rutlab.core.errors.NumericalError` with a diagnosis
+(which clump and sphere, where, when, the measured value and its bound, the likely cause and a
+hint) when one of these checks fails, in this order:
+
+1. **non-finite** ("non-finite"): NaN or inf in a clump's position, quaternion, velocity,
+   angular momentum, angular velocity, force or torque, or in a wall's point or velocity.
+   Sphere positions, contact forces and histories feed these (the next gather or placement
+   turns a NaN there into a NaN here), so checking the clumps is enough.  A NaN spreads within
+   one step from a clump's pose to the forces and velocities of its neighbours, so the clump
+   named is the first with a non-finite pose, else velocity, else force: the one that has been
+   non-finite longest, the likely origin (the count of non-finite clumps is reported too).
+2. **overlap** ("overlap"): the deepest sphere-sphere overlap (r_i + r_j - d) / min(r_i, r_j)
+   over the listed pairs and the deepest sphere-wall overlap (r - gap) / r over the listed
+   sphere-wall pairs, against ``HealthBounds.overlap`` (default 0.2).  Hertz's law assumes
+   delta << R: with real gravel stiffness a contact overlaps by 1e-4 .. 1e-2 of the radius, and
+   even the seed paper's softened gravel (E = 50 MPa) reaches only 0.06 of the smaller member
+   radius in 0.7 m/s impacts (measured in ``tests/dem/test_health.py``; the Hertz overlap
+   grows as v^(4/5) E^(-2/5), so 0.2 takes about 3 m/s there).  At 0.2 the contact radius
+   sqrt(R delta) is 0.45 R, the law is far outside its validity and the neighbouring members of
+   a clump start to act through one another.  A sphere that overlaps that much has been driven
+   in by a time step too coarse to resolve the collision, or by a load or impact the stiffness
+   cannot carry (raise the bound only knowingly, for very soft particles).
+3. **energy growth** ("energy growth"): the kinetic energy per unit mass of every free clump,
+   e_b = (m v.v + omega.L) / (2 m), against ``HealthBounds.energy_factor`` (default 25) times
+   what a dissipative system can give it::
+
+       e_b <= factor (e_0 + v_d^2 / 2 + |g| max(0, h_top - h_b))
+
+   e_0: the largest e_b at the reference (the first call, e.g. a projectile's initial speed);
+   v_d: the drive speed, the largest of the model's ``characteristic_speed`` (the impact speed
+   the time step was chosen for), twice the fastest wall (a wall moving at v bounces a particle
+   off at up to 2v), twice ``HealthBounds.drive_speed`` and twice the speed passed by the caller
+   (``rutlab.coupling``: the fastest FE surface node), running maximum over the checks;
+   h_b: the clump's height along -g; h_top: the highest any free clump has been at a check.
+   Contacts only dissipate, so with a factor 1 this is the energy balance of one particle that
+   fell from the top of the bed and was pushed by the fastest drive (plus what it had at the
+   start).  The factor 25 (5x the speed) leaves room for energy concentrating on light
+   particles in collisions (a light ball struck by a heavy one leaves at up to 2v, 4x the
+   specific energy; the two-ball stack drop gives 3v, 9x) and for the elastic energy of a
+   loaded bed (by a Hertz estimate, a 0.3 m bed of the 50 MPa gravel stores the equivalent of
+   about 0.3 m/s).  A numerical
+   blow-up (a time step beyond the Rayleigh/Hertz limit) catapults particles at tens to
+   hundreds of m/s and breaks it within a few steps.
+
+The likely cause compares dt with the DEM limit (``rutlab.dem.timestep``: 0.3 Rayleigh, the
+Hertz collision time / 10 at the characteristic speed) and with the Hertz limit at the speed
+actually measured (t_c scales as v^(-1/5)); otherwise it names the stiffness (overlap) or an
+energy source (energy growth) or an injected value (non-finite).
+
+Cost: one parallel pass over the clumps, their spheres' pair and wall rows, in fixed blocks of
+``BLOCK`` clumps reduced in block order, so the result (and the diagnosis) is the same for any
+thread count.  It reads the positions of both spheres of every listed pair (a square root only
+for touching ones).  Measured on the settle benchmark state with 50,000 spheres after 2000 steps
+(``rutlab.benchmarks.dem.build("settle", 50000)``: 285,655 listed pairs, 187,882 contacts), on
+this 2-core machine while another job was running, median of 5: one check 1.75 ms against
+12.1 ms per step on 1 thread (2.36 ms against 15.5 ms on 2 threads), 0.14-0.15 of a step.
+``CHECK_EVERY`` = 20 keeps it at 0.7-0.75 % of the run (``rutlab.dem.simulation.step``/``run``
+check every ``check_every`` steps, and ``run`` also on its last step); a blow-up is then seen
+within 20 steps, and even a NaN it has produced by then is diagnosed with its time-step cause.
+
+The reference (e_0, h_top, the running drive speed) is a :class:`HealthRecord` kept on the State
+as ``state._health`` (saved in checkpoints with the State, so a resumed run checks against the
+same reference).  It is updated only at the regular checks (``step_count % check_every == 0``),
+so a run of 2N steps and a run of N steps resumed to 2N hold the same record.
+
+When a check fails the State holds the step that failed (the bad values are there to be
+inspected); nothing else is modified.  The run layer keeps the last good checkpoint.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from rutlab.core.errors import InputError, NumericalError, require
+from rutlab.dem import timestep
+
+BLOCK = 512
+"""Clumps per block of the check pass (fixed: the reduction order does not depend on threads)."""
+
+CHECK_EVERY = 20
+"""Default number of steps between checks (0.7 % of the run on the 50,000-sphere settle state)."""
+
+_OUT = 13  # per-block results, see _scan
+
+
+@dataclass(frozen=True)
+class HealthBounds:
+    """Bounds of the DEM (and sphere-segment) health checks.
+
+    overlap : largest overlap relative to the smaller radius of a sphere-sphere pair, to the
+        sphere radius for a sphere-wall or sphere-segment contact (default 0.2; see the module
+        docstring).
+    energy_factor : factor on the kinetic energy per unit mass a clump can have (default 25).
+    drive_speed : m/s, speed of anything outside the DEM that drives the particles (a rig's
+        actuator); walls are taken from the State, the FE surface by ``rutlab.coupling``.
+    """
+
+    overlap: float = 0.2
+    energy_factor: float = 25.0
+    drive_speed: float = 0.0
+
+    def __post_init__(self):
+        require(isinstance(self.overlap, (int, float)) and self.overlap > 0.0, "health.overlap", self.overlap,
+                "a relative overlap > 0 (fraction of the smaller radius)")
+        require(isinstance(self.energy_factor, (int, float)) and self.energy_factor >= 1.0,
+                "health.energy_factor", self.energy_factor, "a factor >= 1")
+        require(isinstance(self.drive_speed, (int, float)) and math.isfinite(self.drive_speed)
+                and self.drive_speed >= 0.0, "health.drive_speed", self.drive_speed, "a speed >= 0 m/s")
+
+
+DEFAULT_BOUNDS = HealthBounds()
+
+
+@dataclass
+class HealthRecord:
+    """Reference of the energy check (see the module docstring): e_initial J/kg, the largest
+    kinetic energy per unit mass at the reference; h_top m, the highest a free clump has been
+    (along -g) at a check; drive_energy J/kg, running maximum of v_d^2 / 2; step, the step
+    count of the last update."""
+
+    e_initial: float
+    h_top: float
+    drive_energy: float
+    step: int
+
+
+def check_every_value(check_every) -> int:
+    """Validate ``check_every`` (an integer >= 0; 0 switches the checks off)."""
+    if isinstance(check_every, bool) or not isinstance(check_every, (int, np.integer)) or check_every < 0:
+        raise InputError("check_every", check_every, "an integer >= 0 (steps between health checks, 0 = off)")
+    return int(check_every)
+
+
+# ---------------------------------------------------------------------------------------------
+# kernel
+# ---------------------------------------------------------------------------------------------
+@njit(cache=True, parallel=True)
+def _scan(bodies, spheres, pairs, walls, gravity, h_top, e_base, out):
+    """One pass over fixed blocks of BLOCK clumps; out (nblock, 13) per block:
+    0 first clump with a non-finite position or quaternion (-1 none); 1 largest e_b / budget_b,
+    2 its clump; 3 highest free clump (along -g, -inf none); 4 deepest overlap / min radius of a
+    touching pair (-inf none), 5, 6 its spheres i < j; 7 deepest wall overlap / radius (-inf
+    none), 8 its sphere, 9 its wall; 10 first clump with a non-finite velocity, angular momentum
+    or angular velocity (finite pose), 11 first with only a non-finite force or torque, 12 number
+    of non-finite clumps.  budget_b = e_base + |g| max(0, h_top - h_b) (J/kg), h = -g.x / |g|."""
+    (x, q, v, angmom, omega, force, torque, mass, free, sphere_start) = bodies
+    xs, rad = spheres
+    pstart, pcol = pairs
+    wstart, wcol, wpoint, wnormal = walls
+    nb = x.shape[0]
+    gnorm = np.sqrt(gravity[0] * gravity[0] + gravity[1] * gravity[1] + gravity[2] * gravity[2])
+    gx = 0.0
+    gy = 0.0
+    gz = 0.0
+    if gnorm > 0.0:
+        gx = -gravity[0] / gnorm
+        gy = -gravity[1] / gnorm
+        gz = -gravity[2] / gnorm
+    nblock = out.shape[0]
+    for blk in prange(nblock):
+        lo = blk * BLOCK
+        hi = min(nb, lo + BLOCK)
+        bad = -1.0      # first clump with a non-finite pose (non-finite for the longest)
+        bad_v = -1.0    # ... velocity / angular momentum / angular velocity
+        bad_f = -1.0    # ... force / torque only (the newest: set by this step's contacts)
+        nbad = 0
+        rmax = -np.inf
+        rb = -1.0
+        htop = -np.inf
+        for b in range(lo, hi):
+            # x * 0 is 0 for finite x, NaN for NaN and inf (no fast-math here)
+            zp = q[b, 3] * 0.0
+            zv = 0.0
+            zf = 0.0
+            for d in range(3):
+                zp += x[b, d] * 0.0 + q[b, d] * 0.0
+                zv += v[b, d] * 0.0 + angmom[b, d] * 0.0 + omega[b, d] * 0.0
+                zf += force[b, d] * 0.0 + torque[b, d] * 0.0
+            if zp != 0.0 or zv != 0.0 or zf != 0.0:
+                nbad += 1
+                if zp != 0.0:
+                    if bad < 0.0:
+                        bad = b
+                elif zv != 0.0:
+                    if bad_v < 0.0:
+                        bad_v = b
+                elif bad_f < 0.0:
+                    bad_f = b
+                continue
+            if not free[b]:
+                continue
+            e = 0.5 * (v[b, 0] * v[b, 0] + v[b, 1] * v[b, 1] + v[b, 2] * v[b, 2]) + 0.5 * (
+                omega[b, 0] * angmom[b, 0] + omega[b, 1] * angmom[b, 1] + omega[b, 2] * angmom[b, 2]) / mass[b]
+            h = gx * x[b, 0] + gy * x[b, 1] + gz * x[b, 2]
+            if h > htop:
+                htop = h
+            r = e / (e_base + gnorm * max(0.0, h_top - h))
+            if r > rmax:
+                rmax = r
+                rb = b
+        omax = -np.inf
+        oi = -1.0
+        oj = -1.0
+        wmax = -np.inf
+        ws = -1.0
+        ww = -1.0
+        for i in range(sphere_start[lo], sphere_start[hi]):
+            ri = rad[i]
+            xi = xs[i, 0]
+            yi = xs[i, 1]
+            zi = xs[i, 2]
+            for k in range(pstart[i], pstart[i + 1]):
+                j = pcol[k]
+                dx = xi - xs[j, 0]
+                dy = yi - xs[j, 1]
+                dz = zi - xs[j, 2]
+                sr = ri + rad[j]
+                d2 = dx * dx + dy * dy + dz * dz
+                if d2 < sr * sr:          # touching (most listed pairs of a loose bed are not)
+                    o = (sr - np.sqrt(d2)) / min(ri, rad[j])
+                    if o > omax:
+                        omax = o
+                        oi = i
+                        oj = j
+            for k in range(wstart[i], wstart[i + 1]):
+                w = wcol[k]
+                gap = ((xi - wpoint[w, 0]) * wnormal[w, 0] + (yi - wpoint[w, 1]) * wnormal[w, 1]
+                       + (zi - wpoint[w, 2]) * wnormal[w, 2])
+                o = (ri - gap) / ri
+                if o > wmax:
+                    wmax = o
+                    ws = i
+                    ww = w
+        out[blk, 0] = bad
+        out[blk, 1] = rmax
+        out[blk, 2] = rb
+        out[blk, 3] = htop
+        out[blk, 4] = omax
+        out[blk, 5] = oi
+        out[blk, 6] = oj
+        out[blk, 7] = wmax
+        out[blk, 8] = ws
+        out[blk, 9] = ww
+        out[blk, 10] = bad_v
+        out[blk, 11] = bad_f
+        out[blk, 12] = nbad
+
+
+def _height_direction(model) -> tuple[np.ndarray, float]:
+    g = np.asarray(model.gravity, dtype=np.float64)
+    gn = float(np.linalg.norm(g))
+    return (-g / gn if gn > 0.0 else np.zeros(3)), gn
+
+
+def scan(model, state, *, h_top: float = 0.0, e_base: float = 1.0) -> dict:
+    """Run the check pass and reduce its blocks in order (first maximum wins, as in a serial
+    loop).  Returns bad_body (-1 if all finite: the first clump with a non-finite pose, else
+    velocity, else force; a NaN spreads from a clump's pose to its neighbours' forces and
+    velocities within a step, so the one non-finite longest is the likely origin), bad_counts
+    (number of non-finite clumps), energy_ratio, energy_body, h_top (highest free clump now),
+    overlap, overlap_i, overlap_j (spheres), wall_overlap, wall_sphere, wall (-1 if none)."""
+    nb = model.body_count
+    nblock = max(1, (nb + BLOCK - 1) // BLOCK)
+    out = np.empty((nblock, _OUT))
+    bodies = (state.body_position, state.body_quaternion, state.body_velocity, state.body_angular_momentum,
+              state.body_angular_velocity, state.body_force, state.body_torque, model.body_mass,
+              model.body_free, model.body_sphere_start)
+    walls = (state.wall_start, state.wall_col, state.wall_point.reshape(-1, 3), state.wall_normal.reshape(-1, 3))
+    _scan(bodies, (state.sphere_position, model.sphere_radius), (state.pair_start, state.pair_col), walls,
+          np.asarray(model.gravity, dtype=np.float64), float(h_top), float(e_base), out)
+    res = {"bad_body": -1, "bad_counts": 0, "energy_ratio": -np.inf, "energy_body": -1, "h_top": -np.inf,
+           "overlap": -np.inf, "overlap_i": -1, "overlap_j": -1,
+           "wall_overlap": -np.inf, "wall_sphere": -1, "wall": -1}
+    first = [-1, -1, -1]   # per class: pose, velocity, force
+    for blk in range(nblock):
+        o = out[blk]
+        for c, col in enumerate((0, 10, 11)):
+            if first[c] < 0 and o[col] >= 0:
+                first[c] = int(o[col])
+        res["bad_counts"] += int(o[12])
+        if o[1] > res["energy_ratio"]:
+            res["energy_ratio"], res["energy_body"] = float(o[1]), int(o[2])
+        res["h_top"] = max(res["h_top"], float(o[3]))
+        if o[4] > res["overlap"]:
+            res["overlap"], res["overlap_i"], res["overlap_j"] = float(o[4]), int(o[5]), int(o[6])
+        if o[7] > res["wall_overlap"]:
+            res["wall_overlap"], res["wall_sphere"], res["wall"] = float(o[7]), int(o[8]), int(o[9])
+    res["bad_body"] = next((b for b in first if b >= 0), -1)
+    return res
+
+
+# ---------------------------------------------------------------------------------------------
+# reference and check
+# ---------------------------------------------------------------------------------------------
+def _specific_energy(model, state) -> np.ndarray:
+    v, w, L = state.body_velocity, state.body_angular_velocity, state.body_angular_momentum
+    e = 0.5 * np.einsum("ij,ij->i", v, v) + 0.5 * np.einsum("ij,ij->i", w, L) / model.body_mass
+    return np.where(model.body_free, e, 0.0)
+
+
+def drive_speed(model, state, bounds: HealthBounds, extra: float = 0.0) -> float:
+    """v_d (m/s): characteristic speed, 2 x fastest wall, 2 x bounds.drive_speed, 2 x extra."""
+    wv = state.wall_velocity.reshape(-1, 3)
+    wall = float(np.sqrt((wv * wv).sum(axis=1)).max()) if wv.shape[0] else 0.0
+    return max(float(model.characteristic_speed), 2.0 * wall, 2.0 * bounds.drive_speed, 2.0 * float(extra))
+
+
+def reference(model, state, bounds: HealthBounds = DEFAULT_BOUNDS, extra_speed: float = 0.0) -> HealthRecord:
+    """The record at the current state (the start of a run): e_0, h_top, v_d^2 / 2."""
+    e = _specific_energy(model, state)
+    hdir, _ = _height_direction(model)
+    h = state.body_position @ hdir
+    free = model.body_free
+    e0 = float(np.nanmax(e)) if e.size else 0.0
+    top = float(h[free].max()) if np.any(free) else 0.0
+    vd = drive_speed(model, state, bounds, extra_speed)
+    return HealthRecord(e_initial=e0 if math.isfinite(e0) else 0.0, h_top=top if math.isfinite(top) else 0.0,
+                        drive_energy=0.5 * vd * vd, step=int(state.step_count))
+
+
+def record(model, state, bounds: HealthBounds = DEFAULT_BOUNDS, extra_speed: float = 0.0) -> HealthRecord:
+    """``state._health``, created at the current state if the State has none yet."""
+    rec = getattr(state, "_health", None)
+    if rec is None:
+        rec = reference(model, state, bounds, extra_speed)
+        state._health = rec
+    return rec
+
+
+def check(model, state, dt: float, bounds: HealthBounds | None = None, *, extra_speed: float = 0.0,
+          update: bool = True) -> dict:
+    """Check ``state`` (after a step of ``dt`` s); raise NumericalError with the diagnosis.
+
+    extra_speed : m/s, the speed of a driver outside the DEM (coupling: the fastest FE surface
+        node); update : store the new h_top and drive energy in the record (the regular
+        checks; the extra check at the end of a run does not, see the module docstring).
+    Returns the scan results (for reports and tests).
+    """
+    bounds = DEFAULT_BOUNDS if bounds is None else bounds
+    rec = record(model, state, bounds, extra_speed)
+    vd = drive_speed(model, state, bounds, extra_speed)
+    drive_energy = max(rec.drive_energy, 0.5 * vd * vd)
+    e_base = rec.e_initial + drive_energy
+    _, gnorm = _height_direction(model)
+    res = scan(model, state, h_top=rec.h_top, e_base=e_base)
+    ctx = _Context(model, state, dt)
+    _check_walls_finite(ctx)
+    if res["bad_body"] >= 0:
+        raise _non_finite(ctx, res["bad_body"], res["bad_counts"])
+    ov = bounds.overlap
+    if res["overlap"] > ov or res["wall_overlap"] > ov:
+        if res["overlap"] >= res["wall_overlap"]:
+            raise _pair_overlap(ctx, res, ov)
+        raise _wall_overlap(ctx, res, ov)
+    if res["energy_ratio"] > bounds.energy_factor:
+        raise _energy(ctx, res, bounds, rec, e_base, gnorm)
+    if update:
+        rec.h_top = max(rec.h_top, res["h_top"])
+        rec.drive_energy = drive_energy
+        rec.step = int(state.step_count)
+    return res
+
+
+# ---------------------------------------------------------------------------------------------
+# diagnosis
+# ---------------------------------------------------------------------------------------------
+class _Context:
+    def __init__(self, model, state, dt):
+        self.model, self.state, self.dt = model, state, float(dt)
+
+    @property
+    def est(self) -> dict:
+        if not hasattr(self, "_est"):
+            self._est = timestep.estimates(self.model)
+        return self._est
+
+    def base(self):
+        return {"solver": "dem", "time": float(self.state.time), "step": int(self.state.step_count)}
+
+    def speed(self, b) -> float:
+        return float(np.linalg.norm(self.state.body_velocity[b]))
+
+    def cause(self, speed: float | None, fallback: tuple[str, str]) -> tuple[str, str]:
+        """(cause, hint): the time step if it is above the DEM limit (or above the Hertz limit at
+        the measured speed), else ``fallback``."""
+        dt, est, m = self.dt, self.est, self.model
+        lim = est["max_stable"]
+        if dt > lim:
+            return (f"time step {dt:.3g} s is {dt / lim:.3g}x the DEM limit {lim:.3g} s (Rayleigh/Hertz: "
+                    f"{timestep.RAYLEIGH_FRACTION:g} x Rayleigh {est['rayleigh']:.3g} s, Hertz collision time "
+                    f"{est['hertz_collision']:.3g} s / {timestep.COLLISION_STEPS:g} at {m.characteristic_speed:g} m/s)",
+                    f"reduce dt to at most {lim:.3g} s")
+        vc = float(m.characteristic_speed)
+        if speed is not None and math.isfinite(speed) and speed > vc:
+            tc = est["hertz_collision"] * (vc / speed) ** 0.2
+            if dt > tc / timestep.COLLISION_STEPS:
+                return (f"time step {dt:.3g} s is {dt * timestep.COLLISION_STEPS / tc:.3g}x a tenth of the Hertz "
+                        f"collision time {tc:.3g} s at the measured speed {speed:.3g} m/s (the limit was set "
+                        f"for characteristic_speed {vc:g} m/s)",
+                        f"reduce dt to at most {tc / timestep.COLLISION_STEPS:.3g} s or set characteristic_speed "
+                        f">= {speed:.3g} m/s")
+        return fallback
+
+
+def _material_name(model, s) -> str:
+    return model.materials[int(model.sphere_material[s])].name
+
+
+def _non_finite(ctx, b, count) -> NumericalError:
+    st = ctx.state
+    fields = {"position": st.body_position, "quaternion": st.body_quaternion, "velocity": st.body_velocity,
+              "angular_momentum": st.body_angular_momentum, "angular_velocity": st.body_angular_velocity,
+              "force": st.body_force, "torque": st.body_torque}
+    bad = [name for name, a in fields.items() if not np.all(np.isfinite(a[b]))]
+    cause = ctx.cause(None, (
+        f"a non-finite value entered clump {b} while dt {ctx.dt:.3g} s is within the DEM limit "
+        f"{ctx.est['max_stable']:.3g} s: an input or a script set it (velocities, forces, a wall), or an "
+        f"upstream force was non-finite",
+        f"check what was set on clump {b} (its {', '.join(bad)}) before this step"))
+    s0, s1 = int(ctx.model.body_sphere_start[b]), int(ctx.model.body_sphere_start[b + 1])
+    return NumericalError(
+        f"dem non-finite: clump {b} has a non-finite {', '.join(bad)} at t = {st.time:.9g} s",
+        what="non-finite", entity="body", index=int(b), position=st.body_position[b].copy(), quantity=bad[0],
+        value=fields[bad[0]][b].copy(), cause=cause[0], hint=cause[1],
+        related={"fields": bad, "non_finite_bodies": count, "spheres": list(range(s0, s1))}, **ctx.base())
+
+
+def _check_walls_finite(ctx) -> None:
+    st = ctx.state
+    wp, wv = st.wall_point.reshape(-1, 3), st.wall_velocity.reshape(-1, 3)
+    if not wp.size:
+        return
+    ok = np.all(np.isfinite(wp), axis=1) & np.all(np.isfinite(wv), axis=1)
+    if not np.all(ok):
+        w = int(np.flatnonzero(~ok)[0])
+        name = ctx.model.walls[w].name
+        raise NumericalError(
+            f"dem non-finite: wall {w} ({name!r}) has a non-finite point or velocity",
+            what="non-finite", entity="wall", index=w, position=wp[w].copy(), quantity="wall point",
+            value=wp[w].copy(), cause="the wall's point or velocity was set to a non-finite value",
+            hint=f"check what drives wall {name!r}",
+            related={"wall_name": name, "velocity": wv[w].copy()}, **ctx.base())
+
+
+def _pair_overlap(ctx, res, bound) -> NumericalError:
+    m, st = ctx.model, ctx.state
+    i, j, o = res["overlap_i"], res["overlap_j"], res["overlap"]
+    bi, bj = int(m.sphere_body[i]), int(m.sphere_body[j])
+    xi, xj = st.sphere_position[i], st.sphere_position[j]
+    ri, rj = float(m.sphere_radius[i]), float(m.sphere_radius[j])
+    d = float(np.linalg.norm(xi - xj))
+    n = (xj - xi) / d if d > 0 else np.zeros(3)
+    point = xi + n * (ri - 0.5 * (ri + rj - d))   # middle of the overlap
+    vrel = float(np.linalg.norm(st.body_velocity[bi] - st.body_velocity[bj]))
+    speed = max(ctx.speed(bi), ctx.speed(bj), vrel)
+    cause = ctx.cause(speed, (
+        f"the contact is too soft for its load or impact speed ({vrel:.3g} m/s; dt {ctx.dt:.3g} s is within the "
+        f"DEM limit {ctx.est['max_stable']:.3g} s; stiffness of {_material_name(m, i)!r} / {_material_name(m, j)!r})",
+        "raise the Young's modulus (Hertz overlap ~ (F/E*)^(2/3)), reduce the load or the drive speed, or "
+        "raise health.overlap if such overlaps are intended"))
+    return NumericalError(
+        f"dem overlap: clumps {bi} and {bj} overlap by {o:.3g} of the smaller radius at t = {st.time:.9g} s",
+        what="overlap", entity="body", index=bi, position=point, quantity="overlap / smaller radius",
+        value=o, bound=bound, cause=cause[0], hint=cause[1],
+        related={"sphere": i, "other_body": bj, "other_sphere": j, "radius": ri, "other_radius": rj,
+                 "relative_speed": vrel}, **ctx.base())
+
+
+def _wall_overlap(ctx, res, bound) -> NumericalError:
+    m, st = ctx.model, ctx.state
+    s, w, o = res["wall_sphere"], res["wall"], res["wall_overlap"]
+    b = int(m.sphere_body[s])
+    r = float(m.sphere_radius[s])
+    x = st.sphere_position[s]
+    nrm = st.wall_normal[w]
+    gap = float((x - st.wall_point[w]) @ nrm)
+    point = x - gap * nrm
+    wall = m.walls[w]
+    vrel = float(np.linalg.norm(st.body_velocity[b] - st.wall_velocity[w]))
+    cause = ctx.cause(max(ctx.speed(b), vrel), (
+        f"the contact is too soft for its load or impact speed ({vrel:.3g} m/s; dt {ctx.dt:.3g} s is within the "
+        f"DEM limit {ctx.est['max_stable']:.3g} s; stiffness of {_material_name(m, s)!r} against wall {wall.name!r})",
+        "raise the Young's modulus, slow the wall or the load, or raise health.overlap"))
+    return NumericalError(
+        f"dem overlap: clump {b} penetrates wall {w} ({wall.name!r}) by {o:.3g} of its radius at t = {st.time:.9g} s",
+        what="overlap", entity="body", index=b, position=point, quantity="overlap / sphere radius",
+        value=o, bound=bound, cause=cause[0], hint=cause[1],
+        related={"sphere": s, "wall": int(w), "wall_name": wall.name, "radius": r, "relative_speed": vrel},
+        **ctx.base())
+
+
+def _energy(ctx, res, bounds, rec, e_base, gnorm) -> NumericalError:
+    m, st = ctx.model, ctx.state
+    b = res["energy_body"]
+    hdir, _ = _height_direction(m)
+    h = float(st.body_position[b] @ hdir)
+    budget = e_base + gnorm * max(0.0, rec.h_top - h)
+    e = res["energy_ratio"] * budget
+    speed = ctx.speed(b)
+    cause = ctx.cause(speed, (
+        f"energy entered clump {b} from outside the contact model (dt {ctx.dt:.3g} s is within the DEM limit "
+        f"{ctx.est['max_stable']:.3g} s): a drive faster than the {math.sqrt(2 * (e_base - rec.e_initial)):.3g} m/s "
+        "allowed for, a force or velocity set by a script, or a contact law producing energy",
+        "pass the speed of external drivers as health.drive_speed (or characteristic_speed), "
+        "and check what acts on this clump"))
+    return NumericalError(
+        f"dem energy growth: clump {b} moves at {speed:.3g} m/s, kinetic energy {e:.3g} J/kg is "
+        f"{res['energy_ratio']:.3g}x its energy budget {budget:.3g} J/kg at t = {st.time:.9g} s",
+        what="energy growth", entity="body", index=int(b), position=st.body_position[b].copy(),
+        quantity="kinetic energy per unit mass (J/kg)", value=e, bound=bounds.energy_factor * budget,
+        cause=cause[0], hint=cause[1],
+        related={"speed": speed, "angular_speed": float(np.linalg.norm(st.body_angular_velocity[b])),
+                 "budget": budget, "energy_factor": bounds.energy_factor, "e_initial": rec.e_initial,
+                 "drive_energy": e_base - rec.e_initial, "fall_height": max(0.0, rec.h_top - h)},
+        **ctx.base())

@@ -1,0 +1,130 @@
+"""A coupled DE-FE run resumed from a checkpoint continues bit for bit.
+
+Reference: the issue "Long runs are safe": "A run of 2T and a run of T followed by a resume to 2T
+give bit-identical history rows and final state (test in CI on a small coupled case)".
+DESIGN.md: Checkpoint = State + Model.  Equality is byte equality of every array and float of
+the coupled Model and State (DEM State, FE State, CouplingState with its contact slots and
+tangential history, the health-check reference), except the wall-clock ``stage_seconds``.
+"""
+
+import dataclasses
+import struct
+
+import numpy as np
+
+from rutlab.contact.materials import Material
+from rutlab.core.checkpoint import load_checkpoint, save_checkpoint
+from rutlab.coupling import CouplingBuilder, run
+from rutlab.dem import ModelBuilder
+from rutlab.dem.quaternion import random_unit, to_matrix
+from rutlab.dem.size_distribution import paper_default
+from rutlab.fem import FemModelBuilder, FemOptions, MooneyRivlin, init_state
+from rutlab.fem.box import box_mesh
+
+DT = 2e-5
+N = 200          # steps before and after the checkpoint (10 health checks each, check_every = 20)
+EVERY = 10       # steps per history row
+
+
+def _gravel_on_rubber_block(n=50, seed=5):
+    """n clumps of the paper's gravel mixture (r 5-7 mm, rolling resistance) in two layers of
+    5 x 5, 24 mm apart, the lowest point of the first layer 1 mm above a 0.3 x 0.3 x 0.06 m
+    Mooney-Rivlin block (6 x 6 x 2 hexahedra, some mass damping, glued to the floor), falling at
+    0.5 m/s with random horizontal velocities: the first layer lands on the rubber from step ~60
+    and bounces, the second meets it from step ~300; two FE sub-steps per coupled step."""
+    mesh = box_mesh((6, 6, 2), (0.3, 0.3, 0.06), (0.0, 0.0, -0.06))
+    fb = FemModelBuilder(mesh, {"all": MooneyRivlin(c10=0.5e6, c01=0.1e6, bulk=50e6, density=1100.0)},
+                         options=FemOptions(mass_damping=200.0))
+    fb.fix("z0", "xyz")
+    fem_model = fb.build()
+    dist = paper_default()
+    tpls = dist.particle_templates(dist.sample(n, seed))
+    rng = np.random.default_rng(seed)
+    quat = random_unit(n, rng)
+    rot = to_matrix(quat)
+    z = np.array([[(rot[i] @ o)[2] for o in t.sphere_offset] for i, t in enumerate(tpls)], dtype=object)
+    lowest = np.array([min(zi - t.sphere_radius) for zi, t in zip(z, tpls)])
+    highest = np.array([max(zi + t.sphere_radius) for zi, t in zip(z, tpls)])
+    k = np.arange(n)
+    height = 1e-3 - lowest                                 # first layer: 1 mm above the rubber
+    height[25:] += height[:25] + highest[:25] + 1e-3       # second: 1 mm above the clump below
+    pos = np.column_stack([0.1 + (k % 5) * 0.024, 0.1 + (k // 5 % 5) * 0.024, height])
+    vel = np.column_stack([rng.uniform(-0.2, 0.2, (n, 2)), np.full(n, -0.5)])
+    db = ModelBuilder(gravity=(0.0, 0.0, -9.81))
+    db.add_material(Material("gravel", young=5e7, poisson=0.3, density=2600.0, friction=0.5, restitution=0.3,
+                             rolling_friction=0.1))
+    db.add_particles(tpls, "gravel", pos, quaternion=quat, velocity=vel)
+    dem_model, dem_state = db.build()
+    rubber = Material("rubber", young=3.6e6, poisson=0.45, friction=0.8, restitution=0.3)
+    return CouplingBuilder(dem_model, fem_model, surface="z1", material=rubber, fe_substeps=2).build(
+        dem_state, init_state(fem_model))
+
+
+def _row(model, state):
+    ds, fs = state.dem, state.fem
+    kin = 0.5 * (model.dem.body_mass * (ds.body_velocity ** 2).sum(axis=1)).sum()
+    return [state.step_count, state.time, *state.coupling.surface_force, kin, fs.energy_kinetic,
+            fs.energy_internal, float(state.coupling.contact_count)]
+
+
+def _history(rows):
+    def callback(model, state):
+        rows.append(_row(model, state))
+    return callback
+
+
+def _assert_identical(a, b, path):
+    """Same types and bytes, recursively through dataclasses (their __dict__, private entries
+    included), dicts, tuples and lists; ``stage_seconds`` (wall time) is skipped."""
+    assert type(a) is type(b), path
+    if isinstance(a, np.ndarray):
+        assert (a.dtype, a.shape) == (b.dtype, b.shape), path
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind in "fc") and a.tobytes() == b.tobytes(), path
+    elif isinstance(a, float):
+        assert struct.pack("<d", a) == struct.pack("<d", b), path
+    elif dataclasses.is_dataclass(a):
+        _assert_identical(vars(a), vars(b), path)
+    elif isinstance(a, dict):
+        assert list(a) == list(b), path
+        for key in a:
+            if key != "stage_seconds":
+                _assert_identical(a[key], b[key], f"{path}.{key}")
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            _assert_identical(x, y, f"{path}[{i}]")
+    else:
+        assert a == b, path
+
+
+def test_coupled_run_resumed_from_a_checkpoint_is_bit_identical(tmp_path):
+    model, state = _gravel_on_rubber_block()
+    rows_first = []
+    run(model, state, N * DT, DT, callback=_history(rows_first), every=EVERY)
+    assert state.step_count == N
+    at_checkpoint = (state.dem.neighbour_builds, state.coupling.builds, state.coupling.contact_count)
+    save_checkpoint(tmp_path / "checkpoint.h5", model=model, state=state)
+    rows_2t = []
+    run(model, state, 2 * N * DT, DT, callback=_history(rows_2t), every=EVERY)   # the uninterrupted run
+
+    saved = load_checkpoint(tmp_path / "checkpoint.h5")
+    model2, state2 = saved["model"], saved["state"]
+    assert state2.step_count == N
+    rows_resumed = []
+    run(model2, state2, 2 * N * DT, DT, callback=_history(rows_resumed), every=EVERY)
+
+    # preconditions: both halves exercise contacts with history, list rebuilds, FE deformation
+    assert at_checkpoint[2] > 10 and state.coupling.contact_count >= 5 and state.dem.contact_count >= 2
+    assert state.dem.neighbour_builds > at_checkpoint[0] and state.coupling.builds > at_checkpoint[1]
+    assert np.count_nonzero(state.coupling.slots["history"]) > 10 and np.count_nonzero(state.dem.pair_rolling) > 0
+    assert state.fem.energy_internal > 0.0 and state.step_count == 2 * N
+    assert state.dem._health.step == 2 * N                               # the health checks ran
+    # history rows and final state, bit for bit
+    assert len(rows_2t) == len(rows_resumed) == N // EVERY
+    assert np.array_equal(np.array(rows_2t), np.array(rows_resumed))
+    _assert_identical(model, model2, "model")
+    _assert_identical(state, state2, "state")
+    for name in ("dem", "fem", "coupling"):                              # the three states, explicitly
+        for key, value in vars(getattr(state, name)).items():
+            if isinstance(value, np.ndarray):
+                assert np.array_equal(value, vars(getattr(state2, name))[key]), f"{name}.{key}"
