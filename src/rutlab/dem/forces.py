@@ -4,15 +4,17 @@ Stages (each a Numba kernel, all deterministic and independent of the thread cou
 1. ``pair_forces``: for every listed pair (i, j) of spheres of different clumps, the Hertz-Mindlin
    force on i (``rutlab.contact.hertz_mindlin``) from the relative velocity of the contact point
    with lever arms from each *clump's* centre of mass; history updated in place.
-2. ``wall_forces``: the same law for listed sphere-plane contacts (R* = r, m* = clump mass).
+2. ``wall_forces``: the same law for listed sphere-wall contacts (planes and cylinders,
+   ``rutlab.dem.walls``; R* = r, m* = clump mass).
 3. ``gather``: per clump, in a fixed order, the sum of its spheres' pair forces (+ for row i,
    - for the reverse entries), wall forces, torques about the clump centre of mass, and gravity.
    Wall reactions are summed per fixed block of clumps and then over blocks, so they too are
    independent of the thread count.
 
 Geometry: n = (x_i - x_j)/|x_i - x_j| (j -> i), overlap delta = r_i + r_j - |x_i - x_j|,
-contact point c = x_j + (r_j - delta/2) n (middle of the overlap).  Plane: n = wall normal
-(into the domain), gap g = (x - p).n, delta = r - g, contact point c = x - g n (on the plane).
+contact point c = x_j + (r_j - delta/2) n (middle of the overlap).  Wall: gap g and normal n
+(into the domain) from ``rutlab.dem.walls.wall_gap``, delta = r - g, contact point c = x - g n
+(on the wall surface), wall surface velocity from ``surface_velocity``.
 Effective mass m* uses the clump masses (the usual choice for multi-sphere DEM; the exact
 eccentric effective mass differs for off-centre impacts, see verification.md 2.1).
 """
@@ -25,6 +27,7 @@ from numba import njit, prange
 
 from rutlab.contact.effective import reduced
 from rutlab.contact.hertz_mindlin import contact_response, epsd2_rolling
+from rutlab.dem.walls import surface_velocity, wall_gap
 
 FASTMATH = {"contract", "arcp"}
 """LLVM fast-math flags of the hot kernels: fused multiply-add and reciprocal multiplication only.
@@ -129,15 +132,17 @@ def pair_forces(spheres, bodies, table, start, col, hist, roll, force, dt, rolli
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt, rolling):
-    """Hertz-Mindlin forces of all listed sphere-plane contacts.
+    """Hertz-Mindlin forces of all listed sphere-wall contacts.
 
-    walls = (point (nw,3), normal (nw,3), velocity (nw,3), material (nw,) int).  ``force``
-    (p,3) is the force on the sphere.  Other arguments as in :func:`pair_forces`.
+    walls = (kind, point, axis, radius, extent, velocity (nw,3), radial_velocity (nw,),
+    material (nw,) int): the geometry arrays of :func:`rutlab.dem.walls.wall_gap`, then the
+    motion and the material.  ``force`` (p,3) is the force on the
+    sphere.  Other arguments as in :func:`pair_forces`.
     """
     xs, rad, sbody, smat = spheres
     xb, vb, wb, mb = bodies
     e_tab, g_tab, d_tab, mu_tab, mur_tab = table
-    wp, wn, wv, wm = walls
+    kind, wpoint, waxis, wrad, wext, wv, wrv, wm = walls
     n = xs.shape[0]
     for i in prange(n):
         ri = rad[i]
@@ -145,12 +150,10 @@ def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt
         mi = smat[i]
         for k in range(start[i], start[i + 1]):
             w = col[k]
-            nx = wn[w, 0]
-            ny = wn[w, 1]
-            nz = wn[w, 2]
-            gap = (xs[i, 0] - wp[w, 0]) * nx + (xs[i, 1] - wp[w, 1]) * ny + (xs[i, 2] - wp[w, 2]) * nz
+            active, gap, nx, ny, nz = wall_gap(w, kind, wpoint, waxis, wrad, wext, xs[i, 0], xs[i, 1], xs[i, 2],
+                                               0.0)
             delta = ri - gap
-            if delta <= 0.0 or gap <= -ri:
+            if not active or delta <= 0.0 or gap <= -ri:
                 _separate(k, hist, roll, force, rolling)
                 continue
             aix = xs[i, 0] - gap * nx - xb[bi, 0]
@@ -159,9 +162,10 @@ def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt
             wix = wb[bi, 0]
             wiy = wb[bi, 1]
             wiz = wb[bi, 2]
-            vx = vb[bi, 0] + wiy * aiz - wiz * aiy - wv[w, 0]
-            vy = vb[bi, 1] + wiz * aix - wix * aiz - wv[w, 1]
-            vz = vb[bi, 2] + wix * aiy - wiy * aix - wv[w, 2]
+            svx, svy, svz = surface_velocity(w, kind, wv, wrv, nx, ny, nz)
+            vx = vb[bi, 0] + wiy * aiz - wiz * aiy - svx
+            vy = vb[bi, 1] + wiz * aix - wix * aiz - svy
+            vz = vb[bi, 2] + wix * aiy - wiy * aix - svz
             mw = wm[w]
             fx, fy, fz, hx, hy, hz, fn, a = contact_response(
                 delta, nx, ny, nz, vx, vy, vz, nx * wix + ny * wiy + nz * wiz,
@@ -186,7 +190,7 @@ def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt
 def _sphere_sum(s, xs, rad, pairs, walls, rolling):
     """Force and torque (about the sphere centre) on sphere s from all its contacts."""
     start, col, rstart, rk, ri, pforce, proll = pairs
-    wstart, wcol, wforce, wroll, wp, wn = walls
+    wstart, wcol, wforce, wroll, kind, wpoint, waxis, wrad, wext = walls
     fx = 0.0
     fy = 0.0
     fz = 0.0
@@ -242,11 +246,8 @@ def _sphere_sum(s, xs, rad, pairs, walls, rolling):
         if gx == 0.0 and gy == 0.0 and gz == 0.0:
             continue
         w = wcol[k]
-        nx = wn[w, 0]
-        ny = wn[w, 1]
-        nz = wn[w, 2]
-        # lever arm to the contact point on the plane: (c - x_s) = -g n
-        g = (x - wp[w, 0]) * nx + (y - wp[w, 1]) * ny + (z - wp[w, 2]) * nz
+        # lever arm to the contact point on the wall: (c - x_s) = -g n
+        _, g, nx, ny, nz = wall_gap(w, kind, wpoint, waxis, wrad, wext, x, y, z, 0.0)
         fx += gx
         fy += gy
         fz += gz
@@ -265,11 +266,13 @@ def gather(xs, rad, body_sphere_start, xb, mb, gravity, pairs, walls, rolling, b
            body_torque, wall_reaction_blocks):
     """Clump force (contacts + m g) and torque about the clump centre of mass.
 
-    pairs = (start, col, rstart, rk, ri, force, roll);  walls = (start, col, force, roll,
-    point, normal).  ``wall_reaction_blocks`` (nblock, nw, 3) receives, per block of
+    pairs = (start, col, rstart, rk, ri, force, roll);  walls = (start, col, force, roll, kind,
+    point, axis, radius, extent), the last five the geometry of :func:`rutlab.dem.walls.wall_gap`.
+    ``wall_reaction_blocks`` (nblock, nw, 3) receives, per block of
     ``GATHER_BLOCK`` clumps, the force the spheres exert on each wall.
     """
-    wstart, wcol, wforce, wroll, wp, wn = walls
+    wstart, wcol = walls[0], walls[1]
+    wforce = walls[2]
     nb = xb.shape[0]
     nblock = wall_reaction_blocks.shape[0]
     nw = wall_reaction_blocks.shape[1]

@@ -5,7 +5,8 @@
 hint) when one of these checks fails, in this order:
 
 1. **non-finite** ("non-finite"): NaN or inf in a clump's position, quaternion, velocity,
-   angular momentum, angular velocity, force or torque, or in a wall's point or velocity.
+   angular momentum, angular velocity, force or torque, or in a wall's point, velocity, radius
+   or radial velocity.
    Sphere positions, contact forces and histories feed these (the next gather or placement
    turns a NaN there into a NaN here), so checking the clumps is enough.  A NaN spreads within
    one step from a clump's pose to the forces and velocities of its neighbours, so the clump
@@ -30,9 +31,10 @@ hint) when one of these checks fails, in this order:
 
    e_0: the largest e_b at the reference (the first call, e.g. a projectile's initial speed);
    v_d: the drive speed, the largest of the model's ``characteristic_speed`` (the impact speed
-   the time step was chosen for), twice the fastest wall (a wall moving at v bounces a particle
-   off at up to 2v), twice ``HealthBounds.drive_speed`` and twice the speed passed by the caller
-   (``rutlab.coupling``: the fastest FE surface node), running maximum over the checks;
+   the time step was chosen for), twice the fastest wall surface (velocity plus a cylinder's
+   radial velocity: a wall moving at v bounces a particle off at up to 2v), twice
+   ``HealthBounds.drive_speed`` and twice the speed passed by the caller (``rutlab.coupling``:
+   the fastest FE surface node), running maximum over the checks;
    h_b: the clump's height along -g; h_top: the highest any free clump has been at a check.
    Contacts only dissipate, so with a factor 1 this is the energy balance of one particle that
    fell from the top of the bed and was pushed by the fastest drive (plus what it had at the
@@ -79,6 +81,7 @@ from numba import njit, prange
 
 from rutlab.core.errors import InputError, NumericalError, require
 from rutlab.dem import timestep
+from rutlab.dem.walls import wall_gap
 
 BLOCK = 512
 """Clumps per block of the check pass (fixed: the reduction order does not depend on threads)."""
@@ -152,7 +155,7 @@ def _scan(bodies, spheres, pairs, walls, gravity, h_top, e_base, out):
     (x, q, v, angmom, omega, force, torque, mass, free, sphere_start) = bodies
     xs, rad = spheres
     pstart, pcol = pairs
-    wstart, wcol, wpoint, wnormal = walls
+    wstart, wcol, wkind, wpoint, wnormal, wradius, wextent = walls
     nb = x.shape[0]
     gnorm = np.sqrt(gravity[0] * gravity[0] + gravity[1] * gravity[1] + gravity[2] * gravity[2])
     gx = 0.0
@@ -230,8 +233,9 @@ def _scan(bodies, spheres, pairs, walls, gravity, h_top, e_base, out):
                         oj = j
             for k in range(wstart[i], wstart[i + 1]):
                 w = wcol[k]
-                gap = ((xi - wpoint[w, 0]) * wnormal[w, 0] + (yi - wpoint[w, 1]) * wnormal[w, 1]
-                       + (zi - wpoint[w, 2]) * wnormal[w, 2])
+                active, gap, _, _, _ = wall_gap(w, wkind, wpoint, wnormal, wradius, wextent, xi, yi, zi, 0.0)
+                if not active:
+                    continue
                 o = (ri - gap) / ri
                 if o > wmax:
                     wmax = o
@@ -271,7 +275,7 @@ def scan(model, state, *, h_top: float = 0.0, e_base: float = 1.0) -> dict:
     bodies = (state.body_position, state.body_quaternion, state.body_velocity, state.body_angular_momentum,
               state.body_angular_velocity, state.body_force, state.body_torque, model.body_mass,
               model.body_free, model.body_sphere_start)
-    walls = (state.wall_start, state.wall_col, state.wall_point.reshape(-1, 3), state.wall_normal.reshape(-1, 3))
+    walls = (state.wall_start, state.wall_col, *state.wall_geometry(model))
     _scan(bodies, (state.sphere_position, model.sphere_radius), (state.pair_start, state.pair_col), walls,
           np.asarray(model.gravity, dtype=np.float64), float(h_top), float(e_base), out)
     res = {"bad_body": -1, "bad_counts": 0, "energy_ratio": -np.inf, "energy_body": -1, "h_top": -np.inf,
@@ -305,9 +309,10 @@ def _specific_energy(model, state) -> np.ndarray:
 
 
 def drive_speed(model, state, bounds: HealthBounds, extra: float = 0.0) -> float:
-    """v_d (m/s): characteristic speed, 2 x fastest wall, 2 x bounds.drive_speed, 2 x extra."""
+    """v_d (m/s): characteristic speed, 2 x fastest wall surface (|velocity| + |radial velocity|),
+    2 x bounds.drive_speed, 2 x extra."""
     wv = state.wall_velocity.reshape(-1, 3)
-    wall = float(np.sqrt((wv * wv).sum(axis=1)).max()) if wv.shape[0] else 0.0
+    wall = float((np.sqrt((wv * wv).sum(axis=1)) + np.abs(state.wall_radial_velocity)).max()) if wv.shape[0] else 0.0
     return max(float(model.characteristic_speed), 2.0 * wall, 2.0 * bounds.drive_speed, 2.0 * float(extra))
 
 
@@ -436,16 +441,18 @@ def _check_walls_finite(ctx) -> None:
     wp, wv = st.wall_point.reshape(-1, 3), st.wall_velocity.reshape(-1, 3)
     if not wp.size:
         return
-    ok = np.all(np.isfinite(wp), axis=1) & np.all(np.isfinite(wv), axis=1)
+    ok = (np.all(np.isfinite(wp), axis=1) & np.all(np.isfinite(wv), axis=1) & np.isfinite(st.wall_radius)
+          & np.isfinite(st.wall_radial_velocity))
     if not np.all(ok):
         w = int(np.flatnonzero(~ok)[0])
         name = ctx.model.walls[w].name
         raise NumericalError(
-            f"dem non-finite: wall {w} ({name!r}) has a non-finite point or velocity",
+            f"dem non-finite: wall {w} ({name!r}) has a non-finite point, velocity or radius",
             what="non-finite", entity="wall", index=w, position=wp[w].copy(), quantity="wall point",
-            value=wp[w].copy(), cause="the wall's point or velocity was set to a non-finite value",
-            hint=f"check what drives wall {name!r}",
-            related={"wall_name": name, "velocity": wv[w].copy()}, **ctx.base())
+            value=wp[w].copy(), cause="the wall's point, velocity, radius or radial velocity was set to a "
+            "non-finite value", hint=f"check what drives wall {name!r}",
+            related={"wall_name": name, "velocity": wv[w].copy(), "radius": float(st.wall_radius[w]),
+                     "radial_velocity": float(st.wall_radial_velocity[w])}, **ctx.base())
 
 
 def _pair_overlap(ctx, res, bound) -> NumericalError:
@@ -478,9 +485,8 @@ def _wall_overlap(ctx, res, bound) -> NumericalError:
     b = int(m.sphere_body[s])
     r = float(m.sphere_radius[s])
     x = st.sphere_position[s]
-    nrm = st.wall_normal[w]
-    gap = float((x - st.wall_point[w]) @ nrm)
-    point = x - gap * nrm
+    _, gap, nx, ny, nz = wall_gap(w, *st.wall_geometry(m), x[0], x[1], x[2], 0.0)
+    point = x - gap * np.array([nx, ny, nz])
     wall = m.walls[w]
     vrel = float(np.linalg.norm(st.body_velocity[b] - st.wall_velocity[w]))
     cause = ctx.cause(max(ctx.speed(b), vrel), (

@@ -10,9 +10,11 @@ bodies (clumps), ``body_count`` of them
 spheres (elemental spheres), ``sphere_count``
     sphere_body (ns,) int64;  sphere_offset (ns,3) m, centre in the clump's principal frame;
     sphere_radius (ns,) m;  sphere_material (ns,) int64.
-walls (planes), ``wall_count``
-    wall_material (nw,) int64;  wall_name (nw,) names.  Their pose and velocity live in the State
-    (a wall may move, e.g. a compaction plate).
+walls (planes and finite cylinders, ``rutlab.dem.walls``), ``wall_count``
+    wall_material (nw,) int64;  wall_kind (nw,) int64 (PLANE, CYLINDER_INSIDE, CYLINDER_OUTSIDE);
+    wall_extent (nw,2) m, axial extent of a cylinder relative to its axis point.  Their pose,
+    radius and velocities live in the State (a wall may move, e.g. a compaction plate, a lifted
+    or servo-controlled cylinder).
 materials, ``pairs`` (:class:`rutlab.contact.materials.PairTable`), gravity (3,) m/s^2,
 skin (m, Verlet skin of the neighbour list), overlap_tolerance (relative initial overlap allowed),
 characteristic_speed (m/s, for the Hertz time-step estimate), parallel_threshold (spheres below
@@ -30,6 +32,7 @@ from rutlab.contact.materials import Material, PairOverride, PairTable
 from rutlab.core.errors import InputError, require
 from rutlab.core.threads import PARALLEL_MIN_ITEMS, serial_below
 from rutlab.dem.templates import ClumpTemplate
+from rutlab.dem.walls import CYLINDER_INSIDE, CYLINDER_OUTSIDE, PLANE
 
 
 def _vector(field_name: str, value, shape=(3,)) -> np.ndarray:
@@ -44,13 +47,20 @@ def _vector(field_name: str, value, shape=(3,)) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Wall:
-    """An infinite plane through ``point`` with unit ``normal`` pointing into the domain."""
+    """A wall (``rutlab.dem.walls``): an infinite plane through ``point`` with unit ``normal``
+    pointing into the domain, or a cylinder with axis point ``point``, unit axis ``normal``,
+    ``radius`` (m), axial ``extent`` (s0, s1) (m, along the axis from ``point``), particles inside
+    or outside (``kind``).  ``velocity`` (m/s) and ``radial_velocity`` (m/s) are initial values."""
 
     name: str
     point: np.ndarray
     normal: np.ndarray
     material: str
     velocity: np.ndarray
+    kind: int = PLANE
+    radius: float = 0.0
+    extent: tuple = (-math.inf, math.inf)
+    radial_velocity: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,6 +83,8 @@ class Model:
     sphere_material: np.ndarray
     walls: tuple[Wall, ...]
     wall_material: np.ndarray
+    wall_kind: np.ndarray
+    wall_extent: np.ndarray
     gravity: np.ndarray
     skin: float
     overlap_tolerance: float
@@ -171,6 +183,33 @@ class ModelBuilder:
         norm = float(np.linalg.norm(n))
         require(norm > 0.0, f"wall[{name!r}].normal", normal, "a non-zero vector")
         self._walls.append(Wall(name, p, n / norm, material, _vector(f"wall[{name!r}].velocity", velocity)))
+        return len(self._walls) - 1
+
+    def add_cylinder(self, point, axis, radius: float, material: str, *, inside: bool = True,
+                     extent=(-math.inf, math.inf), name: str | None = None, velocity=(0, 0, 0),
+                     radial_velocity: float = 0.0) -> int:
+        """A cylinder of ``radius`` (m) about the line through ``point`` along ``axis``;
+        particles ``inside`` (a lifting cylinder, a triaxial cell) or outside (a drum, a pile).
+        ``extent`` = (s0, s1): the part of the axis (m from ``point``) where the wall acts."""
+        name = name or f"wall{len(self._walls)}"
+        f = f"wall[{name!r}]"
+        self._check_material(material, f"{f}.material")
+        p = _vector(f"{f}.point", point)
+        a = _vector(f"{f}.axis", axis)
+        norm = float(np.linalg.norm(a))
+        require(norm > 0.0, f"{f}.axis", axis, "a non-zero vector")
+        require(isinstance(radius, (int, float)) and math.isfinite(radius) and radius > 0, f"{f}.radius",
+                radius, "a radius > 0 m")
+        try:
+            s0, s1 = (float(v) for v in extent)
+        except (TypeError, ValueError):
+            raise InputError(f"{f}.extent", extent, "a pair (s0, s1) of axial coordinates, m") from None
+        require(s0 < s1 and not (math.isnan(s0) or math.isnan(s1)), f"{f}.extent", extent, "s0 < s1")
+        require(isinstance(radial_velocity, (int, float)) and math.isfinite(radial_velocity),
+                f"{f}.radial_velocity", radial_velocity, "a finite radial velocity, m/s")
+        kind = CYLINDER_INSIDE if inside else CYLINDER_OUTSIDE
+        self._walls.append(Wall(name, p, a / norm, material, _vector(f"{f}.velocity", velocity), kind,
+                                float(radius), (s0, s1), float(radial_velocity)))
         return len(self._walls) - 1
 
     def add_box(self, lower, upper, material: str, *, open_top: bool = True, prefix: str = "") -> list[int]:
@@ -313,13 +352,16 @@ class ModelBuilder:
             sphere_radius=sphere_radius, sphere_material=body_material[sphere_body],
             walls=tuple(self._walls),
             wall_material=np.array([mat_index[w.material] for w in self._walls], np.int64),
+            wall_kind=np.array([w.kind for w in self._walls], np.int64),
+            wall_extent=np.array([w.extent for w in self._walls], float).reshape(-1, 2),
             gravity=grav, skin=float(skin), overlap_tolerance=float(self.overlap_tolerance),
             characteristic_speed=float(self.characteristic_speed),
             parallel_threshold=int(self.parallel_threshold),
         )
         for a in (model.body_mass, model.body_inertia, model.body_isotropic, model.body_free,
                   model.body_sphere_start, model.body_template, model.body_material, model.sphere_body,
-                  model.sphere_offset, model.sphere_radius, model.sphere_material, model.wall_material):
+                  model.sphere_offset, model.sphere_radius, model.sphere_material, model.wall_material,
+                  model.wall_kind, model.wall_extent):
             a.setflags(write=False)
         with serial_below(ns, model.parallel_threshold):
             state = State.create(model, np.concatenate(pos), np.concatenate(quat), np.concatenate(vel),

@@ -4,8 +4,8 @@ Sphere-sphere list: a half list in CSR form.  Row i holds the spheres j > i of *
 whose centres are closer than r_i + r_j + skin; rows are filled in a fixed cell-stencil order,
 so the list (and everything computed from it) does not depend on the thread count.  A reverse
 index (for every sphere, the pairs in which it is the second member) lets the force gather run
-per sphere without scatter-adds.  Sphere-wall list: the same CSR form for planes closer than
-r + skin.  Cost: O(N) per build (counting sort into cells, 27-cell stencil), builds are rare.
+per sphere without scatter-adds.  Sphere-wall list: the same CSR form for walls (planes,
+cylinders) closer than r + skin.  Cost: O(N) per build (counting sort into cells, 27-cell stencil), builds are rare.
 
 Contact history survives a rebuild: each new pair looks up its (i, j) in the old row i (rows
 are short) and inherits the tangential and rolling history; new pairs start at zero.
@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
+
+from rutlab.dem.walls import wall_gap
 
 
 @njit(cache=True)
@@ -169,16 +171,16 @@ def _inherit(old_start, old_col, old_hist, new_start, new_col, new_hist):
 
 
 @njit(cache=True, parallel=True)
-def _walls(position, radius, skin, wall_point, wall_normal, row_count, out_w, start, fill):
+def _walls(position, radius, skin, geometry, row_count, out_w, start, fill):
+    kind, point, axis, wrad, extent = geometry
     n = position.shape[0]
-    nw = wall_point.shape[0]
+    nw = kind.shape[0]
     for i in prange(n):
         k = 0
         for w in range(nw):
-            gap = ((position[i, 0] - wall_point[w, 0]) * wall_normal[w, 0]
-                   + (position[i, 1] - wall_point[w, 1]) * wall_normal[w, 1]
-                   + (position[i, 2] - wall_point[w, 2]) * wall_normal[w, 2])
-            if gap < radius[i] + skin and gap > -radius[i]:
+            active, gap, _, _, _ = wall_gap(w, kind, point, axis, wrad, extent, position[i, 0], position[i, 1],
+                                            position[i, 2], skin)
+            if active and gap < radius[i] + skin and gap > -radius[i]:
                 if fill:
                     out_w[start[i] + k] = w
                 k += 1
@@ -224,16 +226,17 @@ def build_pairs(position, radius, body, skin):
     return start, col, rstart, rk, ri
 
 
-def build_walls(position, radius, skin, wall_point, wall_normal):
-    """Sphere-wall list: (start (n+1,), wall index (p,) int32)."""
+def build_walls(position, radius, skin, geometry):
+    """Sphere-wall list: (start (n+1,), wall index (p,) int32); geometry as in
+    ``rutlab.dem.walls.wall_gap``."""
     n = position.shape[0]
     row_count = np.zeros(n, np.int64)
     dummy = np.zeros(0, np.int32)
     start0 = np.zeros(n + 1, np.int64)
-    _walls(position, radius, skin, wall_point, wall_normal, row_count, dummy, start0, False)
+    _walls(position, radius, skin, geometry, row_count, dummy, start0, False)
     start = _prefix(row_count)
     col = np.empty(start[-1], np.int32)
-    _walls(position, radius, skin, wall_point, wall_normal, row_count, col, start, True)
+    _walls(position, radius, skin, geometry, row_count, col, start, True)
     return start, col
 
 

@@ -60,14 +60,13 @@ def stage_forces(model, state, dt_history: float) -> None:
     forces.pair_forces(spheres, bodies, table, state.pair_start, state.pair_col, state.pair_history,
                        state.pair_rolling, state.pair_force, dt_history, rolling)
     if model.wall_count:
-        walls = (state.wall_point, state.wall_normal, state.wall_velocity, model.wall_material)
+        walls = (*state.wall_geometry(model), state.wall_velocity, state.wall_radial_velocity, model.wall_material)
         forces.wall_forces(spheres, bodies, table, walls, state.wall_start, state.wall_col,
                            state.wall_history, state.wall_rolling, state.wall_force, dt_history, rolling)
     t0 = _tic(state, "contacts", t0)
     pairs = (state.pair_start, state.pair_col, state.pair_rstart, state.pair_rk, state.pair_ri,
              state.pair_force, state.pair_rolling)
-    wl = (state.wall_start, state.wall_col, state.wall_force, state.wall_rolling, state.wall_point,
-          state.wall_normal)
+    wl = (state.wall_start, state.wall_col, state.wall_force, state.wall_rolling, *state.wall_geometry(model))
     forces.gather(state.sphere_position, model.sphere_radius, model.body_sphere_start,
                   state.body_position, model.body_mass, model.gravity, pairs, wl, rolling,
                   state.body_force, state.body_torque, state.wall_reaction_blocks)
@@ -119,7 +118,7 @@ def stage_drift(model, state, dt: float, allow_unsafe_dt: bool = False) -> None:
     t0 = time.perf_counter()
     kick_drift_place(bodies, model.body_free, model.body_sphere_start, spheres, 0.5 * dt, dt)
     if model.wall_count:
-        state.wall_point += dt * state.wall_velocity
+        state.move_walls(dt)
     t0 = _tic(state, "integrate", t0)
     if state.needs_rebuild(model):
         state.rebuild_neighbours(model)

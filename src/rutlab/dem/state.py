@@ -6,8 +6,11 @@ bodies:   body_position (nb,3) m (centre of mass);  body_quaternion (nb,4) (w,x,
           body_force (nb,3) N and body_torque (nb,3) N m (contacts + gravity, about the COM).
 spheres:  sphere_position (nb,3) m (derived from the body pose);  sphere_build_position (ns,3)
           positions at the last neighbour build.
-walls:    wall_point, wall_normal, wall_velocity (nw,3);  wall_reaction (nw,3) N, force of the
-          particles on each wall;  wall_build_point (nw,3).
+walls:    wall_point (nw,3) (plane point or cylinder axis point), wall_normal (nw,3) (plane normal
+          or cylinder axis), wall_velocity (nw,3) m/s, wall_radius (nw,) m and
+          wall_radial_velocity (nw,) m/s (cylinders; a rig may change the velocities between
+          steps);  wall_reaction (nw,3) N, force of the particles on each wall;
+          wall_build_point (nw,3), wall_build_radius (nw,).
 contacts: the sphere-sphere half list (pair_start, pair_col, reverse index pair_rstart, pair_rk,
           pair_ri), pair_history (p,3) m, pair_rolling (p,3) N m, pair_force (p,3) N (on the
           first sphere); the sphere-wall list (wall_start, wall_col) with wall_history,
@@ -22,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rutlab.core.errors import InputError
-from rutlab.dem import forces, neighbours
+from rutlab.dem import forces, neighbours, walls
 from rutlab.dem.integrate import place_spheres
 from rutlab.dem.quaternion import to_matrix
 
@@ -45,6 +48,9 @@ class State:
     wall_normal: np.ndarray
     wall_velocity: np.ndarray
     wall_build_point: np.ndarray
+    wall_radius: np.ndarray
+    wall_radial_velocity: np.ndarray
+    wall_build_radius: np.ndarray
     wall_reaction: np.ndarray
     wall_reaction_blocks: np.ndarray
     pair_start: np.ndarray = None
@@ -94,6 +100,9 @@ class State:
             body_torque=np.zeros((nb, 3)), sphere_position=np.zeros((ns, 3)),
             sphere_build_position=np.zeros((ns, 3)), sphere_displacement2=np.zeros(ns),
             wall_point=wp, wall_normal=wn, wall_velocity=wv, wall_build_point=wp.copy(),
+            wall_radius=np.array([w.radius for w in model.walls], float),
+            wall_radial_velocity=np.array([w.radial_velocity for w in model.walls], float),
+            wall_build_radius=np.array([w.radius for w in model.walls], float),
             wall_reaction=np.zeros((nw, 3)),
             wall_reaction_blocks=np.zeros((forces.block_count(nb), nw, 3)),
         )
@@ -108,6 +117,17 @@ class State:
                       self.body_quaternion, self.sphere_position, self.sphere_build_position,
                       self.sphere_displacement2)
 
+    def wall_geometry(self, model):
+        """The wall tuple of the kernels: (kind, point, normal/axis, radius, extent)."""
+        return (model.wall_kind, self.wall_point, self.wall_normal, self.wall_radius, model.wall_extent)
+
+    def move_walls(self, dt: float) -> None:
+        """Advance the walls by dt: translation with their velocity, cylinder radius with its
+        radial velocity."""
+        if self.wall_point.size:
+            self.wall_point += dt * self.wall_velocity
+            self.wall_radius += dt * self.wall_radial_velocity
+
     def rebuild_neighbours(self, model, inherit: bool = True) -> None:
         """New sphere-sphere and sphere-wall lists; history carried over from the old ones.
 
@@ -118,7 +138,7 @@ class State:
         self.pair_force = None
         self.wall_force = None
         start, col, rstart, rk, ri = neighbours.build_pairs(x, model.sphere_radius, model.sphere_body, model.skin)
-        wstart, wcol = neighbours.build_walls(x, model.sphere_radius, model.skin, self.wall_point, self.wall_normal)
+        wstart, wcol = neighbours.build_walls(x, model.sphere_radius, model.skin, self.wall_geometry(model))
         width_r = 3 if model.rolling_enabled else 0
         if inherit:
             self.pair_history = neighbours.inherit(self.pair_start, self.pair_col, self.pair_history, start, col)
@@ -142,15 +162,17 @@ class State:
         self.sphere_build_position[:] = x
         self.sphere_displacement2[:] = 0.0
         self.wall_build_point[:] = self.wall_point
+        self.wall_build_radius[:] = self.wall_radius
         self.neighbour_builds += 1
         self.forces_current = False
 
     def needs_rebuild(self, model) -> bool:
-        """Verlet criterion: largest sphere displacement + largest wall displacement > skin/2."""
+        """Verlet criterion: largest sphere displacement + largest wall displacement (a cylinder's
+        radius change counted with it) > skin/2."""
         dmax = float(np.sqrt(self.sphere_displacement2.max())) if self.sphere_displacement2.size else 0.0
         if self.wall_point.size:
             dw = self.wall_point - self.wall_build_point
-            dmax += float(np.sqrt((dw * dw).sum(axis=1).max()))
+            dmax += float((np.sqrt((dw * dw).sum(axis=1)) + np.abs(self.wall_radius - self.wall_build_radius)).max())
         return dmax > 0.5 * model.skin
 
     # ------------------------------------------------------------------------------------
@@ -163,8 +185,9 @@ class State:
             bi, bj = int(model.sphere_body[i]), int(model.sphere_body[j])
             raise InputError(f"particle[{bi}] and particle[{bj}]", f"overlap {worst:.3g} of the smaller radius",
                              f"initial overlaps up to overlap_tolerance = {tol:g} of the smaller sphere radius")
+        geometry = self.wall_geometry(model)
         for w, wall in enumerate(model.walls):
-            gap = (x - self.wall_point[w]) @ self.wall_normal[w]
+            gap = walls.gaps(*geometry, w, x)
             over = (r - gap) / r
             k = int(np.argmax(over)) if over.size else 0
             if over.size and over[k] > tol:
