@@ -118,7 +118,7 @@ def test_coupled_run_resumed_from_a_checkpoint_is_bit_identical(tmp_path):
     assert state.dem.neighbour_builds > at_checkpoint[0] and state.coupling.builds > at_checkpoint[1]
     assert np.count_nonzero(state.coupling.slots["history"]) > 10 and np.count_nonzero(state.dem.pair_rolling) > 0
     assert state.fem.energy_internal > 0.0 and state.step_count == 2 * N
-    assert state.dem._health.step == 2 * N                               # the health checks ran
+    assert state.dem.health_record.step == 2 * N                               # the health checks ran
     # history rows and final state, bit for bit
     assert len(rows_2t) == len(rows_resumed) == N // EVERY
     assert np.array_equal(np.array(rows_2t), np.array(rows_resumed))

@@ -143,13 +143,13 @@ def test_healthy_bed_never_triggers():
     worst = {"overlap": 0.0, "energy_ratio": 0.0}
 
     def watch(model, state):
-        rec = state._health
+        rec = state.health_record
         res = health.scan(model, state, h_top=rec.h_top, e_base=rec.e_initial + rec.drive_energy)
         worst["overlap"] = max(worst["overlap"], res["overlap"], res["wall_overlap"])
         worst["energy_ratio"] = max(worst["energy_ratio"], res["energy_ratio"])
 
     run(model, state, T_BED, 2e-5, callback=watch, every=10, check_every=1)
-    assert state.contact_count >= 10 and state._health.step == state.step_count
+    assert state.contact_count >= 10 and state.health_record.step == state.step_count
     assert worst["overlap"] < 0.4 * HealthBounds().overlap            # measured 0.058 (0.7 m/s impacts, E 50 MPa)
     assert worst["energy_ratio"] < 1.0                                 # measured 0.56: within the balance itself
 

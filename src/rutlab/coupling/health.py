@@ -70,7 +70,7 @@ def check(model, state, dt: float, bounds=None, *, update: bool = True) -> None:
 
 
 def record(model, state, bounds=None) -> None:
-    """Create the DEM health reference (``state.dem._health``) if there is none yet."""
+    """Create the DEM health reference (``state.dem.health_record``) if there is none yet."""
     dem_health.record(model.dem, state.dem, bounds or dem_health.DEFAULT_BOUNDS, surface_speed(model, state))
 
 

@@ -63,7 +63,7 @@ check every ``check_every`` steps, and ``run`` also on its last step); a blow-up
 within 20 steps, and even a NaN it has produced by then is diagnosed with its time-step cause.
 
 The reference (e_0, h_top, the running drive speed) is a :class:`HealthRecord` kept on the State
-as ``state._health`` (saved in checkpoints with the State, so a resumed run checks against the
+as ``state.health_record`` (saved in checkpoints with the State, so a resumed run checks against the
 same reference).  It is updated only at the regular checks (``step_count % check_every == 0``),
 so a run of 2N steps and a run of N steps resumed to 2N hold the same record.
 
@@ -330,11 +330,11 @@ def reference(model, state, bounds: HealthBounds = DEFAULT_BOUNDS, extra_speed: 
 
 
 def record(model, state, bounds: HealthBounds = DEFAULT_BOUNDS, extra_speed: float = 0.0) -> HealthRecord:
-    """``state._health``, created at the current state if the State has none yet."""
-    rec = getattr(state, "_health", None)
+    """``state.health_record``, created at the current state if the State has none yet."""
+    rec = state.health_record
     if rec is None:
         rec = reference(model, state, bounds, extra_speed)
-        state._health = rec
+        state.health_record = rec
     return rec
 
 

@@ -15,7 +15,8 @@ contacts: the sphere-sphere half list (pair_start, pair_col, reverse index pair_
           pair_ri), pair_history (p,3) m, pair_rolling (p,3) N m, pair_force (p,3) N (on the
           first sphere); the sphere-wall list (wall_start, wall_col) with wall_history,
           wall_rolling, wall_force.
-time (s), step_count, neighbour_builds, stage_seconds (wall time per stage).
+time (s), step_count, neighbour_builds, stage_seconds (wall time per stage), health_record (the
+reference of the blow-up checks, ``rutlab.dem.health``; None until the first check).
 """
 
 from __future__ import annotations
@@ -67,6 +68,7 @@ class State:
     wall_rolling: np.ndarray = None
     wall_force: np.ndarray = None
     neighbour_builds: int = 0
+    health_record: object = None
     forces_current: bool = False
     stage_seconds: dict = field(default_factory=dict)
 
