@@ -39,3 +39,19 @@ def test_bench_coupled_prints_one_json_object():
     assert out["contacts_mean"] > 0                      # the tire really touches the bed
     assert out["domain_spheres"] < out["spheres"]        # only spheres near the tire are searched
     assert out["terrain_force_z_N"] > 0                  # the bed pushes the tire up
+
+
+def test_repose_prints_mean_and_scatter_over_seeds():
+    r = _rutlab("repose", "--diameter-ratio", "5", "--seeds", "0,1", "--max-time", "0.2", "--lift-speed", "0.5",
+                "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["shape"] == "sphere" and len(out["angles_deg"]) == 2 and len(out["runs"]) == 2
+    assert out["angle_deg_std"] >= 0.0 and all(run["particles"] > 50 for run in out["runs"])
+
+
+def test_repose_bad_input_exits_2():
+    r = _rutlab("repose", "--shape", "pyramid", "--json")
+    assert r.returncode == 2 and "repose.shape" in r.stderr and "Traceback" not in r.stderr
+    r = _rutlab("repose", "--seeds", "a,b", "--json")
+    assert r.returncode == 2 and "--seeds" in r.stderr

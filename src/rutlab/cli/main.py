@@ -5,6 +5,8 @@
     rutlab bench fem [--elements N] [--steps S] [--threads T] [--json]
     rutlab bench coupled [--elements N] [--steps S] [--threads T] [--length L] [--width W]
                          [--layers K] [--press-depth D] [--json]
+    rutlab repose [--shape S] [--seeds 0,1,2] [--diameter-ratio R] [--lift-speed V]
+                  [--friction MU] [--rolling-friction MUR] [--max-time T] [--json]
 
 User errors (:class:`rutlab.core.errors.InputError`) print one line and exit with status 2.
 """
@@ -40,6 +42,26 @@ def _bench_coupled(args) -> dict:
 
     return coupled.run(args.elements, args.steps, args.threads, args.length, args.width, args.layers,
                        args.press_depth)
+
+
+def _repose(args) -> dict:
+    from dataclasses import replace
+
+    from rutlab.rigs.repose import ReposeTest, run_seeds
+
+    try:
+        seeds = [int(v) for v in args.seeds.split(",")]
+    except ValueError:
+        raise InputError("--seeds", args.seeds, "comma-separated integers >= 0, e.g. 0,1,2") from None
+    test = ReposeTest(shape=args.shape, diameter_ratio=args.diameter_ratio, lift_speed=args.lift_speed,
+                      max_time=args.max_time)
+    mat = replace(test.material, friction=args.friction, rolling_friction=args.rolling_friction)
+    result = run_seeds(replace(test, material=mat), seeds)
+    if not args.profiles:
+        for r in result["runs"]:
+            r.pop("profile_r_m")
+            r.pop("profile_z_m")
+    return result
 
 
 def _print(result: dict, as_json: bool) -> None:
@@ -88,6 +110,17 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--press-depth", type=float, default=0.01, help="depth the tire is pressed in, m")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=_bench_coupled)
+    r = sub.add_parser("repose", help="angle of repose, lifting-cylinder test (rigs/repose.py)")
+    r.add_argument("--shape", default="sphere", help="sphere, cylinder, cone, cube or mix")
+    r.add_argument("--seeds", default="0,1,2", help="comma-separated random seeds")
+    r.add_argument("--diameter-ratio", type=float, default=20.0, help="cylinder diameter / particle diameter")
+    r.add_argument("--lift-speed", type=float, default=0.05, help="m/s")
+    r.add_argument("--friction", type=float, default=0.5, help="particle friction coefficient")
+    r.add_argument("--rolling-friction", type=float, default=0.0, help="particle EPSD2 rolling friction")
+    r.add_argument("--max-time", type=float, default=3.0, help="limit of each phase, s")
+    r.add_argument("--profiles", action="store_true", help="include the surface profiles")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(func=_repose)
     return p
 
 
