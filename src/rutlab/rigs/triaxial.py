@@ -1,0 +1,278 @@
+"""Virtual triaxial test: a cylindrical specimen in a servo-controlled rigid cylinder.
+
+The specimen (``reference/verification.md`` 6.3) is a column of particles between two platens,
+the planes z = 0 (fixed) and z = H (the top platen). It is held laterally by a DEM cylinder wall
+whose radius is servo-controlled to the confining stress. A rigid servo wall was chosen over a
+flexible membrane. It is what PFC and Yade's ``TriaxialStressController`` use, it keeps the
+lateral stress exactly controlled, and it is cheap. A membrane would let shear bands form more
+freely, and its stiffness would have to be corrected for. Platens and cell are frictionless.
+
+Stresses (compression positive), from the wall contacts:
+    sigma_1 = F_top,z / (pi R^2)
+    sigma_3 = sum over cylinder contacts of F.rho_hat / (2 pi R H)
+with rho_hat the outward radial unit vector at the contact.
+
+Servo (the PFC wall servo, verification.md 6.3): every ``SERVO_INTERVAL`` steps each wall
+is given the velocity that moves it by
+    dx = alpha (sigma - sigma_target) A / K
+over the interval (outwards when the measured stress is too high). A is the wall area, K = sum of the
+normal contact stiffnesses S_n = 2 E* sqrt(r delta) on that wall, and alpha = ``servo_gain``.
+The move is capped so that one interval changes the wall force by at most 5 % of the target
+force (otherwise a stiff specimen makes the servo bang between its limits) and moves the wall
+by at most 1e-3 of the mean particle diameter per step (the approach speed while the wall has
+few contacts).
+
+Protocol:
+1. **Fill.** Particles are placed on a loose lattice in a cylinder of radius R0, without
+   gravity (the confining stress dominates the specimen's weight).
+2. **Isotropic consolidation** to sigma_3 = ``confinement``, with both the radius and the top
+   platen on the servo. The particle friction is ``consolidation_friction`` (0 for a dense
+   specimen), then restored.
+3. **Shear.** The top platen moves down at the true strain rate ``strain_rate``, with
+   v = -strain_rate H; the radius stays on the servo. The default rate keeps the inertial number
+   I = strain_rate d sqrt(rho / sigma_3) at 1e-3 (quasi-static).
+   - Outputs: axial strain eps_a = ln(H0/H), volumetric strain eps_v = -ln(V/V0), deviator
+     q = sigma_1 - sigma_3, and the mobilised friction angle phi = asin(q/(sigma_1 + sigma_3))
+     (Mohr-Coulomb, c = 0).
+   - The peak angle is taken at the largest q; the residual angle is the mean over the last
+     20 % of the strain.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from rutlab.contact.materials import Material
+from rutlab.core.errors import require
+from rutlab.dem import timestep
+from rutlab.dem.model import ModelBuilder
+from rutlab.dem.quaternion import random_unit
+from rutlab.dem.simulation import step as dem_step
+from rutlab.dem.size_distribution import SizeClass, SizeDistribution, paper_default
+from rutlab.rigs.repose import SHAPES, _lattice
+
+FORCE_STEP = 0.05
+"""Largest change of a servo wall's force per step, as a fraction of its target force."""
+
+APPROACH = 1e-3
+"""Largest servo wall displacement per step, as a fraction of the mean particle diameter."""
+
+SERVO_INTERVAL = 20
+"""Steps between servo updates; the wall velocity is held in between, so the viscous part of the
+contact forces stays steady and the servo reads the elastic response (updating every step,
+the damping force of the changing wall velocity made it oscillate)."""
+
+
+@dataclass(frozen=True)
+class TriaxialTest:
+    """Parameters (SI units; defaults in brackets).
+
+    shape [sphere] and radius_min / radius_max [5 / 7 mm] as in ``rutlab.rigs.repose``;
+    material [E 50 MPa, nu 0.3, rho 2600, mu 0.5, e 0.3]; confinement sigma_3 [50 kPa];
+    diameter_ratio D0/d of the lattice [8]; column_ratio: lattice height / D0 [1.5];
+    axial_strain to reach [0.15]; inertial_number I of the shear [1e-3] (or strain_rate, 1/s);
+    consolidation_friction [0.0: dense]; servo_gain alpha [0.5]; stress_tolerance of the
+    consolidation [0.01]; max_time of the consolidation [2 s]; dt [0.8 x the DEM limit];
+    seed [0].
+    """
+
+    shape: str = "sphere"
+    radius_min: float = 5e-3
+    radius_max: float = 7e-3
+    material: Material = field(default_factory=lambda: Material("grain", young=50e6, poisson=0.3, density=2600.0,
+                                                                friction=0.5, restitution=0.3))
+    confinement: float = 50e3
+    diameter_ratio: float = 8.0
+    column_ratio: float = 1.5
+    axial_strain: float = 0.15
+    inertial_number: float = 1e-3
+    strain_rate: float | None = None
+    consolidation_friction: float = 0.0
+    servo_gain: float = 0.5
+    stress_tolerance: float = 0.01
+    max_time: float = 2.0
+    dt: float | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        require(self.shape in SHAPES, "triaxial.shape", self.shape, f"one of {', '.join(SHAPES)}")
+        for key, lo in (("radius_min", 0.0), ("confinement", 0.0), ("diameter_ratio", 3.0),
+                        ("column_ratio", 0.2), ("axial_strain", 0.0), ("inertial_number", 0.0),
+                        ("stress_tolerance", 0.0), ("max_time", 0.0)):
+            val = getattr(self, key)
+            require(isinstance(val, (int, float)) and math.isfinite(val) and val > lo, f"triaxial.{key}", val,
+                    f"a number > {lo:g}")
+        require(self.radius_max >= self.radius_min, "triaxial.radius_max", self.radius_max,
+                f">= radius_min = {self.radius_min} m")
+        require(self.axial_strain < 1.0, "triaxial.axial_strain", self.axial_strain, "< 1")
+        require(0.0 < self.servo_gain <= 1.0, "triaxial.servo_gain", self.servo_gain, "in (0, 1]")
+        require(self.consolidation_friction >= 0.0, "triaxial.consolidation_friction",
+                self.consolidation_friction, ">= 0")
+        require(self.strain_rate is None or self.strain_rate > 0, "triaxial.strain_rate", self.strain_rate,
+                "None (from the inertial number) or > 0 1/s")
+        require(self.dt is None or self.dt > 0, "triaxial.dt", self.dt, "None or > 0 s")
+
+    def distribution(self) -> SizeDistribution:
+        if self.shape == "mix":
+            return paper_default(self.radius_min, self.radius_max)
+        return SizeDistribution([SizeClass(1.0, self.shape, self.radius_min, self.radius_max)])
+
+
+class Cell:
+    """The walls of the cell: their stresses and servo control."""
+
+    def __init__(self, model, state, floor: int, top: int, cylinder: int, approach: float):
+        self.model, self.state, self.approach = model, state, approach
+        self.floor, self.top, self.cylinder = floor, top, cylinder
+        e = model.pairs.e_star
+        self.e_star = np.array([e[m, model.wall_material[cylinder]] for m in range(len(model.materials))])
+
+    def height(self) -> float:
+        return float(self.state.wall_point[self.top, 2] - self.state.wall_point[self.floor, 2])
+
+    def radius(self) -> float:
+        return float(self.state.wall_radius[self.cylinder])
+
+    def _contacts(self, w):
+        st = self.state
+        rows = np.repeat(np.arange(self.model.sphere_count), np.diff(st.wall_start))
+        sel = (st.wall_col == w) & np.any(st.wall_force != 0.0, axis=1)
+        return rows[sel], st.wall_force[sel]
+
+    def _stiffness(self, spheres, gap):
+        r = self.model.sphere_radius[spheres]
+        delta = np.clip(r - gap, 0.0, None)
+        e = self.e_star[self.model.sphere_material[spheres]]
+        return float((2.0 * e * np.sqrt(r * delta)).sum())
+
+    def stresses(self):
+        """(sigma_1, sigma_3, K_top, K_cylinder): stresses (Pa) and summed normal contact
+        stiffnesses (N/m) of the top platen and the cylinder."""
+        st = self.state
+        r_c, h = self.radius(), self.height()
+        s, f = self._contacts(self.top)
+        sigma1 = -float(f[:, 2].sum()) / (math.pi * r_c**2)
+        k_top = self._stiffness(s, st.wall_point[self.top, 2] - st.sphere_position[s, 2])
+        s, f = self._contacts(self.cylinder)
+        rho = st.sphere_position[s, :2]
+        dist = np.linalg.norm(rho, axis=1)
+        radial = (f[:, 0] * rho[:, 0] + f[:, 1] * rho[:, 1]) / np.where(dist > 0, dist, 1.0)
+        sigma3 = -float(radial.sum()) / (2.0 * math.pi * r_c * h)
+        return sigma1, sigma3, k_top, self._stiffness(s, r_c - dist)
+
+    def _servo_step(self, sigma, target, area, k, gain):
+        """Wall displacement over one servo interval (m), outwards positive."""
+        cap = self.approach * SERVO_INTERVAL
+        if k > 0.0:
+            dx = gain * (sigma - target) * area / k
+            cap = min(cap, FORCE_STEP * target * area / k)
+        else:
+            dx = -cap                                   # no contact yet: close in
+        return min(max(dx, -cap), cap)
+
+    def servo(self, target, dt, gain, axial: bool):
+        """Set the servo velocities for the next SERVO_INTERVAL steps towards sigma = target;
+        returns (s1, s3)."""
+        sigma1, sigma3, k_top, k_cyl = self.stresses()
+        r, h = self.radius(), self.height()
+        span = SERVO_INTERVAL * dt
+        dr = self._servo_step(sigma3, target, 2.0 * math.pi * r * h, k_cyl, gain)
+        self.state.wall_radial_velocity[self.cylinder] = dr / span
+        if axial:
+            dz = self._servo_step(sigma1, target, math.pi * r * r, k_top, gain)
+            self.state.wall_velocity[self.top, 2] = dz / span
+        return sigma1, sigma3
+
+
+def _with_friction(model, name: str, friction: float):
+    """A copy of ``model`` whose particle pair ``name``-``name`` has friction ``friction``."""
+    k = model.material_index(name)
+    mu = model.pairs.friction.copy()
+    mu[k, k] = friction
+    return replace(model, pairs=replace(model.pairs, friction=mu))
+
+
+def run_test(test: TriaxialTest) -> dict:
+    """Prepare, consolidate and shear one specimen; returns the curves and friction angles."""
+    t_wall = time.perf_counter()
+    rng = np.random.default_rng(test.seed)
+    dist = test.distribution()
+    r_mean = 0.5 * (test.radius_min + test.radius_max)
+    d = 2.0 * r_mean
+    radius0 = 0.5 * test.diameter_ratio * d
+    tpl0 = dist.particle_templates(dist.sample(1, 0))[0]
+    bound = max(test.radius_max / tpl0.equivalent_radius * tpl0.bounding_radius, test.radius_max)
+    spacing = 2.05 * bound
+    k = int((radius0 - 1.05 * bound) // spacing)
+    g = np.arange(-k, k + 1) * spacing
+    per_layer = int(np.count_nonzero(g[:, None] ** 2 + g[None, :] ** 2 <= (radius0 - 1.05 * bound) ** 2))
+    layers = max(2, int(round(test.column_ratio * 2 * radius0 / spacing)))
+    n = per_layer * layers
+    sample = dist.sample(n, rng)
+    tpls = dist.particle_templates(sample)
+    pos = _lattice(n, spacing, radius0 - 1.05 * bound, 1.05 * bound)
+    pos[:, :2] += rng.uniform(-0.02, 0.02, (n, 2)) * bound
+    quat = random_unit(n, rng) if test.shape != "sphere" else np.tile([1.0, 0, 0, 0], (n, 1))
+    column = float(pos[:, 2].max()) + 1.2 * bound
+    mat = test.material
+    b = ModelBuilder(gravity=(0.0, 0.0, 0.0), characteristic_speed=math.sqrt(test.confinement / mat.density))
+    b.add_material(mat)
+    b.add_material(replace(mat, name="cell", friction=0.0))
+    b.set_pair(mat.name, "cell", friction=0.0)
+    floor = b.add_wall((0, 0, 0), (0, 0, 1), "cell", name="floor")
+    top = b.add_wall((0, 0, column), (0, 0, -1), "cell", name="top_platen")
+    cyl = b.add_cylinder((0, 0, 0), (0, 0, 1), radius0, "cell", inside=True, name="cell")
+    for p, q, tpl in zip(pos, quat, tpls):
+        b.add_particle(tpl, mat.name, p, quaternion=q)
+    model, state = b.build()
+    dt = test.dt or 0.8 * timestep.estimates(model)["max_stable"]
+    target = test.confinement
+    # 1-2. the servo compresses the loose lattice to the confining stress
+    model_c = _with_friction(model, mat.name, test.consolidation_friction)
+    approach = APPROACH * d
+    cell = Cell(model_c, state, floor, top, cyl, approach)
+    calm = 1e-3 * math.sqrt(target / mat.density)
+    consolidated = False
+    while state.time < test.max_time:
+        if state.step_count % SERVO_INTERVAL == 0:
+            s1, s3 = cell.servo(target, dt, test.servo_gain, axial=True)
+        dem_step(model_c, state, dt)
+        if state.step_count % (5 * SERVO_INTERVAL) == 0:
+            tol = test.stress_tolerance * target
+            if abs(s1 - target) < tol and abs(s3 - target) < tol and np.abs(state.body_velocity).max() < calm:
+                consolidated = True
+                break
+    # 3. shear at a constant true strain rate, sigma_3 on the servo
+    cell = Cell(model, state, floor, top, cyl, approach)
+    rate = test.strain_rate or test.inertial_number / (d * math.sqrt(mat.density / target))
+    h0, r0 = cell.height(), cell.radius()
+    v0 = math.pi * r0 * r0 * h0
+    curve = []
+    while math.log(h0 / cell.height()) < test.axial_strain:
+        if state.step_count % SERVO_INTERVAL == 0:
+            cell.servo(target, dt, test.servo_gain, axial=False)
+            state.wall_velocity[top, 2] = -rate * cell.height()
+        dem_step(model, state, dt)
+        if state.step_count % 20 == 0:
+            s1, s3, _, _ = cell.stresses()
+            h, r = cell.height(), cell.radius()
+            curve.append((math.log(h0 / h), -math.log(math.pi * r * r * h / v0), s1, s3))
+    eps_a, eps_v, s1, s3 = np.array(curve).T
+    q = s1 - s3
+    phi = np.degrees(np.arcsin(np.clip(q / (s1 + s3), -1.0, 1.0)))
+    k = int(np.argmax(q))
+    tail = eps_a >= 0.8 * eps_a[-1]
+    return {
+        "shape": test.shape, "seed": test.seed, "confinement_Pa": target,
+        "phi_peak_deg": float(phi[k]), "eps_a_peak": float(eps_a[k]), "phi_residual_deg": float(phi[tail].mean()),
+        "sigma3_mean_Pa": float(s3.mean()), "sigma3_max_error": float(np.abs(s3 / target - 1.0).max()),
+        "consolidated": consolidated, "specimen_height_m": h0, "specimen_radius_m": r0,
+        "strain_rate": rate, "inertial_number": rate * d * math.sqrt(mat.density / target),
+        "particles": model.body_count, "spheres": model.sphere_count, "dt": dt, "steps": state.step_count,
+        "wall_s": time.perf_counter() - t_wall,
+        "eps_a": eps_a.tolist(), "eps_v": eps_v.tolist(), "q_Pa": q.tolist(), "sigma3_Pa": s3.tolist(),
+    }
