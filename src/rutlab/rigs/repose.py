@@ -86,9 +86,14 @@ class ReposeTest:
         require(isinstance(self.seed, int) and self.seed >= 0, "repose.seed", self.seed, "an integer >= 0")
 
     def distribution(self) -> SizeDistribution:
-        if self.shape == "mix":
-            return paper_default(self.radius_min, self.radius_max)
-        return SizeDistribution([SizeClass(1.0, self.shape, self.radius_min, self.radius_max)])
+        return shape_distribution(self.shape, self.radius_min, self.radius_max)
+
+
+def shape_distribution(shape: str, radius_min: float, radius_max: float) -> SizeDistribution:
+    """One GPM shape (or the paper's "mix") with r_eq uniform in [radius_min, radius_max]."""
+    if shape == "mix":
+        return paper_default(radius_min, radius_max)
+    return SizeDistribution([SizeClass(1.0, shape, radius_min, radius_max)])
 
 
 def _lattice(n: int, spacing: float, column_radius: float, z0: float) -> np.ndarray:

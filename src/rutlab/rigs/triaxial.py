@@ -52,8 +52,8 @@ from rutlab.dem import timestep
 from rutlab.dem.model import ModelBuilder
 from rutlab.dem.quaternion import random_unit
 from rutlab.dem.simulation import step as dem_step
-from rutlab.dem.size_distribution import SizeClass, SizeDistribution, paper_default
-from rutlab.rigs.repose import SHAPES, _lattice
+from rutlab.dem.size_distribution import SizeDistribution
+from rutlab.rigs.repose import SHAPES, _lattice, shape_distribution
 
 FORCE_STEP = 0.05
 """Largest change of a servo wall's force per step, as a fraction of its target force."""
@@ -117,9 +117,7 @@ class TriaxialTest:
         require(self.dt is None or self.dt > 0, "triaxial.dt", self.dt, "None or > 0 s")
 
     def distribution(self) -> SizeDistribution:
-        if self.shape == "mix":
-            return paper_default(self.radius_min, self.radius_max)
-        return SizeDistribution([SizeClass(1.0, self.shape, self.radius_min, self.radius_max)])
+        return shape_distribution(self.shape, self.radius_min, self.radius_max)
 
 
 class Cell:
