@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: setup
-	$(BIN)/rutlab bench dem
+	$(BIN)/rutlab run
 
 test: setup
 	$(BIN)/python -m pytest -n 2 --dist loadgroup -q

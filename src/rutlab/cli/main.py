@@ -8,6 +8,8 @@
     rutlab repose [--shape S] [--seeds 0,1,2] [--diameter-ratio R] [--lift-speed V]
                   [--friction MU] [--rolling-friction MUR] [--max-time T] [--json]
 
+    rutlab run [SCENARIO.toml] [--out DIR]      the soil-bin tire test (default: built-in scenario)
+
 User errors (:class:`rutlab.core.errors.InputError`) print one line and exit with status 2.
 """
 
@@ -64,6 +66,24 @@ def _repose(args) -> dict:
     return result
 
 
+def _run(args) -> dict:
+    from rutlab.rigs.scenario import DEFAULT_SCENARIO, load_scenario
+    from rutlab.rigs.soil_bin import run_scenario
+
+    path = Path(args.scenario) if args.scenario else DEFAULT_SCENARIO
+    scenario = load_scenario(path)
+    out = Path(args.out) if args.out else Path("runs") / scenario.run.name
+    if not args.json:
+        print(f"rutlab run: scenario {path} -> {out}", file=sys.stderr)
+    summary = run_scenario(scenario, out, scenario_dir=path.parent)
+    st = summary["steady"]
+    return {"run_dir": str(out), "vertical_force_N": st["vertical_force_N"]["mean"],
+            "tractive_force_N": st["tractive_force_N"]["mean"], "torque_Nm": st["torque_Nm"]["mean"],
+            "sinkage_m": st["sinkage_m"]["mean"], "steady_window_s": st["window_s"],
+            "particles": summary["particles"], "spheres": summary["spheres"], "elements": summary["elements"],
+            "wall_s": summary["wall_s"]}
+
+
 def _print(result: dict, as_json: bool) -> None:
     if as_json:
         print(json.dumps(result))
@@ -110,6 +130,11 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--press-depth", type=float, default=0.01, help="depth the tire is pressed in, m")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=_bench_coupled)
+    run = sub.add_parser("run", help="soil-bin tire test (rigs/soil_bin.py); no argument: the built-in scenario")
+    run.add_argument("scenario", nargs="?", default=None, help="scenario TOML file (docs/scenario.md)")
+    run.add_argument("--out", default=None, help="run directory (default: runs/<run.name>)")
+    run.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    run.set_defaults(func=_run)
     r = sub.add_parser("repose", help="angle of repose, lifting-cylinder test (rigs/repose.py)")
     r.add_argument("--shape", default="sphere", help="sphere, cylinder, cone, cube or mix")
     r.add_argument("--seeds", default="0,1,2", help="comma-separated random seeds")

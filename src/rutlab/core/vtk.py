@@ -37,10 +37,8 @@ from __future__ import annotations
 
 import base64
 import os
-import secrets
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
@@ -48,6 +46,8 @@ import meshio
 import numpy as np
 
 from rutlab.core.errors import InputError
+from rutlab.core.output import atomic_target as _atomic_target
+from rutlab.core.output import write_bytes_atomic as _write_bytes_atomic
 
 __all__ = ["PvdEntry", "PvdSeries", "write_hex_vtu", "write_spheres_vtp"]
 
@@ -59,30 +59,6 @@ _VTK_TYPES = {"f4": "Float32", "f8": "Float64", "i1": "Int8", "i2": "Int16", "i4
 # --------------------------------------------------------------------------------------------
 # atomic writes
 # --------------------------------------------------------------------------------------------
-@contextmanager
-def _atomic_target(path: Path) -> Iterator[Path]:
-    """Yield a fresh temp path beside ``path``; once the body has written it, fsync it and
-    rename it onto ``path``.  On any error the temp file is removed and ``path`` left as it was.
-    The temp file is created with ``open(..., "x")`` so it gets the usual umask permissions."""
-    if not path.parent.is_dir() or path.is_dir():
-        raise InputError("output file", str(path), "a file name in an existing directory")
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    try:
-        tmp.open("xb").close()
-        yield tmp
-        with tmp.open("rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
-def _write_bytes_atomic(path: Path, data: bytes) -> None:
-    with _atomic_target(path) as tmp:
-        tmp.write_bytes(data)
-
-
 # --------------------------------------------------------------------------------------------
 # array checks
 # --------------------------------------------------------------------------------------------

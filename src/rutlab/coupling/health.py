@@ -5,7 +5,8 @@ every ``check_every`` steps and after the last step of ``run``) raises
 :class:`rutlab.core.errors.NumericalError` when
 
 1. **overlap** ("overlap", solver "coupling"): a sphere-segment contact overlaps by more than
-   ``bounds.overlap`` (default 0.2, as for sphere-sphere contacts, see ``rutlab.dem.health``)
+   ``bounds.surface_overlap`` (default: ``bounds.overlap``, 0.2, as for sphere-sphere contacts,
+   see ``rutlab.dem.health``)
    of the sphere radius, delta / r with delta = ``state.coupling.slots["delta"]``.  Named: the
    sphere, its clump, the segment, its four FE nodes, the feature (facet / edge / node), the
    contact point and normal.  A sphere this deep in the surface has been driven through it by
@@ -64,8 +65,9 @@ def check(model, state, dt: float, bounds=None, *, update: bool = True) -> None:
     dm, cs = model.dem, state.coupling
     n = cs.slots
     worst, d, k = worst_segment_overlap(cs.domain, n["count"], n["delta"], dm.sphere_radius)
-    if worst > bounds.overlap:
-        raise _segment_overlap(model, state, dt, worst, d, k, bounds.overlap)
+    bound = bounds.overlap if bounds.surface_overlap is None else bounds.surface_overlap
+    if worst > bound:
+        raise _segment_overlap(model, state, dt, worst, d, k, bound)
     dem_health.check(dm, state.dem, dt, bounds, extra_speed=surface_speed(model, state), update=update)
 
 
@@ -111,7 +113,7 @@ def _segment_overlap(model, state, dt, value, d, k, bound) -> NumericalError:
                  f"dt {dt:.3g} s is within the coupled limit {lim:.3g} s; stiffness of {mat!r} against the "
                  f"surface material {cm.material.name!r}, E = {cm.material.young:.3g} Pa)",
                  "raise the Young's modulus of the surface or gravel material, reduce the load or impact "
-                 "speed, or raise health.overlap if such overlaps are intended")
+                 "speed, or raise health.surface_overlap if such overlaps are intended")
     return NumericalError(
         f"coupling overlap: sphere {s} (clump {b}) is {value:.3g} of its radius deep in segment {seg} "
         f"(nodes {nodes.tolist()}) at t = {ds.time:.9g} s",

@@ -185,7 +185,11 @@ def _old(slots: dict):
 
 @dataclass(eq=False)
 class CoupledState:
-    """DEM State + FE State + CouplingState; ``time`` (s) and ``step_count`` of the coupled run."""
+    """DEM State + FE State + CouplingState; ``time`` (s) and ``step_count`` of the coupled run.
+
+    fe_applied_force: optional (N, 3) N nodal force that a rig applies to the FE nodes on top of
+    the contact forces (e.g. relative damping), held over the FE sub-steps of the next step.
+    """
 
     dem: object
     fem: object
@@ -193,6 +197,7 @@ class CoupledState:
     time: float = 0.0
     step_count: int = 0
     forces_current: bool = False
+    fe_applied_force: np.ndarray | None = None
 
 
 class CouplingBuilder:

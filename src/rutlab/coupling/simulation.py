@@ -5,7 +5,8 @@ FE central difference), so they are advanced side by side and the contact force 
 once per step, at the common configuration t_{n+1}::
 
     1. DEM: v_{n+1/2} = v_n + dt/2 F_n/m,  x_{n+1} = x_n + dt v_{n+1/2}   (stage_drift)
-    2. FE:  fe_substeps steps of dt/k with the nodal contact force f_n held constant
+    2. FE:  fe_substeps steps of dt/k with the nodal contact force f_n (plus the rig's
+            ``state.fe_applied_force``, if any) held constant
     3. DEM contacts and walls at x_{n+1}                                     (stage_forces)
     4. coupling: candidate lists (rebuilt if needed), sphere-segment forces at x_{n+1} with the
        half-step velocities of both sides, added to the clumps; f_{n+1} = nodal reactions
@@ -150,8 +151,11 @@ def _step(model, state, dt, allow_unsafe_dt):
         _initial_forces(model, state)
     dem_sim.stage_drift(dm, ds, dt, allow_unsafe_dt)
     sub = dt / model.fe_substeps
+    force = state.coupling.node_force
+    if state.fe_applied_force is not None:
+        force = force + state.fe_applied_force
     for _ in range(model.fe_substeps):
-        fem_step(model.fem, state.fem, sub, state.coupling.node_force)
+        fem_step(model.fem, state.fem, sub, force)
     dem_sim.stage_forces(dm, ds, dt)
     coupling_forces(model, state, dt)
     dem_sim.stage_kick(dm, ds, dt)

@@ -102,11 +102,14 @@ class HealthBounds:
     energy_factor : factor on the kinetic energy per unit mass a clump can have (default 25).
     drive_speed : m/s, speed of anything outside the DEM that drives the particles (a rig's
         actuator); walls are taken from the State, the FE surface by ``rutlab.coupling``.
+    surface_overlap : bound of a sphere-segment overlap relative to the sphere radius (None:
+        ``overlap``); a soft rubber surface is indented further than gravel by gravel.
     """
 
     overlap: float = 0.2
     energy_factor: float = 25.0
     drive_speed: float = 0.0
+    surface_overlap: float | None = None
 
     def __post_init__(self):
         require(isinstance(self.overlap, (int, float)) and self.overlap > 0.0, "health.overlap", self.overlap,
@@ -115,6 +118,9 @@ class HealthBounds:
                 "health.energy_factor", self.energy_factor, "a factor >= 1")
         require(isinstance(self.drive_speed, (int, float)) and math.isfinite(self.drive_speed)
                 and self.drive_speed >= 0.0, "health.drive_speed", self.drive_speed, "a speed >= 0 m/s")
+        require(self.surface_overlap is None or (isinstance(self.surface_overlap, (int, float))
+                                                 and 0.0 < self.surface_overlap < 1.0),
+                "health.surface_overlap", self.surface_overlap, "None or a relative overlap in (0, 1)")
 
 
 DEFAULT_BOUNDS = HealthBounds()

@@ -25,7 +25,6 @@ from __future__ import annotations
 import io
 import math
 import os
-import secrets
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -33,6 +32,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from rutlab.core.errors import InputError
+from rutlab.core.output import write_bytes_atomic
 
 __all__ = ["default_bin_size", "displacement_grid", "plot_displacement_map", "plot_histories"]
 
@@ -229,14 +229,5 @@ def _save(fig: Figure, path: Path) -> Path:
     """Render ``fig`` as PNG and write it to ``path`` atomically (temp file + os.replace)."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI, bbox_inches="tight", pad_inches=0.05)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    try:
-        with tmp.open("xb") as fh:
-            fh.write(buf.getvalue())
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    write_bytes_atomic(path, buf.getvalue())
     return path

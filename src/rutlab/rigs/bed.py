@@ -1,0 +1,319 @@
+"""Gravel bed preparation for the soil bin, and bed files that many tire tests reuse.
+
+Protocol (``prepare_bed``; keys of the scenario's ``[gravel]``, ``[bin]`` and ``[bed]``):
+
+1. **Insert.** N particles of the scenario's mixture of multi-sphere GPMs (cylinder, cone,
+   cube, sphere; number fractions, equivalent radius uniform in [radius_min, radius_max]) are
+   placed by random sequential addition without overlaps: positions uniform in a column above
+   the bin floor, each particle's bounding sphere clear of every other one, random
+   orientations. The column is as tall as the bounding spheres need at ``insertion_fraction``
+   of its volume. N fills the bin to 1.05 x ``height`` + one diameter at a packing of 0.55, so
+   that trimming leaves a full bed.
+2. **Settle** under gravity until the mean kinetic energy per particle is below
+   ``rest_energy`` x m g d (m, d: mean particle mass and diameter), checked every 10 ms after
+   the first 50 ms, at most ``max_settle_time``.
+3. **Compact** (optional, ``compaction_packing`` > 0): a rigid plate comes down at
+   ``compaction_speed`` until the particles under it fill ``compaction_packing`` of the volume
+   below it, goes back up, and the bed settles again.
+4. **Trim** the particles whose centre lies above ``height`` and settle again.
+
+Reported (``Bed.report``): particle and sphere counts, surface height (the mean over a grid of
+cells of width 2 d, away from the walls, of the highest sphere top in each cell), packing
+fraction (solid volume / bin floor area x surface height), settling times and wall time.
+
+``save_bed`` / ``load_bed``: an HDF5 checkpoint (``rutlab.core.checkpoint``) of the DEM Model
+and State with a *signature*, the scenario keys the bed was made from (``[gravel]``, ``[bin]``
+and ``[bed]`` except ``file``, and ``run.seed``). Loading a bed whose signature differs from
+the scenario is an :class:`InputError` naming the differing keys, never a silent mix.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rutlab.contact.materials import Material
+from rutlab.core.checkpoint import load_checkpoint, save_checkpoint
+from rutlab.core.errors import InputError
+from rutlab.dem import timestep
+from rutlab.dem.model import ModelBuilder
+from rutlab.dem.quaternion import random_unit
+from rutlab.dem.simulation import run as dem_run
+from rutlab.dem.size_distribution import SizeClass, SizeDistribution
+
+GRAVITY = 9.81
+SETTLE_CHECK = 0.01
+"""Interval (s) of the settling criterion."""
+SETTLE_MIN = 0.05
+"""Settling runs at least this long (s)."""
+FILL_PACKING = 0.55
+"""Packing fraction assumed to size the particle count."""
+REBUILD_OVERLAP = 0.2
+"""Overlap (fraction of the smaller radius) allowed when a settled bed is rebuilt (trimming)."""
+TIME_STEP_FACTOR = 0.8
+"""Preparation time step as a fraction of the DEM stable limit."""
+CHARACTERISTIC_SPEED = 2.0
+"""Impact speed (m/s) for the Hertz time-step estimate of the tire test's particles."""
+
+
+@dataclass
+class Bed:
+    """A prepared bed: the DEM ``model`` and ``state`` (bin walls and particles, at rest),
+    the ``signature`` it was made from and the ``report`` of the preparation."""
+
+    model: object
+    state: object
+    signature: dict
+    report: dict = field(default_factory=dict)
+
+
+def signature(scenario) -> dict:
+    """The scenario keys a bed depends on (see the module docstring)."""
+    bed = scenario.bed.model_dump()
+    bed.pop("file")
+    return {"gravel": scenario.gravel.model_dump(), "bin": scenario.bin.model_dump(), "bed": bed,
+            "seed": scenario.run.seed}
+
+
+def gravel_material(scenario) -> Material:
+    g = scenario.gravel
+    return Material("gravel", young=g.young, poisson=g.poisson, density=g.density, friction=g.friction,
+                    restitution=g.restitution, rolling_friction=g.rolling_friction)
+
+
+def distribution(scenario) -> SizeDistribution:
+    g = scenario.gravel
+    return SizeDistribution([SizeClass(f, shape, g.radius_min, g.radius_max) for shape, f in g.fractions().items()])
+
+
+def _builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 1e-3) -> tuple[ModelBuilder, Material]:
+    """Builder with the gravel and the bin walls (floor z = 0, 0 <= x <= L, |y| <= W/2).
+    ``overlap_tolerance``: the initial overlaps allowed (a settled bed has contact overlaps)."""
+    b_ = scenario.bin
+    mat = gravel_material(scenario)
+    b = ModelBuilder(gravity=(0.0, 0.0, -GRAVITY), overlap_tolerance=overlap_tolerance,
+                     characteristic_speed=max(CHARACTERISTIC_SPEED, math.sqrt(2 * GRAVITY * extra_height)))
+    b.add_material(mat)
+    wall = Material("wall", young=2.0e11, poisson=0.3, density=7850.0, friction=b_.wall_friction,
+                    restitution=mat.restitution)
+    floor = Material("floor", young=2.0e11, poisson=0.3, density=7850.0, friction=b_.floor_friction,
+                     restitution=mat.restitution)
+    b.add_material(wall)
+    b.add_material(floor)
+    b.set_pair("gravel", "wall", friction=b_.wall_friction)
+    b.set_pair("gravel", "floor", friction=b_.floor_friction)
+    w = 0.5 * b_.width
+    b.add_wall((0.0, 0.0, 0.0), (0, 0, 1), "floor", name="floor")
+    b.add_wall((0.0, 0.0, 0.0), (1, 0, 0), "wall", name="x_min")
+    b.add_wall((b_.length, 0.0, 0.0), (-1, 0, 0), "wall", name="x_max")
+    b.add_wall((0.0, -w, 0.0), (0, 1, 0), "wall", name="y_min")
+    b.add_wall((0.0, w, 0.0), (0, -1, 0), "wall", name="y_max")
+    return b, mat
+
+
+def insert_random(radius: np.ndarray, lower, upper, rng: np.random.Generator, tries: int = 1000) -> np.ndarray:
+    """Random sequential addition: a centre for every sphere of ``radius`` (n,) inside the box
+    [lower + r, upper - r] with no two spheres overlapping; larger spheres first.  Raises
+    InputError when a sphere finds no place in ``tries`` attempts (the box is too small)."""
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    n = radius.size
+    cell = 2.0 * float(radius.max())
+    grid: dict[tuple, list[int]] = {}
+    pos = np.zeros((n, 3))
+    for i in np.argsort(-radius, kind="stable"):
+        r = radius[i]
+        lo, hi = lower + r, upper - r
+        cand = rng.uniform(lo, hi, (tries, 3))
+        for p in cand:
+            c = tuple((p // cell).astype(int))
+            clear = True
+            for dx in (-1, 0, 1):
+                for dy in (-1, 0, 1):
+                    for dz in (-1, 0, 1):
+                        for j in grid.get((c[0] + dx, c[1] + dy, c[2] + dz), ()):
+                            d = p - pos[j]
+                            if d @ d < (r + radius[j]) ** 2:
+                                clear = False
+                                break
+                        if not clear:
+                            break
+                    if not clear:
+                        break
+                if not clear:
+                    break
+            if clear:
+                pos[i] = p
+                grid.setdefault(c, []).append(i)
+                break
+        else:
+            raise InputError("bed.insertion_fraction", None, "a smaller fraction: random insertion found no "
+                             f"free place for particle {i} in {tries} tries")
+    return pos
+
+
+def _kinetic_per_particle(model, state) -> float:
+    v = state.body_velocity
+    w = state.body_angular_velocity
+    l = state.body_angular_momentum
+    return float((0.5 * model.body_mass * (v * v).sum(axis=1) + 0.5 * (w * l).sum(axis=1)).mean())
+
+
+def settle(model, state, dt: float, rest: float, limit: float, progress=None, label: str = "settle") -> tuple[bool, float]:
+    """Run until the mean kinetic energy per particle is below ``rest`` (J); (settled, time)."""
+    t0 = state.time
+    chunk = max(1, int(round(SETTLE_CHECK / dt)))
+    while state.time - t0 < limit:
+        dem_run(model, state, state.time + chunk * dt, dt)
+        ke = _kinetic_per_particle(model, state)
+        if progress is not None:
+            progress(label, state.time - t0, limit, ke / rest)
+        if state.time - t0 >= SETTLE_MIN and ke < rest:
+            return True, state.time - t0
+    return False, state.time - t0
+
+
+def surface_height(model, state, cell: float, margin: float, length: float, width: float) -> float:
+    """Mean over grid cells (width ``cell``, ``margin`` away from the walls) of the highest
+    sphere top in each cell, m."""
+    x, y = state.sphere_position[:, 0], state.sphere_position[:, 1]
+    top = state.sphere_position[:, 2] + model.sphere_radius
+    inside = (x > margin) & (x < length - margin) & (np.abs(y) < 0.5 * width - margin)
+    nx = max(1, int((length - 2 * margin) // cell))
+    ny = max(1, int((width - 2 * margin) // cell))
+    ix = np.minimum(((x[inside] - margin) / cell).astype(np.int64), nx - 1)
+    iy = np.minimum(((y[inside] + 0.5 * width - margin) / cell).astype(np.int64), ny - 1)
+    h = np.full(nx * ny, -np.inf)
+    np.maximum.at(h, ix * ny + iy, top[inside])
+    h = h[np.isfinite(h)]
+    return float(h.mean()) if h.size else 0.0
+
+
+def shape_counts(model) -> dict[str, int]:
+    """Number of particles of each template name."""
+    names = np.array([t.name for t in model.templates])[model.body_template]
+    kinds, counts = np.unique(names, return_counts=True)
+    return {str(k): int(c) for k, c in zip(kinds, counts)}
+
+
+def _volumes(model) -> np.ndarray:
+    return np.array([model.templates[k].volume for k in model.body_template])
+
+
+def _rebuild(scenario, model, state, keep: np.ndarray):
+    """A new model and state with the particles ``keep`` only (at their current poses, at rest;
+    their contact overlaps are allowed, up to the DEM health bound)."""
+    b, mat = _builder(scenario, overlap_tolerance=REBUILD_OVERLAP)
+    tpl = [model.templates[k] for k in model.body_template[keep]]
+    b.add_particles(tpl, mat.name, state.body_position[keep], quaternion=state.body_quaternion[keep])
+    return b.build()
+
+
+def prepare_bed(scenario, progress=None) -> Bed:
+    """Insert, settle, optionally compact, trim and settle the bed (module docstring).
+    ``progress(phase, time, limit, energy_ratio)`` is called every settling check."""
+    t_wall = time.perf_counter()
+    g, bn, bd = scenario.gravel, scenario.bin, scenario.bed
+    rng = np.random.default_rng(scenario.run.seed)
+    dist = distribution(scenario)
+    r_mean = 0.5 * (g.radius_min + g.radius_max)
+    d = 2.0 * r_mean
+    v_mean = 4.0 / 3.0 * math.pi * r_mean**3
+    fill = 1.05 * bd.height + d
+    n = max(1, int(math.ceil(FILL_PACKING * bn.length * bn.width * fill / v_mean)))
+    sample = dist.sample(n, rng)
+    tpls = dist.particle_templates(sample)
+    bound = np.array([t.bounding_radius for t in tpls])
+    column = float((4.0 / 3.0 * math.pi * bound**3).sum() / (bd.insertion_fraction * bn.length * bn.width))
+    column = max(column, 2.5 * float(bound.max()))
+    pos = insert_random(bound, (0.0, -0.5 * bn.width, 0.0), (bn.length, 0.5 * bn.width, column), rng)
+    quat = random_unit(n, rng)
+    b, mat = _builder(scenario, column)
+    b.add_particles(tpls, mat.name, pos, quaternion=quat)
+    model, state = b.build()
+    dt = TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
+    m_mean = float(model.body_mass.mean())
+    rest = bd.rest_energy * m_mean * GRAVITY * d
+    settled, t_settle = settle(model, state, dt, rest, bd.max_settle_time, progress, "settle")
+    t_compact = 0.0
+    if bd.compaction_packing > 0.0:
+        model, state, t_compact = _compact(scenario, model, state, dt, rest, progress)
+    keep = np.flatnonzero(state.body_position[:, 2] <= bd.height)
+    model, state = _rebuild(scenario, model, state, keep)
+    settled2, t_settle2 = settle(model, state, dt, rest, bd.max_settle_time, progress, "trim")
+    h = surface_height(model, state, 2.0 * d, 2.0 * d, bn.length, bn.width)
+    packing = float(_volumes(model).sum() / (bn.length * bn.width * h)) if h > 0 else 0.0
+    state.time = 0.0
+    state.step_count = 0
+    report = {
+        "particles": model.body_count, "spheres": model.sphere_count, "inserted": n,
+        "surface_height_m": h, "packing_fraction": packing, "insertion_column_m": column,
+        "settled": bool(settled and settled2), "settle_time_s": t_settle, "compaction_time_s": t_compact,
+        "trim_settle_time_s": t_settle2, "dt_s": dt, "wall_s": time.perf_counter() - t_wall,
+        "shapes": shape_counts(model),
+    }
+    return Bed(model, state, signature(scenario), report)
+
+
+def _compact(scenario, model, state, dt, rest, progress):
+    """Plate compaction (step 3): a new model with a plate wall, pressed and lifted."""
+    bn, bd = scenario.bin, scenario.bed
+    t0 = state.time
+    top = float((state.sphere_position[:, 2] + model.sphere_radius).max())
+    b, mat = _builder(scenario, overlap_tolerance=REBUILD_OVERLAP)
+    plate_mat = Material("plate", young=2.0e11, poisson=0.3, density=7850.0, friction=0.0,
+                         restitution=mat.restitution)
+    b.add_material(plate_mat)
+    plate = b.add_wall((0.0, 0.0, top + 1e-3), (0, 0, -1), "plate", name="plate")
+    tpl = [model.templates[k] for k in model.body_template]
+    b.add_particles(tpl, mat.name, state.body_position, quaternion=state.body_quaternion)
+    model, state = b.build()
+    vol = float(_volumes(model).sum())
+    area = bn.length * bn.width
+    chunk = max(1, int(round(SETTLE_CHECK / dt)))
+    state.wall_velocity[plate] = (0.0, 0.0, -bd.compaction_speed)
+    limit = bd.max_settle_time + top / bd.compaction_speed
+    while state.time - t0 < limit and vol / (area * state.wall_point[plate, 2]) < bd.compaction_packing:
+        dem_run(model, state, state.time + chunk * dt, dt)
+        if progress is not None:
+            progress("compact", state.time - t0, limit, vol / (area * state.wall_point[plate, 2]))
+    state.wall_velocity[plate] = (0.0, 0.0, bd.compaction_speed)
+    while state.time - t0 < 2 * limit and state.wall_point[plate, 2] < top + 0.05:
+        dem_run(model, state, state.time + chunk * dt, dt)
+    state.wall_velocity[plate] = 0.0
+    settle(model, state, dt, rest, bd.max_settle_time, progress, "compact")
+    keep = np.arange(model.body_count)
+    model2, state2 = _rebuild(scenario, model, state, keep)
+    return model2, state2, state.time - t0
+
+
+def save_bed(path, bed: Bed) -> None:
+    """Write the bed (atomic HDF5 checkpoint)."""
+    save_checkpoint(path, model=bed.model, state=bed.state, signature=bed.signature, report=bed.report)
+
+
+def _differences(a, b, prefix=""):
+    out = []
+    for k in sorted(set(a) | set(b)):
+        va, vb = a.get(k), b.get(k)
+        if isinstance(va, dict) and isinstance(vb, dict):
+            out += _differences(va, vb, f"{prefix}{k}.")
+        elif va != vb:
+            out.append(f"{prefix}{k} (bed file {va!r}, scenario {vb!r})")
+    return out
+
+
+def load_bed(path, scenario) -> Bed:
+    """Read a bed file and check it was made with this scenario's gravel, bin and bed keys."""
+    saved = load_checkpoint(path)
+    for key in ("model", "state", "signature"):
+        if key not in saved:
+            raise InputError("bed.file", str(path), "a bed file written by rutlab (save_bed)")
+    want = signature(scenario)
+    diff = _differences(saved["signature"], want)
+    if diff:
+        raise InputError("bed.file", str(path), "a bed made with the scenario's [gravel], [bin], [bed] and "
+                         "run.seed; this one differs in " + "; ".join(diff))
+    return Bed(saved["model"], saved["state"], saved["signature"], saved.get("report", {}))

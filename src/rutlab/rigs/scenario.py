@@ -1,0 +1,260 @@
+"""The soil-bin tire test scenario: every key, its unit, default and allowed range.
+
+A scenario file is TOML with the tables ``[run]``, ``[gravel]``, ``[bin]``, ``[bed]``,
+``[tire]`` and ``[test]``; every key may be left out (its default is used) and unknown keys
+are errors.  The defaults are the paper's setup (``reference/seed-paper.md`` Sections 4-5,
+``reference/paper-data.md`` §2) where the paper gives a number, and stated assumptions where it
+does not; ``rutlab run`` with no argument runs the reduced built-in scenario
+``rutlab/data/default.toml`` instead (what it reduces is documented in that file).
+
+    scenario = load_scenario("examples/paper.toml")   # validated, cross-checked
+    print(dump_toml(scenario))                        # fully resolved copy
+
+Coordinates: the bin floor is z = 0, the bin spans 0 <= x <= length (the travel direction, +x)
+and |y| <= width / 2; the tire's axle is parallel to y.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from rutlab.core.config import load_toml, validate
+from rutlab.core.errors import InputError
+
+DEFAULT_SCENARIO = Path(__file__).resolve().parents[1] / "data" / "default.toml"
+"""The built-in reduced scenario that ``rutlab run`` runs with no argument."""
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_default=True, frozen=True)
+
+
+class RunSection(_Section):
+    """Numerics and output."""
+
+    name: str = Field("soil-bin", min_length=1, description="run name (text)")
+    dt: float | None = Field(None, gt=0.0, description="coupled time step, s; automatic: 0.7 x the coupled "
+                             "stable limit (DEM Rayleigh / Hertz, sphere-tire Hertz / 10)")
+    output_interval: float = Field(2.5e-3, gt=0.0, description="history.csv row interval, s")
+    vtk_interval: float = Field(0.05, ge=0.0, description="ParaView snapshot interval, s (0: first and last only)")
+    checkpoint_interval: float = Field(0.05, gt=0.0, description="checkpoint.h5 interval of simulated time, s")
+    threads: int = Field(0, ge=0, description="Numba threads (0: all cores)")
+    seed: int = Field(0, ge=0, description="random seed of the bed (sizes, shapes, positions, orientations)")
+    progress: bool = Field(True, description="show a progress bar")
+
+
+class GravelSection(_Section):
+    """Gravel particles: contact material and the multi-sphere particle models."""
+
+    young: float = Field(1.0e8, gt=0.0, le=1e12, description="Young's modulus of the particles, Pa (softened; high enough that the 10 kN tire load keeps the sphere overlaps below the 0.2 r health bound)")
+    poisson: float = Field(0.3, gt=-1.0, lt=0.5, description="Poisson ratio, -")
+    density: float = Field(2600.0, gt=0.0, le=25000.0, description="solid density, kg/m^3")
+    friction: float = Field(0.5, ge=0.0, le=10.0, description="particle-particle Coulomb friction, -")
+    restitution: float = Field(0.3, gt=0.0, le=1.0, description="coefficient of restitution, -")
+    rolling_friction: float = Field(0.0, ge=0.0, le=1.0, description="EPSD2 rolling resistance, - (paper: 0)")
+    radius_min: float = Field(0.005, gt=0.0, le=0.1, description="smallest equivalent radius, m (paper: 5 mm)")
+    radius_max: float = Field(0.007, gt=0.0, le=0.1, description="largest equivalent radius, m (paper: 7 mm)")
+    cylinder: float = Field(1.0 / 3.0, ge=0.0, le=1.0, description="number fraction of cylindrical GPMs, -")
+    cone: float = Field(1.0 / 3.0, ge=0.0, le=1.0, description="number fraction of conical GPMs, -")
+    cube: float = Field(1.0 / 3.0, ge=0.0, le=1.0, description="number fraction of cubical GPMs, -")
+    sphere: float = Field(0.0, ge=0.0, le=1.0, description="number fraction of single spheres, -")
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.radius_max < self.radius_min:
+            raise ValueError(f"gravel.radius_max = {self.radius_max} must be >= gravel.radius_min = {self.radius_min}")
+        if self.cylinder + self.cone + self.cube + self.sphere <= 0.0:
+            raise ValueError("the shape fractions cylinder + cone + cube + sphere must add up to more than 0")
+        return self
+
+    def fractions(self) -> dict[str, float]:
+        """Normalised number fractions of the shapes present."""
+        raw = {"cylinder": self.cylinder, "cone": self.cone, "cube": self.cube, "sphere": self.sphere}
+        total = sum(raw.values())
+        return {k: v / total for k, v in raw.items() if v > 0.0}
+
+
+class BinSection(_Section):
+    """The rectangular soil bin (rigid walls)."""
+
+    length: float = Field(2.0, gt=0.0, le=100.0, description="inner length along the travel (x), m")
+    width: float = Field(0.8, gt=0.0, le=20.0, description="inner width (y), m")
+    wall_friction: float = Field(0.3, ge=0.0, le=10.0, description="particle-wall (sides, ends) friction, -")
+    floor_friction: float = Field(0.5, ge=0.0, le=10.0, description="particle-floor friction, -")
+
+
+class BedSection(_Section):
+    """Preparation of the gravel bed: insertion, settling, optional compaction, trimming."""
+
+    height: float = Field(0.2, gt=0.0, le=10.0, description="bed height after trimming, m")
+    insertion_fraction: float = Field(0.35, gt=0.0, le=0.45, description="volume fraction of the particles' "
+                                      "bounding spheres in the insertion column, -")
+    rest_energy: float = Field(1e-4, gt=0.0, description="settled when the mean kinetic energy per particle "
+                               "is below this x m g d, -")
+    max_settle_time: float = Field(2.0, gt=0.0, description="limit of each settling phase, s")
+    compaction_packing: float = Field(0.0, ge=0.0, lt=0.74, description="target packing fraction of a plate "
+                                      "compaction (0: no compaction), -")
+    compaction_speed: float = Field(0.1, gt=0.0, le=10.0, description="speed of the compaction plate, m/s")
+    file: str = Field("", description="bed file (HDF5) to reuse; empty: prepare the bed and save it as "
+                      "bed.h5 in the run directory (a relative path is relative to the scenario file)")
+
+
+class TireSection(_Section):
+    """The FE tire (37x12.5R16.5 smooth tread) and its contact with the gravel."""
+
+    outer_radius: float = Field(0.445, gt=0.1, le=2.0, description="unloaded outer radius, m (paper: 445 mm)")
+    section_width: float = Field(0.310, gt=0.05, le=1.5, description="section width, m (paper: 310 mm)")
+    elements: int = Field(4320, ge=500, le=500000, description="approximate number of hexahedra")
+    mass_scaling_time_step: float = Field(0.0, ge=0.0, description="selective mass scaling of the cord layers "
+                                          "to this FE time step, s (0: none); the added mass is reported")
+    rim_mass: float = Field(20.0, ge=0.0, description="rigid rim mass, kg (assumed HMMWV 16.5 x 8.25 rim)")
+    inflation_damping: float = Field(300.0, ge=0.0, description="relative damping of the tire's deformation "
+                                     "until the end of the drive ramp (inflation, load, spin-up), 1/s")
+    damping: float = Field(100.0, ge=0.0, description="relative damping of the tire's deformation afterwards "
+                           "(about 12 % of critical at the tread ring's 65 Hz mode), 1/s")
+    hourglass: float = Field(0.1, ge=0.0, le=1.0, description="hourglass coefficient, -")
+    tread_young: float = Field(4.5e6, gt=0.0, description="contact modulus of the tread surface, Pa (3 x the "
+                               "tread compound's shear modulus 1.5 MPa)")
+    tread_poisson: float = Field(0.49, gt=-1.0, lt=0.5, description="contact Poisson ratio of the tread, -")
+    tread_friction: float = Field(0.8, ge=0.0, le=10.0, description="gravel-tire friction, -")
+    tread_restitution: float = Field(0.3, gt=0.0, le=1.0, description="gravel-tire restitution, -")
+    overlap_bound: float = Field(0.6, gt=0.0, lt=1.0, description="health check: largest sphere-tire overlap "
+                                 "/ sphere radius before the run stops (soft tread rubber is indented deeply), -")
+
+
+class TestSection(_Section):
+    """The test protocol (paper Section 4): inflate, load, drive at a slip, steady travel."""
+
+    pressure: float = Field(0.35e6, ge=0.0, le=5e6, description="inflation pressure, Pa")
+    inflation_time: float = Field(0.010, gt=0.0, description="pressure ramp 0 -> pressure over 0..this, s")
+    load: float = Field(10163.0, ge=0.0, le=1e6, description="vertical load on the rim, N")
+    load_start: float = Field(0.010, ge=0.0, description="start of the load ramp, s")
+    load_end: float = Field(0.012, gt=0.0, description="end of the load ramp, s")
+    drive_start: float = Field(0.012, ge=0.0, description="start of the velocity and spin ramp, s")
+    drive_end: float = Field(0.015, gt=0.0, description="end of the velocity and spin ramp, s")
+    velocity: float = Field(1.0, gt=0.0, le=20.0, description="forward rim velocity, m/s (paper: not given)")
+    slip: float = Field(0.2, ge=-1.0, le=0.9, description="slip s = 1 - v / (omega R), -")
+    reference_radius: float | None = Field(None, gt=0.0, description="R in the slip, m; automatic: "
+                                           "tire.outer_radius (the unloaded radius)")
+    travel: float = Field(1.0, gt=0.0, description="distance travelled after the velocity ramp, m")
+    duration: float | None = Field(None, gt=0.0, description="total simulated time, s; overrides travel")
+    steady_window: float = Field(0.3, gt=0.0, description="the last this many metres of travel are the steady window, m")
+    start_gap: float = Field(0.0, ge=0.0, le=0.2, description="gap between the tire's lowest point and the bed surface "
+                             "at the start (0: touching; the rim is free vertically, so the inflation growth lifts it), m")
+    end_clearance: float = Field(0.1, ge=0.0, description="clearance between the contact zone and the bin's "
+                                 "end walls, at the start and the end of the travel, m")
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.load_end <= self.load_start:
+            raise ValueError(f"test.load_end = {self.load_end} must be > test.load_start = {self.load_start}")
+        if self.drive_end <= self.drive_start:
+            raise ValueError(f"test.drive_end = {self.drive_end} must be > test.drive_start = {self.drive_start}")
+        if self.duration is not None and self.duration <= self.drive_end:
+            raise ValueError(f"test.duration = {self.duration} must be > test.drive_end = {self.drive_end}")
+        return self
+
+
+class Scenario(_Section):
+    """A soil-bin tire test (see the module docstring)."""
+
+    run: RunSection = Field(default_factory=RunSection, description="numerics and output")
+    gravel: GravelSection = Field(default_factory=GravelSection, description="gravel particles")
+    bin: BinSection = Field(default_factory=BinSection, description="soil bin")
+    bed: BedSection = Field(default_factory=BedSection, description="bed preparation")
+    tire: TireSection = Field(default_factory=TireSection, description="FE tire")
+    test: TestSection = Field(default_factory=TestSection, description="test protocol")
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _tables(cls, v, info):
+        if not isinstance(v, (dict, BaseModel)):
+            raise ValueError(f"[{info.field_name}] must be a TOML table")
+        return v
+
+    # derived quantities ------------------------------------------------------------------
+    @property
+    def reference_radius(self) -> float:
+        return self.test.reference_radius or self.tire.outer_radius
+
+    @property
+    def spin(self) -> float:
+        """Steady angular velocity omega = v / ((1 - s) R), rad/s."""
+        return self.test.velocity / ((1.0 - self.test.slip) * self.reference_radius)
+
+    @property
+    def end_time(self) -> float:
+        t = self.test
+        return t.duration if t.duration is not None else t.drive_end + t.travel / t.velocity
+
+    def travel_distance(self) -> float:
+        """Rim travel from t = 0 to the end, m (half the ramp time at full speed plus the rest)."""
+        t = self.test
+        return t.velocity * (0.5 * (t.drive_end - t.drive_start) + (self.end_time - t.drive_end))
+
+    def contact_half_length(self) -> float:
+        """Estimate of half the contact length, m: sqrt(2 R z) for a sinkage z of 0.15 R or the
+        bed height, whichever is smaller (a geometric upper bound for a rigid wheel)."""
+        z = min(0.15 * self.tire.outer_radius, self.bed.height)
+        return math.sqrt(2.0 * self.tire.outer_radius * z)
+
+    def start_x(self) -> float:
+        """Axle position at the start, m."""
+        return self.test.end_clearance + self.contact_half_length()
+
+
+def check_consistency(s: Scenario) -> None:
+    """Cross-field checks that the schema cannot express; one :class:`InputError` each."""
+    g, t, b = s.gravel, s.test, s.bin
+    need = 2.0 * s.start_x() + s.travel_distance()
+    if b.length < need:
+        raise InputError("bin.length", b.length, f">= {need:.4g} m for a travel of {s.travel_distance():.4g} m "
+                         f"(2 x (end_clearance {t.end_clearance:g} m + contact half-length "
+                         f"{s.contact_half_length():.3g} m) + travel); shorten test.travel or lengthen the bin")
+    d_max = 2.0 * g.radius_max
+    need_w = s.tire.section_width + 4.0 * d_max
+    if b.width < need_w:
+        raise InputError("bin.width", b.width, f">= {need_w:.4g} m (tire width {s.tire.section_width} m + "
+                         f"2 particle diameters on each side)")
+    if s.bed.height < 3.0 * d_max:
+        raise InputError("bed.height", s.bed.height, f">= {3 * d_max:.4g} m (3 particle diameters)")
+    if b.length < 6 * d_max or b.width < 6 * d_max:
+        raise InputError("bin.length", b.length, f"a bin at least 6 particle diameters ({6 * d_max:.3g} m) long and wide")
+    window_travel = t.velocity * (s.end_time - t.drive_end)
+    if t.steady_window > window_travel:
+        raise InputError("test.steady_window", t.steady_window, f"<= the travel at full speed, "
+                         f"{window_travel:.4g} m")
+    if t.drive_start < t.load_start:
+        raise InputError("test.drive_start", t.drive_start, f">= test.load_start = {t.load_start} s "
+                         "(drive a loaded tire)")
+    if s.tire.mass_scaling_time_step and s.run.dt and s.tire.mass_scaling_time_step > s.run.dt:
+        raise InputError("tire.mass_scaling_time_step", s.tire.mass_scaling_time_step,
+                         f"<= run.dt = {s.run.dt} s (the FE step is a sub-step of the coupled step)")
+    if s.test.start_gap + 0.0 > s.tire.outer_radius:
+        raise InputError("test.start_gap", t.start_gap, "< tire.outer_radius")
+
+
+def load_scenario(path: str | Path | None = None) -> Scenario:
+    """Read, validate and cross-check a scenario file (``None``: the built-in default)."""
+    p = DEFAULT_SCENARIO if path is None else Path(path)
+    scenario = validate(Scenario, load_toml(p), str(p))
+    check_consistency(scenario)
+    return scenario
+
+
+def scenario_from_dict(data: dict) -> Scenario:
+    """Validate and cross-check a scenario given as a dict (the TOML tables)."""
+    scenario = validate(Scenario, data)
+    check_consistency(scenario)
+    return scenario
+
+
+def scenario_reference() -> str:
+    """The Markdown table of every scenario key (docs/scenario.md)."""
+    from rutlab.core.config import reference_table
+
+    return "\n".join(["| key | default | meaning (unit, allowed range) |", "|---|---|---|",
+                      *reference_table(Scenario)])

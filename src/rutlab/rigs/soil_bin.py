@@ -1,0 +1,260 @@
+"""Run a soil-bin tire test end to end and write its run directory.
+
+    summary = run_scenario(load_scenario("examples/paper.toml"), "runs/paper")
+
+Run directory (``DESIGN.md`` contract; every file written atomically):
+
+* ``scenario.toml``: the fully resolved scenario;
+* ``bed.h5``: the prepared bed (unless ``bed.file`` named an existing one);
+* ``history.csv``: one row per ``run.output_interval``, the columns
+  :data:`rutlab.rigs.tire_test.HISTORY_COLUMNS` (units in the names);
+* ``summary.json``: steady-window means and standard deviations, the window, the bed and
+  the numerics (time steps, FE sub-steps, mass scaling) and run metadata;
+* ``plots/``: vertical force, tractive force, torque and sinkage against time (the paper's
+  Figs. 8-10) and ``displacement_map.png`` (Fig. 7: vertical displacement of the near-surface
+  particles, rut and berms);
+* ``vtk/``: ``particles_NNNNNN.vtp`` (spheres: clump id, shape, displacement, velocity),
+  ``tire_NNNNNN.vtu`` (displacement, contact force and pressure, von Mises stress) and
+  ``run.pvd`` (the series for ParaView), every ``run.vtk_interval``;
+* ``checkpoint.h5``: the coupled Model and State, rig and history every
+  ``run.checkpoint_interval`` and at the end;
+* ``diagnostic.json``: only after a numerical failure (what, where, when, likely cause).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+import rutlab
+from rutlab.core.checkpoint import save_checkpoint
+from rutlab.core.config import dump_toml
+from rutlab.core.errors import InputError, NumericalError
+from rutlab.core.output import write_csv_atomic, write_json_atomic, write_text_atomic
+from rutlab.core.vtk import PvdSeries, write_hex_vtu, write_spheres_vtp
+from rutlab.coupling import step
+from rutlab.dem.health import HealthBounds
+from rutlab.fem import element_stress
+from rutlab.rigs import tire_test
+from rutlab.rigs.bed import Bed, load_bed, prepare_bed, save_bed
+from rutlab.rigs.soil_bin_plots import plot_displacement_map, plot_histories
+
+PAPER_SINKAGE = 0.0536
+"""Steady rim sinkage at 20 % slip reported by the seed paper (m)."""
+SHAPE_CODES = {"sphere": 0, "cylinder": 1, "cone": 2, "cube": 3}
+"""The ``shape`` array of the particle VTK files (-1: a user template)."""
+SURFACE_LAYER = 2.0
+"""Particles whose centre starts within this many mean diameters of the surface are mapped."""
+
+
+def obtain_bed(scenario, run_dir: Path, scenario_dir: Path | None, progress=None) -> tuple[Bed, str]:
+    """Load ``bed.file`` if given (checked against the scenario), else prepare and save one."""
+    if scenario.bed.file:
+        path = Path(scenario.bed.file)
+        if not path.is_absolute() and scenario_dir is not None:
+            path = scenario_dir / path
+        if not path.is_file():
+            raise InputError("bed.file", str(path), "an existing bed file (or empty to prepare a bed)")
+        return load_bed(path, scenario), str(path)
+    bed = prepare_bed(scenario, progress)
+    path = run_dir / "bed.h5"
+    save_bed(path, bed)
+    return bed, str(path)
+
+
+def _node_area(model, state, rig) -> np.ndarray:
+    """Tributary area (m^2) of every node of the outer surface (current configuration)."""
+    seg = model.fem.mesh.surfaces["outer"]
+    x = state.fem.x[seg]
+    a = 0.5 * np.linalg.norm(np.cross(x[:, 2] - x[:, 0], x[:, 3] - x[:, 1]), axis=1)
+    area = np.zeros(model.fem.node_count)
+    np.add.at(area, seg.ravel(), np.repeat(a / 4.0, 4))
+    return area
+
+
+def write_vtk(model, state, rig, vtk_dir: Path, series: PvdSeries, frame: int) -> None:
+    """One ParaView frame: particles (.vtp) and tire (.vtu), added to ``series``."""
+    dm, ds, fm, fs = model.dem, state.dem, model.fem, state.fem
+    body = dm.sphere_body
+    codes = np.array([SHAPE_CODES.get(t.name, -1) for t in dm.templates], dtype=np.int32)
+    shape = codes[dm.body_template][body]
+    disp = (ds.body_position - rig.body_start)[body]
+    write_spheres_vtp(vtk_dir / f"particles_{frame:06d}.vtp", ds.sphere_position, dm.sphere_radius,
+                      {"clump_id": body.astype(np.int64), "shape": shape, "displacement": disp,
+                       "velocity": ds.body_velocity[body]})
+    sigma, _ = element_stress(fm, fs)
+    s = sigma - np.einsum("eii->e", sigma)[:, None, None] / 3.0 * np.eye(3)
+    mises = np.sqrt(1.5 * np.einsum("eij,eij->e", s, s))
+    area = _node_area(model, state, rig)
+    f = state.coupling.node_force
+    pressure = np.divide(np.linalg.norm(f, axis=1), area, out=np.zeros(fm.node_count), where=area > 0)
+    write_hex_vtu(vtk_dir / f"tire_{frame:06d}.vtu", fs.x, fm.element_nodes,
+                  point_data={"displacement": fs.x - fm.node_reference, "velocity": fs.v, "contact_force": f,
+                              "contact_pressure": pressure},
+                  cell_data={"von_mises_stress": mises, "mean_stress": np.einsum("eii->e", sigma) / 3.0})
+    series.add(state.time, f"particles_{frame:06d}.vtp", part=0)
+    series.add(state.time, f"tire_{frame:06d}.vtu", part=1)
+
+
+class _Progress:
+    """rich progress bar with ETA and the live vertical force, traction and sinkage."""
+
+    def __init__(self, enabled: bool, t_end: float):
+        self.bar = None
+        if not enabled:
+            return
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+        self.bar = Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
+                            TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                            TextColumn("{task.fields[live]}"))
+        self.bar.start()
+        self.bed = self.bar.add_task("bed", total=1.0, live="")
+        self.task = None
+        self.t_end = t_end
+
+    def bed_update(self, phase, t, limit, ratio):
+        if self.bar is not None:
+            self.bar.update(self.bed, completed=min(t / limit, 1.0), description=f"bed: {phase}",
+                            live=f"t {t:.2f} s, KE/rest {ratio:.3g}")
+
+    def start_test(self):
+        if self.bar is not None:
+            self.bar.update(self.bed, completed=1.0)
+            self.task = self.bar.add_task("tire test", total=self.t_end, live="")
+
+    def update(self, row):
+        if self.bar is not None and self.task is not None:
+            self.bar.update(self.task, completed=row["time_s"],
+                            live=f"Fz {row['vertical_force_N']:8.0f} N  DP {row['tractive_force_N']:7.0f} N  "
+                                 f"sinkage {1e3 * row['sinkage_m']:6.1f} mm")
+
+    def stop(self):
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def _checkpoint(run_dir, model, state, rig, history, scenario):
+    save_checkpoint(run_dir / "checkpoint.h5", model=model, state=state, rig=rig, history=history,
+                    scenario=scenario.model_dump(mode="json"))
+
+
+def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None) -> dict:
+    """Prepare (or load) the bed, run the test, write the run directory; returns the summary."""
+    t_wall = time.perf_counter()
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    for sub in ("plots", "vtk"):
+        (run_dir / sub).mkdir(exist_ok=True)
+    write_text_atomic(run_dir / "scenario.toml", dump_toml(scenario))
+    if scenario.run.threads:
+        numba.set_num_threads(min(scenario.run.threads, numba.config.NUMBA_NUM_THREADS))
+    t_end = scenario.end_time
+    progress = _Progress(scenario.run.progress, t_end)
+    try:
+        bed, bed_path = obtain_bed(scenario, run_dir, scenario_dir, progress.bed_update)
+        t_bed = time.perf_counter() - t_wall
+        model, state, rig = tire_test.build_rig(scenario, bed)
+        summary = _run_test(scenario, run_dir, model, state, rig, progress)
+    finally:
+        progress.stop()
+    summary["bed"] = dict(bed.report, file=bed_path, setup_wall_s=t_bed)
+    summary["wall_s"] = time.perf_counter() - t_wall
+    write_json_atomic(run_dir / "summary.json", summary)
+    return summary
+
+
+def _run_test(scenario, run_dir, model, state, rig, progress) -> dict:
+    dt = rig.dt
+    t_end = scenario.end_time
+    every = max(1, int(round(scenario.run.output_interval / dt)))
+    vtk_every = max(1, int(round(scenario.run.vtk_interval / dt))) if scenario.run.vtk_interval > 0 else None
+    ckpt_every = max(1, int(round(scenario.run.checkpoint_interval / dt)))
+    n_steps = int(math.ceil(t_end / dt - 1e-9))
+    drive = scenario.test.velocity + scenario.spin * scenario.tire.outer_radius
+    bounds = HealthBounds(surface_overlap=scenario.tire.overlap_bound, drive_speed=drive)
+    history = {c: [] for c in tire_test.HISTORY_COLUMNS}
+    series = PvdSeries(run_dir / "vtk" / "run.pvd")
+    frame = 0
+    write_vtk(model, state, rig, run_dir / "vtk", series, frame)
+    progress.start_test()
+    t_loop = time.perf_counter()
+    t_row = t_loop
+    try:
+        for k in range(1, n_steps + 1):
+            tire_test.apply_damping(scenario, model, state)
+            step(model, state, dt, health=bounds)
+            if k % every == 0 or k == n_steps:
+                now = time.perf_counter()
+                row = tire_test.measure(scenario, model, state, rig)
+                row["wall_s_per_step"] = (now - t_row) / every
+                t_row = now
+                for c in tire_test.HISTORY_COLUMNS:
+                    history[c].append(row[c])
+                write_csv_atomic(run_dir / "history.csv", tire_test.HISTORY_COLUMNS,
+                                 list(zip(*(history[c] for c in tire_test.HISTORY_COLUMNS))))
+                progress.update(row)
+            if (vtk_every and k % vtk_every == 0) or k == n_steps:
+                frame += 1
+                write_vtk(model, state, rig, run_dir / "vtk", series, frame)
+            if k % ckpt_every == 0 or k == n_steps:
+                _checkpoint(run_dir, model, state, rig, history, scenario)
+    except NumericalError as exc:
+        write_json_atomic(run_dir / "diagnostic.json", exc.diagnostic)
+        raise
+    loop_s = time.perf_counter() - t_loop
+    return _finish(scenario, run_dir, model, state, rig, history, loop_s)
+
+
+def _finish(scenario, run_dir, model, state, rig, history, loop_s) -> dict:
+    h = {k: np.asarray(v, dtype=float) for k, v in history.items()}
+    window = tire_test.steady_window(scenario, history)
+    plot_histories(h, run_dir / "plots", load=scenario.test.load, window=window)
+    dm, ds = model.dem, state.dem
+    r_mean = 0.5 * (scenario.gravel.radius_min + scenario.gravel.radius_max)
+    near = rig.body_start[:, 2] >= rig.surface_height - SURFACE_LAYER * 2.0 * r_mean
+    dz = ds.body_position[:, 2] - rig.body_start[:, 2]
+    half = 0.5 * scenario.tire.section_width
+    plot_displacement_map(ds.body_position[near, 0], ds.body_position[near, 1], dz[near],
+                          run_dir / "plots" / "displacement_map.png", track=(-half, half))
+    stats = tire_test.steady_statistics(scenario, history)
+    # rut and berms along the steady part of the track: mean vertical displacement of the
+    # near-surface particles under the tire and beside it
+    x0, x1 = float(np.interp(window[0], h["time_s"], h["rim_x_m"])), float(h["rim_x_m"][-1])
+    xs = ds.body_position[:, 0]
+    along = near & (xs >= rig.start_x) & (xs <= x0)
+    y = np.abs(ds.body_position[:, 1])
+    rut = along & (y < 0.5 * half)
+    berm = along & (y > 1.1 * half) & (y < 1.1 * half + 6 * r_mean)
+    sink = stats["sinkage_m"]["mean"]
+    summary = {
+        "rutlab_version": rutlab.__version__, "scenario": scenario.run.name,
+        "steady": stats, "load_N": scenario.test.load, "slip_set": scenario.test.slip,
+        "vertical_force_over_load": stats["vertical_force_N"]["mean"] / scenario.test.load
+        if scenario.test.load > 0 else None,
+        "paper_sinkage_m": PAPER_SINKAGE, "sinkage_over_paper": sink / PAPER_SINKAGE,
+        "rut_mean_displacement_m": float(dz[rut].mean()) if rut.any() else None,
+        "berm_mean_displacement_m": float(dz[berm].mean()) if berm.any() else None,
+        "track_x_m": [rig.start_x, x1],
+        "steps": int(state.step_count), "simulated_s": float(state.time), "dt_s": rig.dt,
+        "fe_substeps": rig.fe_substeps, "time_step_limits_s": rig.time_step,
+        "coupling_scheme": (f"DEM step {rig.dt:.3g} s, {rig.fe_substeps} FE sub-steps of "
+                            f"{rig.dt / rig.fe_substeps:.3g} s with the contact force held; "
+                            + ("selective mass scaling of the cord layers to "
+                               f"{scenario.tire.mass_scaling_time_step:.3g} s, added mass "
+                               f"{rig.mass_scaling.get('added_mass', 0.0):.3g} kg "
+                               f"({rig.mass_scaling.get('added_mass_percent', 0.0):.3g} % of the tire)"
+                               if rig.mass_scaling else "no mass scaling")),
+        "mass_scaling": rig.mass_scaling,
+        "particles": dm.body_count, "spheres": dm.sphere_count, "elements": model.fem.element_count,
+        "nodes": model.fem.node_count, "segments": model.coupling.topology.segment_count,
+        "surface_height_m": rig.surface_height, "reference_height_m": rig.reference_height,
+        "threads": numba.get_num_threads(), "loop_wall_s": loop_s, "ms_per_step": 1e3 * loop_s / max(state.step_count, 1),
+        "pid": os.getpid(),
+    }
+    return summary

@@ -1,0 +1,192 @@
+"""The soil-bin tire test (seed paper Section 4): inflate, load, drive at a set slip.
+
+Set-up (``build_rig``): the prepared bed (``rutlab.rigs.bed``) and the generated FE tire
+(``rutlab.fem.tire``) with its axle along y at x0 = ``Scenario.start_x()``, its lowest point
+``test.start_gap`` above the bed surface h_s. The rim is a rigid body holding the bead nodes:
+
+* inflation pressure 0 -> ``pressure`` over 0..``inflation_time``, then held (follower load on
+  the cavity wall);
+* vertical DOF free, with the load F_z = -``load`` ramped over ``load_start``..``load_end``
+  and then held; the tire's own weight is not added (the FE model has no gravity), so
+  ``load`` is the whole wheel load;
+* forward velocity v_x and spin omega_y prescribed, 0 until ``drive_start``, ramped linearly to
+  ``velocity`` and omega = v / ((1 - s) R) at ``drive_end``, then held;
+  y, rotation about x and z fixed.
+
+The tire's deformation is damped by relative mass damping (``rutlab.fem.damping``, rigid rim
+motion undamped): ``tire.inflation_damping`` through inflation, loading and the drive ramp (the
+3 ms ramp to full speed rings the tread ring against the rim), ``tire.damping`` after it.
+The coupled step is ``rutlab.coupling`` with FE sub-cycling (k = ceil(dt / (0.8 dt_FE))) and
+the optional selective mass scaling of the cord layers; both are stated in the summary.
+
+Measured every ``run.output_interval`` (``HISTORY_COLUMNS``):
+
+* vertical reaction: the z component of the total sphere force on the tire surface (N, up);
+* tractive force (drawbar pull): minus the x force the prescribed rim DOF needs to hold the
+  forward velocity (N, positive when the tire pulls forward); the terrain's x force on the tire
+  is given beside it (they agree in the steady state up to the tire's inertia);
+* driving torque: the y moment the prescribed spin needs (N m);
+* sinkage: z_ref - z_rim with z_ref = h_s + R, the rim height at which the undeformed tire
+  (radius R = ``reference_radius``) touches the undisturbed bed surface (m);
+* deflection: R - (z_rim - lowest outer node z) (m; negative when inflation grew the tire);
+* slip: 1 - v_x / (omega R) from the rim's actual motion.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rutlab.contact.materials import Material
+from rutlab.core.errors import InputError
+from rutlab.coupling import CouplingBuilder
+from rutlab.coupling.simulation import time_step_estimates
+from rutlab.fem import FemOptions, init_state, stable_time_step
+from rutlab.fem.damping import relative_damping_force
+from rutlab.fem.tire import TireParameters, build_tire_model, generate_tire
+
+HISTORY_COLUMNS = (
+    "time_s", "pressure_Pa", "rim_x_m", "rim_z_m", "rim_vx_m_s", "rim_vz_m_s", "spin_rad_s", "slip",
+    "vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "sinkage_m", "deflection_m",
+    "contacts", "kinetic_energy_J", "wall_s_per_step",
+)
+"""Columns of history.csv (name_unit)."""
+
+TIME_STEP_FACTOR = 0.7
+"""Automatic coupled time step as a fraction of the coupled stable limit."""
+FE_SUBSTEP_SAFETY = 0.8
+"""The FE sub-step is at most this fraction of the FE stable step at the start."""
+
+
+@dataclass
+class Rig:
+    """What the run loop needs besides the coupled Model and State (all fixed at set-up).
+
+    surface_height (m), reference_height z_ref (m), start_x (m), dt (s), fe_substeps,
+    body_start (P, 3) clump centres at the start (for the displacement map), outer_nodes (indices
+    of the tire's outer-surface nodes), time_step (dict of the limits), mass_scaling (dict).
+    """
+
+    surface_height: float
+    reference_height: float
+    start_x: float
+    dt: float
+    fe_substeps: int
+    body_start: np.ndarray
+    outer_nodes: np.ndarray
+    time_step: dict
+    mass_scaling: dict
+
+
+def tire_parameters(scenario) -> TireParameters:
+    t = scenario.tire
+    return TireParameters.for_element_count(t.elements, outer_radius=t.outer_radius, section_width=t.section_width)
+
+
+def _tables(scenario) -> tuple[dict, dict]:
+    t = scenario.test
+    ramp = lambda top: [(0.0, 0.0), (t.drive_start, 0.0), (t.drive_end, top)]  # noqa: E731
+    velocity = {"x": ramp(t.velocity), "ry": ramp(scenario.spin), "y": 0.0, "rx": 0.0, "rz": 0.0}
+    load = {"z": [(0.0, 0.0), (t.load_start, 0.0), (t.load_end, -t.load)]}
+    return velocity, load
+
+
+def build_rig(scenario, bed):
+    """The coupled model and state of the test, and the :class:`Rig` (module docstring)."""
+    tire_cfg, test = scenario.tire, scenario.test
+    dm, ds = bed.model, bed.state
+    h_s = float(bed.report["surface_height_m"])
+    tire = generate_tire(tire_parameters(scenario))
+    mesh = tire.mesh
+    x0 = scenario.start_x()
+    z_axle = h_s + test.start_gap - float(mesh.node_position[:, 2].min())
+    mesh.node_position[:, 0] += x0
+    mesh.node_position[:, 2] += z_axle
+    velocity, load = _tables(scenario)
+    opts = FemOptions(hourglass_coefficient=tire_cfg.hourglass)
+    fm = build_tire_model(tire, pressure_table=[(0.0, 0.0), (test.inflation_time, test.pressure)], options=opts,
+                          mass_scaling_time_step=tire_cfg.mass_scaling_time_step or None,
+                          rim_mass=tire_cfg.rim_mass, rim_velocity=velocity, rim_load=load,
+                          rim_center=(x0, 0.0, z_axle))
+    fs = init_state(fm)
+    dt_fe = stable_time_step(fm, fs)
+    tread = Material("tread", young=tire_cfg.tread_young, poisson=tire_cfg.tread_poisson,
+                     friction=tire_cfg.tread_friction, restitution=tire_cfg.tread_restitution)
+    probe = CouplingBuilder(dm, fm, surface="outer", material=tread).build(ds, fs)[0]
+    limits = time_step_estimates(probe)
+    dt = scenario.run.dt or TIME_STEP_FACTOR * limits["coupled_max_stable"]
+    if dt > limits["coupled_max_stable"]:
+        raise InputError("run.dt", dt, f"<= {limits['coupled_max_stable']:.3g} s (the coupled stable limit: "
+                         f"DEM {limits['max_stable']:.3g} s, sphere-tire Hertz / 10 "
+                         f"{limits['surface_collision'] / 10:.3g} s)")
+    substeps = max(1, math.ceil(dt / (FE_SUBSTEP_SAFETY * dt_fe)))
+    model, state = CouplingBuilder(dm, fm, surface="outer", material=tread, fe_substeps=substeps).build(ds, fs)
+    state.fe_applied_force = np.zeros((fm.node_count, 3))
+    limits.update({"fe_stable": dt_fe, "fe_substep": dt / substeps})
+    rig = Rig(surface_height=h_s, reference_height=h_s + scenario.reference_radius, start_x=x0, dt=dt,
+              fe_substeps=substeps, body_start=ds.body_position.copy(),
+              outer_nodes=np.unique(mesh.surfaces["outer"]), time_step=limits,
+              mass_scaling=dict(fm.mass_scaling))
+    return model, state, rig
+
+
+def apply_damping(scenario, model, state) -> None:
+    """Set the relative damping force of the tire for the next step (module docstring)."""
+    cfg = scenario.tire
+    alpha = cfg.inflation_damping if state.time < scenario.test.drive_end else cfg.damping
+    relative_damping_force(model.fem, state.fem, "rim", alpha, out=state.fe_applied_force)
+
+
+def pressure_at(scenario, t: float) -> float:
+    test = scenario.test
+    return test.pressure * min(1.0, t / test.inflation_time)
+
+
+def measure(scenario, model, state, rig: Rig) -> dict:
+    """One history row (``HISTORY_COLUMNS`` except wall time) at the current state."""
+    fs, cs, ds, dm = state.fem, state.coupling, state.dem, model.dem
+    b = model.fem.body_index("rim")
+    x_rim = fs.body_position[b]
+    v_rim = fs.body_velocity[b]
+    omega = float(fs.body_omega[b, 1])
+    R = scenario.reference_radius
+    slip = 1.0 - float(v_rim[0]) / (omega * R) if omega > 1e-9 else math.nan
+    z_low = float(fs.x[rig.outer_nodes, 2].min())
+    ke_dem = float(0.5 * (dm.body_mass * (ds.body_velocity**2).sum(axis=1)).sum()
+                   + 0.5 * (ds.body_angular_velocity * ds.body_angular_momentum).sum())
+    return {
+        "time_s": state.time, "pressure_Pa": pressure_at(scenario, state.time),
+        "rim_x_m": float(x_rim[0]), "rim_z_m": float(x_rim[2]),
+        "rim_vx_m_s": float(v_rim[0]), "rim_vz_m_s": float(v_rim[2]), "spin_rad_s": omega, "slip": slip,
+        "vertical_force_N": float(cs.surface_force[2]),
+        "tractive_force_N": -float(fs.body_constraint_force[b, 0]),
+        "terrain_force_x_N": float(cs.surface_force[0]),
+        "torque_Nm": float(fs.body_constraint_moment[b, 1]),
+        "sinkage_m": rig.reference_height - float(x_rim[2]),
+        "deflection_m": R - (float(x_rim[2]) - z_low),
+        "contacts": int(cs.contact_count), "kinetic_energy_J": ke_dem + fs.energy_kinetic,
+    }
+
+
+def steady_window(scenario, history: dict) -> tuple[float, float]:
+    """(t0, t1): the times of the last ``test.steady_window`` m of travel."""
+    x = np.asarray(history["rim_x_m"])
+    t = np.asarray(history["time_s"])
+    x_end = x[-1]
+    inside = x >= x_end - scenario.test.steady_window
+    return float(t[inside][0]), float(t[-1])
+
+
+def steady_statistics(scenario, history: dict) -> dict:
+    """Means and standard deviations over the steady window of the reported quantities."""
+    t0, t1 = steady_window(scenario, history)
+    t = np.asarray(history["time_s"])
+    sel = (t >= t0) & (t <= t1)
+    out = {"window_s": [t0, t1], "window_travel_m": scenario.test.steady_window, "samples": int(sel.sum())}
+    for key in ("vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "sinkage_m",
+                "deflection_m", "slip"):
+        v = np.asarray(history[key], dtype=float)[sel]
+        out[key] = {"mean": float(np.nanmean(v)), "std": float(np.nanstd(v))}
+    return out

@@ -1,0 +1,66 @@
+"""Gravel bed preparation and bed files (rutlab.rigs.bed)."""
+
+import numpy as np
+import pytest
+
+from rutlab.core.errors import InputError
+from rutlab.rigs.bed import insert_random, load_bed, prepare_bed, save_bed, shape_counts
+from rutlab.rigs.scenario import Scenario
+
+SMALL = {"gravel": {"radius_min": 0.012, "radius_max": 0.016, "young": 5e7},
+         "bin": {"length": 0.20, "width": 0.16}, "bed": {"height": 0.10, "rest_energy": 1e-3}}
+
+
+def _small(**changes):
+    data = {k: dict(v) for k, v in SMALL.items()}
+    for key, value in changes.items():
+        table, name = key.split("__")
+        data.setdefault(table, {})[name] = value
+    return Scenario.model_validate(data)   # no cross-checks: a bin too small for a tire is fine here
+
+
+def test_random_insertion_has_no_overlaps():
+    rng = np.random.default_rng(3)
+    r = rng.uniform(0.005, 0.01, 400)
+    pos = insert_random(r, (0, 0, 0), (0.3, 0.3, 0.3), rng)
+    d = np.linalg.norm(pos[:, None] - pos[None], axis=2) + np.eye(r.size) * 10
+    assert np.all(d >= r[:, None] + r[None] - 1e-12)
+    assert np.all(pos - r[:, None] >= 0) and np.all(pos + r[:, None] <= 0.3)
+
+
+def test_random_insertion_too_full_is_an_input_error():
+    with pytest.raises(InputError) as e:
+        insert_random(np.full(50, 0.1), (0, 0, 0), (0.3, 0.3, 0.3), np.random.default_rng(0), tries=50)
+    assert e.value.field == "bed.insertion_fraction"
+
+
+@pytest.fixture(scope="module")
+def bed():
+    return prepare_bed(_small())
+
+
+def test_bed_is_settled_trimmed_and_packed(bed):
+    rep = bed.report
+    assert rep["settled"]
+    # trimmed: every centre at or below the target height (state after the final settle)
+    assert bed.state.body_position[:, 2].max() <= 0.10 + 0.01
+    # random loose packing of angular clumps in a small box with walls: 0.45-0.62
+    # (spheres: random loose 0.55-0.60, random close 0.64, Scott & Kilgour 1969; wall effect lowers it)
+    assert 0.40 < rep["packing_fraction"] < 0.64
+    assert 0.08 < rep["surface_height_m"] < 0.13
+    assert set(shape_counts(bed.model)) == {"cylinder", "cone", "cube"}
+    assert rep["particles"] == bed.model.body_count and rep["spheres"] == bed.model.sphere_count
+
+
+def test_bed_file_round_trip_and_signature_check(bed, tmp_path):
+    p = tmp_path / "bed.h5"
+    save_bed(p, bed)
+    back = load_bed(p, _small())
+    np.testing.assert_array_equal(back.state.body_position, bed.state.body_position)
+    assert back.report == bed.report
+    with pytest.raises(InputError) as e:
+        load_bed(p, _small(gravel__friction=0.7))
+    assert e.value.field == "bed.file" and "gravel.friction" in e.value.allowed
+    with pytest.raises(InputError) as e:
+        load_bed(p, _small(gravel__sphere=0.5))
+    assert "gravel.sphere" in e.value.allowed

@@ -1,0 +1,68 @@
+"""The soil-bin scenario schema: defaults, cross-checks, the documented key reference."""
+
+import math
+from pathlib import Path
+
+import pytest
+
+from rutlab.core.errors import InputError
+from rutlab.rigs.scenario import DEFAULT_SCENARIO, Scenario, load_scenario, scenario_from_dict, scenario_reference
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_paper_defaults():
+    """Defaults are the seed paper's protocol (seed-paper.md Section 4, paper-data.md §2)."""
+    s = Scenario()
+    t = s.test
+    assert (t.pressure, t.inflation_time, t.load, t.load_start, t.load_end) == (0.35e6, 0.010, 10163.0, 0.010, 0.012)
+    assert (t.drive_start, t.drive_end, t.slip) == (0.012, 0.015, 0.2)
+    assert (s.tire.outer_radius, s.tire.section_width) == (0.445, 0.310)
+    assert (s.gravel.radius_min, s.gravel.radius_max) == (0.005, 0.007)
+
+
+def test_spin_from_slip():
+    """s = 1 - v/(omega R)  =>  omega = v / ((1 - s) R): 1 m/s, s = 0.2, R = 0.445 m gives 2.80899 rad/s."""
+    s = Scenario()
+    assert math.isclose(s.spin, 1.0 / (0.8 * 0.445), rel_tol=1e-12)
+    assert math.isclose(1.0 - s.test.velocity / (s.spin * s.reference_radius), 0.2, rel_tol=1e-12)
+
+
+def test_builtin_and_paper_scenarios_load():
+    load_scenario(DEFAULT_SCENARIO)
+    paper = load_scenario(ROOT / "examples" / "paper.toml")
+    assert paper.gravel.radius_min == 0.005 and paper.test.slip == 0.2 and paper.tire.outer_radius == 0.445
+
+
+def test_bin_too_short_is_named():
+    with pytest.raises(InputError) as e:
+        scenario_from_dict({"bin": {"length": 1.0}, "test": {"travel": 1.0}})
+    assert e.value.field == "bin.length" and "travel" in e.value.allowed
+
+
+def test_bin_too_narrow_for_the_tire():
+    with pytest.raises(InputError) as e:
+        scenario_from_dict({"bin": {"width": 0.3}})
+    assert e.value.field == "bin.width"
+
+
+def test_unknown_key_and_bad_value():
+    with pytest.raises(InputError) as e:
+        scenario_from_dict({"test": {"slipp": 0.2}})
+    assert e.value.field == "test.slipp"
+    with pytest.raises(InputError) as e:
+        scenario_from_dict({"test": {"slip": 1.5}})
+    assert e.value.field == "test.slip"
+    with pytest.raises(InputError) as e:
+        scenario_from_dict({"test": {"load_start": 0.02, "load_end": 0.01}})
+    assert e.value.field == "test" and "load_end" in e.value.allowed
+    with pytest.raises(InputError) as e:
+        scenario_from_dict({"gravel": 3})
+    assert e.value.field == "gravel"
+
+
+def test_docs_list_every_key():
+    """docs/scenario.md carries the generated key reference (regenerate with
+    ``python -c "from rutlab.rigs.scenario import scenario_reference; print(scenario_reference())"``)."""
+    text = (ROOT / "docs" / "scenario.md").read_text()
+    assert scenario_reference() in text
