@@ -7,7 +7,7 @@ from rutlab.core.errors import InputError
 from rutlab.rigs.bed import insert_random, load_bed, prepare_bed, save_bed, shape_counts
 from rutlab.rigs.scenario import Scenario
 
-SMALL = {"gravel": {"radius_min": 0.012, "radius_max": 0.016, "young": 5e7},
+SMALL = {"gravel": {"radius_min": 0.012, "radius_max": 0.016, "young": 1e8},
          "bin": {"length": 0.20, "width": 0.16}, "bed": {"height": 0.10, "rest_energy": 1e-3}}
 
 
@@ -20,17 +20,32 @@ def _small(**changes):
 
 
 def test_random_insertion_has_no_overlaps():
+    """Every member sphere inside the box and clear of every other particle's spheres."""
+    from rutlab.dem import templates
+    from rutlab.dem.quaternion import to_matrix
+
     rng = np.random.default_rng(3)
-    r = rng.uniform(0.005, 0.01, 400)
-    pos = insert_random(r, (0, 0, 0), (0.3, 0.3, 0.3), rng)
-    d = np.linalg.norm(pos[:, None] - pos[None], axis=2) + np.eye(r.size) * 10
-    assert np.all(d >= r[:, None] + r[None] - 1e-12)
-    assert np.all(pos - r[:, None] >= 0) and np.all(pos + r[:, None] <= 0.3)
+    tpls = [templates.build(s, r) for s, r in zip(rng.choice(["cylinder", "cone", "cube"], 150),
+                                                    rng.uniform(0.008, 0.012, 150))]
+    pos, quat = insert_random(tpls, (0, 0, 0), (0.2, 0.2, 0.2), rng)
+    xs, rs, owner = [], [], []
+    for i, (t, c, q) in enumerate(zip(tpls, pos, quat)):
+        xs.append(c + np.asarray(t.sphere_offset) @ to_matrix(q).T)
+        rs.append(np.asarray(t.sphere_radius))
+        owner.append(np.full(len(t.sphere_radius), i))
+    x, r, o = np.vstack(xs), np.concatenate(rs), np.concatenate(owner)
+    assert np.all(x - r[:, None] >= -1e-12) and np.all(x + r[:, None] <= 0.2 + 1e-12)
+    d = np.linalg.norm(x[:, None] - x[None], axis=2)
+    other = o[:, None] != o[None]
+    assert np.all(d[other] >= (r[:, None] + r[None])[other] - 1e-12)
+    np.testing.assert_allclose(np.linalg.norm(quat, axis=1), 1.0)
 
 
 def test_random_insertion_too_full_is_an_input_error():
+    from rutlab.dem import templates
+
     with pytest.raises(InputError) as e:
-        insert_random(np.full(50, 0.1), (0, 0, 0), (0.3, 0.3, 0.3), np.random.default_rng(0), tries=50)
+        insert_random([templates.sphere(0.1)] * 50, (0, 0, 0), (0.3, 0.3, 0.3), np.random.default_rng(0), tries=50)
     assert e.value.field == "bed.insertion_fraction"
 
 

@@ -66,15 +66,29 @@ def _repose(args) -> dict:
     return result
 
 
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 3 * 86400:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86400:.1f} days"
+
+
 def _run(args) -> dict:
     from rutlab.rigs.scenario import DEFAULT_SCENARIO, load_scenario
-    from rutlab.rigs.soil_bin import run_scenario
+    from rutlab.rigs.soil_bin import estimate_run_time, run_scenario
 
     path = Path(args.scenario) if args.scenario else DEFAULT_SCENARIO
     scenario = load_scenario(path)
     out = Path(args.out) if args.out else Path("runs") / scenario.run.name
-    if not args.json:
-        print(f"rutlab run: scenario {path} -> {out}", file=sys.stderr)
+    est = estimate_run_time(scenario)
+    print(f"rutlab run: scenario {path} -> {out}\n"
+          f"  about {est['particles']:,} particles, {est['spheres']:,} spheres, {scenario.tire.elements:,} tire "
+          f"elements, {est['steps']:,} steps of {est['dt_s']:.3g} s with {est['fe_substeps']} FE sub-steps\n"
+          f"  estimated run time: {_duration(est['this_machine_s'])} on 2 cores like this machine, "
+          f"{_duration(est['workstation_16_core_s'])} on a 16-core workstation (ideal scaling)", file=sys.stderr)
     summary = run_scenario(scenario, out, scenario_dir=path.parent)
     st = summary["steady"]
     return {"run_dir": str(out), "vertical_force_N": st["vertical_force_N"]["mean"],

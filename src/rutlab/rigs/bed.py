@@ -4,10 +4,10 @@ Protocol (``prepare_bed``; keys of the scenario's ``[gravel]``, ``[bin]`` and ``
 
 1. **Insert.** N particles of the scenario's mixture of multi-sphere GPMs (cylinder, cone,
    cube, sphere; number fractions, equivalent radius uniform in [radius_min, radius_max]) are
-   placed by random sequential addition without overlaps: positions uniform in a column above
-   the bin floor, each particle's bounding sphere clear of every other one, random
-   orientations. The column is as tall as the bounding spheres need at ``insertion_fraction``
-   of its volume. N fills the bin to 1.05 x ``height`` + one diameter at a packing of 0.55, so
+   placed by random sequential addition without overlaps: random orientations, centres
+   uniform in a column above the bin floor, every member sphere inside the bin and clear of
+   every member sphere placed before. The column is as tall as the particles need to fill
+   ``insertion_fraction`` of its volume. N fills the bin to 1.05 x ``height`` + one diameter at a packing of 0.55, so
    that trimming leaves a full bed.
 2. **Settle** under gravity until the mean kinetic energy per particle is below
    ``rest_energy`` x m g d (m, d: mean particle mass and diameter), checked every 10 ms after
@@ -40,7 +40,7 @@ from rutlab.core.checkpoint import load_checkpoint, save_checkpoint
 from rutlab.core.errors import InputError
 from rutlab.dem import timestep
 from rutlab.dem.model import ModelBuilder
-from rutlab.dem.quaternion import random_unit
+from rutlab.dem.quaternion import random_unit, to_matrix
 from rutlab.dem.simulation import run as dem_run
 from rutlab.dem.size_distribution import SizeClass, SizeDistribution
 
@@ -114,44 +114,53 @@ def _builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 1e-
     return b, mat
 
 
-def insert_random(radius: np.ndarray, lower, upper, rng: np.random.Generator, tries: int = 1000) -> np.ndarray:
-    """Random sequential addition: a centre for every sphere of ``radius`` (n,) inside the box
-    [lower + r, upper - r] with no two spheres overlapping; larger spheres first.  Raises
-    InputError when a sphere finds no place in ``tries`` attempts (the box is too small)."""
+def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int = 1000):
+    """Random sequential addition of clumps: for every template (largest first) a random centre
+    and orientation such that every member sphere lies inside the box [lower, upper] and
+    overlaps no member sphere placed before.  Returns (centres (n, 3), quaternions (n, 4)).
+    Raises InputError when a particle finds no place in ``tries`` attempts (box too full)."""
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-    n = radius.size
-    cell = 2.0 * float(radius.max())
+    n = len(templates)
+    r_max = max(float(t.sphere_radius.max()) for t in templates)
+    cell = 2.0 * r_max
     grid: dict[tuple, list[int]] = {}
+    placed_x: list[np.ndarray] = []
+    placed_r: list[float] = []
     pos = np.zeros((n, 3))
-    for i in np.argsort(-radius, kind="stable"):
-        r = radius[i]
-        lo, hi = lower + r, upper - r
-        cand = rng.uniform(lo, hi, (tries, 3))
-        for p in cand:
-            c = tuple((p // cell).astype(int))
-            clear = True
-            for dx in (-1, 0, 1):
-                for dy in (-1, 0, 1):
-                    for dz in (-1, 0, 1):
-                        for j in grid.get((c[0] + dx, c[1] + dy, c[2] + dz), ()):
-                            d = p - pos[j]
-                            if d @ d < (r + radius[j]) ** 2:
-                                clear = False
-                                break
-                        if not clear:
-                            break
-                    if not clear:
-                        break
-                if not clear:
-                    break
-            if clear:
-                pos[i] = p
-                grid.setdefault(c, []).append(i)
-                break
+    quat = np.zeros((n, 4))
+    order = np.argsort([-t.bounding_radius for t in templates], kind="stable")
+    for i in order:
+        tpl = templates[i]
+        rr = np.asarray(tpl.sphere_radius)
+        for _ in range(tries):
+            q = random_unit(1, rng)[0]
+            off = np.asarray(tpl.sphere_offset) @ to_matrix(q).T
+            lo = (lower + rr[:, None] - off).max(axis=0)
+            hi = (upper - rr[:, None] - off).min(axis=0)
+            if np.any(hi <= lo):
+                continue
+            c = rng.uniform(lo, hi)
+            xs = c + off
+            keys = np.floor(xs / cell).astype(np.int64)
+            near = {j for k in keys for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)
+                    for j in grid.get((k[0] + dx, k[1] + dy, k[2] + dz), ())}
+            if near:
+                idx = np.fromiter(near, np.int64)
+                other = np.asarray([placed_x[j] for j in idx])
+                orad = np.asarray([placed_r[j] for j in idx])
+                d2 = ((xs[:, None, :] - other[None]) ** 2).sum(axis=2)
+                if np.any(d2 < (rr[:, None] + orad[None]) ** 2):
+                    continue
+            pos[i], quat[i] = c, q
+            for x, r, k in zip(xs, rr, keys):
+                grid.setdefault((int(k[0]), int(k[1]), int(k[2])), []).append(len(placed_x))
+                placed_x.append(x)
+                placed_r.append(float(r))
+            break
         else:
             raise InputError("bed.insertion_fraction", None, "a smaller fraction: random insertion found no "
                              f"free place for particle {i} in {tries} tries")
-    return pos
+    return pos, quat
 
 
 def _kinetic_per_particle(model, state) -> float:
@@ -225,11 +234,9 @@ def prepare_bed(scenario, progress=None) -> Bed:
     n = max(1, int(math.ceil(FILL_PACKING * bn.length * bn.width * fill / v_mean)))
     sample = dist.sample(n, rng)
     tpls = dist.particle_templates(sample)
-    bound = np.array([t.bounding_radius for t in tpls])
-    column = float((4.0 / 3.0 * math.pi * bound**3).sum() / (bd.insertion_fraction * bn.length * bn.width))
-    column = max(column, 2.5 * float(bound.max()))
-    pos = insert_random(bound, (0.0, -0.5 * bn.width, 0.0), (bn.length, 0.5 * bn.width, column), rng)
-    quat = random_unit(n, rng)
+    solid = float(sum(t.volume for t in tpls))
+    column = max(solid / (bd.insertion_fraction * bn.length * bn.width), 2.5 * max(t.bounding_radius for t in tpls))
+    pos, quat = insert_random(tpls, (0.0, -0.5 * bn.width, 0.0), (bn.length, 0.5 * bn.width, column), rng)
     b, mat = _builder(scenario, column)
     b.add_particles(tpls, mat.name, pos, quaternion=quat)
     model, state = b.build()

@@ -44,12 +44,17 @@ class RunSection(_Section):
     threads: int = Field(0, ge=0, description="Numba threads (0: all cores)")
     seed: int = Field(0, ge=0, description="random seed of the bed (sizes, shapes, positions, orientations)")
     progress: bool = Field(True, description="show a progress bar")
+    overlap_bound: float = Field(0.3, gt=0.0, lt=1.0, description="health check: largest sphere-sphere or "
+                                 "sphere-wall overlap / smaller radius before the run stops (force chains under "
+                                 "the loaded tire reach 0.2 r with softened gravel), -")
 
 
 class GravelSection(_Section):
     """Gravel particles: contact material and the multi-sphere particle models."""
 
-    young: float = Field(1.0e8, gt=0.0, le=1e12, description="Young's modulus of the particles, Pa (softened; high enough that the 10 kN tire load keeps the sphere overlaps below the 0.2 r health bound)")
+    young: float = Field(1.0e9, gt=0.0, le=1e12, description="Young's modulus of the particles, Pa (softened "
+                         "gravel, the DEM-Engine value, paper-data.md §3.1; softer gravel lets the force chains "
+                         "under the plunging tire exceed the 0.3 r overlap bound)")
     poisson: float = Field(0.3, gt=-1.0, lt=0.5, description="Poisson ratio, -")
     density: float = Field(2600.0, gt=0.0, le=25000.0, description="solid density, kg/m^3")
     friction: float = Field(0.5, ge=0.0, le=10.0, description="particle-particle Coulomb friction, -")
@@ -90,8 +95,8 @@ class BedSection(_Section):
     """Preparation of the gravel bed: insertion, settling, optional compaction, trimming."""
 
     height: float = Field(0.2, gt=0.0, le=10.0, description="bed height after trimming, m")
-    insertion_fraction: float = Field(0.35, gt=0.0, le=0.45, description="volume fraction of the particles' "
-                                      "bounding spheres in the insertion column, -")
+    insertion_fraction: float = Field(0.25, gt=0.0, le=0.4, description="solid volume fraction of the "
+                                      "particles in the insertion column, -")
     rest_energy: float = Field(1e-4, gt=0.0, description="settled when the mean kinetic energy per particle "
                                "is below this x m g d, -")
     max_settle_time: float = Field(2.0, gt=0.0, description="limit of each settling phase, s")
@@ -116,13 +121,17 @@ class TireSection(_Section):
     damping: float = Field(100.0, ge=0.0, description="relative damping of the tire's deformation afterwards "
                            "(about 12 % of critical at the tread ring's 65 Hz mode), 1/s")
     hourglass: float = Field(0.1, ge=0.0, le=1.0, description="hourglass coefficient, -")
-    tread_young: float = Field(4.5e6, gt=0.0, description="contact modulus of the tread surface, Pa (3 x the "
-                               "tread compound's shear modulus 1.5 MPa)")
+    tread_young: float = Field(2.0e7, gt=0.0, description="contact modulus of the tread surface against "
+                               "gravel, Pa (within the 2e6-2e7 Pa used for rubber-gravel contact by Chrono, "
+                               "paper-data.md §3.1; the coarse FE tread cannot resolve a gravel dent, so this Hertz "
+                               "modulus is the sub-element compliance; 3 x the tread's 1.5 MPa shear modulus lets "
+                               "gravel sink over 0.6 r into the tread while the loaded tire plunges)")
     tread_poisson: float = Field(0.49, gt=-1.0, lt=0.5, description="contact Poisson ratio of the tread, -")
     tread_friction: float = Field(0.8, ge=0.0, le=10.0, description="gravel-tire friction, -")
     tread_restitution: float = Field(0.3, gt=0.0, le=1.0, description="gravel-tire restitution, -")
-    overlap_bound: float = Field(0.6, gt=0.0, lt=1.0, description="health check: largest sphere-tire overlap "
-                                 "/ sphere radius before the run stops (soft tread rubber is indented deeply), -")
+    overlap_bound: float = Field(0.8, gt=0.0, lt=1.0, description="health check: largest sphere-tire overlap "
+                                 "/ sphere radius before the run stops (soft tread rubber is indented deeply; the "
+                                 "facet contact holds until the centre is one radius behind the surface), -")
 
 
 class TestSection(_Section):
@@ -135,6 +144,8 @@ class TestSection(_Section):
     load_end: float = Field(0.012, gt=0.0, description="end of the load ramp, s")
     drive_start: float = Field(0.012, ge=0.0, description="start of the velocity and spin ramp, s")
     drive_end: float = Field(0.015, gt=0.0, description="end of the velocity and spin ramp, s")
+    vertical_damping: float = Field(0.0, ge=0.0, description="viscous damper of the loading carriage on the "
+                                    "rim's vertical motion, N s/m (0: the paper's free rim)")
     velocity: float = Field(1.0, gt=0.0, le=20.0, description="forward rim velocity, m/s (paper: not given)")
     slip: float = Field(0.2, ge=-1.0, le=0.9, description="slip s = 1 - v / (omega R), -")
     reference_radius: float | None = Field(None, gt=0.0, description="R in the slip, m; automatic: "

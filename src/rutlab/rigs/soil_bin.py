@@ -52,6 +52,52 @@ SURFACE_LAYER = 2.0
 """Particles whose centre starts within this many mean diameters of the surface are mapped."""
 
 
+DEM_SECONDS_PER_SPHERE_STEP = 0.27e-6
+"""Measured cost of the DEM phase on the 2-core development machine (s per sphere-step)."""
+FE_SECONDS_PER_ELEMENT_STEP = 0.44e-6
+"""Measured cost of one FE sub-step on the 2-core development machine (s per element-step)."""
+PREPARATION_TIME = 0.8
+"""Simulated time (s) a bed preparation typically needs (fall, settle, trim, settle)."""
+SPHERES_PER_PARTICLE = {"sphere": 1, "cylinder": 4, "cone": 4, "cube": 8}
+
+
+def estimate_run_time(scenario) -> dict:
+    """Rough wall time (s) of a run before it starts: particle and sphere counts from the bed
+    volume at a packing of 0.57, the DEM step from the stable limit of the gravel, the FE
+    sub-steps from the mass-scaling step (or 0.85 us, the unscaled cord layers), times the
+    measured costs per sphere-step and element-step on a 2-core machine; a 16-core workstation
+    is taken as 8x faster (ideal scaling of the Numba kernels, an optimistic bound)."""
+    from rutlab.dem import timestep
+    from rutlab.dem.model import ModelBuilder
+    from rutlab.rigs.bed import TIME_STEP_FACTOR as BED_FACTOR
+    from rutlab.rigs.bed import distribution, gravel_material
+
+    g, b = scenario.gravel, scenario.bin
+    r_mean = 0.5 * (g.radius_min + g.radius_max)
+    particles = 0.57 * b.length * b.width * scenario.bed.height / (4.0 / 3.0 * math.pi * r_mean**3)
+    spp = sum(f * SPHERES_PER_PARTICLE[k] for k, f in g.fractions().items())
+    spheres = particles * spp
+    dist = distribution(scenario)
+    probe = ModelBuilder(characteristic_speed=2.0)
+    probe.add_material(gravel_material(scenario))
+    tpls = dist.particle_templates(dist.sample(16, 0))
+    probe.add_particles(tpls, "gravel", np.column_stack([np.arange(16) * 0.1, np.zeros(16), np.zeros(16)]))
+    dt_max = timestep.estimates(probe.build()[0])["max_stable"]
+    dt = scenario.run.dt or tire_test.TIME_STEP_FACTOR * dt_max
+    dt_fe = tire_test.FE_SUBSTEP_SAFETY * (scenario.tire.mass_scaling_time_step or 0.85e-6)
+    substeps = max(1, math.ceil(dt / dt_fe))
+    steps = scenario.end_time / dt
+    bed_s = PREPARATION_TIME / (BED_FACTOR * dt_max) * spheres * DEM_SECONDS_PER_SPHERE_STEP
+    test_s = steps * (spheres * DEM_SECONDS_PER_SPHERE_STEP + substeps * scenario.tire.elements
+                      * FE_SECONDS_PER_ELEMENT_STEP)
+    if scenario.bed.file:
+        bed_s = 0.0
+    total = bed_s + test_s
+    return {"particles": int(particles), "spheres": int(spheres), "dt_s": dt, "steps": int(steps),
+            "fe_substeps": substeps, "bed_s": bed_s, "test_s": test_s, "this_machine_s": total,
+            "workstation_16_core_s": total / 8.0}
+
+
 def obtain_bed(scenario, run_dir: Path, scenario_dir: Path | None, progress=None) -> tuple[Bed, str]:
     """Load ``bed.file`` if given (checked against the scenario), else prepare and save one."""
     if scenario.bed.file:
@@ -177,7 +223,8 @@ def _run_test(scenario, run_dir, model, state, rig, progress) -> dict:
     ckpt_every = max(1, int(round(scenario.run.checkpoint_interval / dt)))
     n_steps = int(math.ceil(t_end / dt - 1e-9))
     drive = scenario.test.velocity + scenario.spin * scenario.tire.outer_radius
-    bounds = HealthBounds(surface_overlap=scenario.tire.overlap_bound, drive_speed=drive)
+    bounds = HealthBounds(overlap=scenario.run.overlap_bound, surface_overlap=scenario.tire.overlap_bound,
+                          drive_speed=drive)
     history = {c: [] for c in tire_test.HISTORY_COLUMNS}
     series = PvdSeries(run_dir / "vtk" / "run.pvd")
     frame = 0
@@ -221,7 +268,8 @@ def _finish(scenario, run_dir, model, state, rig, history, loop_s) -> dict:
     dz = ds.body_position[:, 2] - rig.body_start[:, 2]
     half = 0.5 * scenario.tire.section_width
     plot_displacement_map(ds.body_position[near, 0], ds.body_position[near, 1], dz[near],
-                          run_dir / "plots" / "displacement_map.png", track=(-half, half))
+                          run_dir / "plots" / "displacement_map.png", track=(-half, half),
+                          bin_size=4.0 * r_mean)
     stats = tire_test.steady_statistics(scenario, history)
     # rut and berms along the steady part of the track: mean vertical displacement of the
     # near-surface particles under the tire and beside it

@@ -166,7 +166,7 @@ def plot_displacement_map(x, y, dz, out_path: str | os.PathLike, *,
     track    : (y_min, y_max) m, edges of the tire's track, drawn as dashed lines
     bin_size : m, grid cell size (default :func:`default_bin_size`)
     Cells hold the mean dz in mm on a diverging colour scale symmetric about 0 (rut blue,
-    berms red); empty cells are grey.  Returns ``out_path``.
+    berms red) up to the 98th percentile of |dz| over the cells; empty cells are grey.  Returns ``out_path``.
     """
     x, y, dz = _particle_arrays(x, y, dz)
     track = _interval("displacement_map.track", track)
@@ -174,7 +174,11 @@ def plot_displacement_map(x, y, dz, out_path: str | os.PathLike, *,
         bin_size = default_bin_size(x, y)
     x_edges, y_edges, grid = displacement_grid(x, y, dz, bin_size)
     mm = np.ma.masked_invalid(grid * 1e3)
-    limit = float(np.abs(mm).max()) if mm.count() and np.abs(mm).max() > 0 else 1.0
+    # colour limit: the 98th percentile of |dz| over the cells, so that one flung particle
+    # does not wash out the rut and the berms (cells beyond it saturate)
+    values = np.abs(mm.compressed())
+    limit = float(np.percentile(values, 98)) if values.size and values.max() > 0 else 1.0
+    limit = limit if limit > 0 else float(values.max()) if values.size and values.max() > 0 else 1.0
 
     aspect = np.ptp(y_edges) / np.ptp(x_edges)  # height / width of the map
     fig, ax = _figure(figsize=(7.0, float(np.clip(5.6 * aspect + 1.0, 2.5, 8.0))))

@@ -29,7 +29,11 @@ Measured every ``run.output_interval`` (``HISTORY_COLUMNS``):
 * sinkage: z_ref - z_rim with z_ref = h_s + R, the rim height at which the undeformed tire
   (radius R = ``reference_radius``) touches the undisturbed bed surface (m);
 * deflection: R - (z_rim - lowest outer node z) (m; negative when inflation grew the tire);
-* slip: 1 - v_x / (omega R) from the rim's actual motion.
+* slip: 1 - v_x / (omega R) from the rim's actual motion;
+* damper force: the rig's vertical damper on the rim, -c v_z with c = ``test.vertical_damping``
+  (N; 0 by default). It damps the loaded tire's bounce on the bed (a dashpot in the loading
+  carriage, as a soil-bin rig's vertical guidance has) and vanishes in the steady state, where
+  v_z = 0: its steady-window mean is reported to show that it does not carry load.
 """
 
 from __future__ import annotations
@@ -49,7 +53,8 @@ from rutlab.fem.tire import TireParameters, build_tire_model, generate_tire
 
 HISTORY_COLUMNS = (
     "time_s", "pressure_Pa", "rim_x_m", "rim_z_m", "rim_vx_m_s", "rim_vz_m_s", "spin_rad_s", "slip",
-    "vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "sinkage_m", "deflection_m",
+    "vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "damper_force_N", "sinkage_m",
+    "deflection_m",
     "contacts", "kinetic_energy_J", "wall_s_per_step",
 )
 """Columns of history.csv (name_unit)."""
@@ -132,11 +137,23 @@ def build_rig(scenario, bed):
     return model, state, rig
 
 
+def damper_force(scenario, model, state) -> float:
+    """Force of the rig's vertical damper on the rim, -c v_z (N)."""
+    b = model.fem.body_index("rim")
+    return -scenario.test.vertical_damping * float(state.fem.body_velocity[b, 2])
+
+
 def apply_damping(scenario, model, state) -> None:
-    """Set the relative damping force of the tire for the next step (module docstring)."""
+    """Set the tire's relative damping force and the rig's vertical damper force for the next
+    step (module docstring); the damper force is shared by the rim's tied nodes."""
     cfg = scenario.tire
     alpha = cfg.inflation_damping if state.time < scenario.test.drive_end else cfg.damping
-    relative_damping_force(model.fem, state.fem, "rim", alpha, out=state.fe_applied_force)
+    f = relative_damping_force(model.fem, state.fem, "rim", alpha, out=state.fe_applied_force)
+    if scenario.test.vertical_damping > 0.0:
+        fm = model.fem
+        b = fm.body_index("rim")
+        tied = fm.body_node[fm.body_node_ptr[b]:fm.body_node_ptr[b + 1]]
+        f[tied, 2] = damper_force(scenario, model, state) / tied.size
 
 
 def pressure_at(scenario, t: float) -> float:
@@ -164,6 +181,7 @@ def measure(scenario, model, state, rig: Rig) -> dict:
         "tractive_force_N": -float(fs.body_constraint_force[b, 0]),
         "terrain_force_x_N": float(cs.surface_force[0]),
         "torque_Nm": float(fs.body_constraint_moment[b, 1]),
+        "damper_force_N": damper_force(scenario, model, state),
         "sinkage_m": rig.reference_height - float(x_rim[2]),
         "deflection_m": R - (float(x_rim[2]) - z_low),
         "contacts": int(cs.contact_count), "kinetic_energy_J": ke_dem + fs.energy_kinetic,
@@ -185,8 +203,8 @@ def steady_statistics(scenario, history: dict) -> dict:
     t = np.asarray(history["time_s"])
     sel = (t >= t0) & (t <= t1)
     out = {"window_s": [t0, t1], "window_travel_m": scenario.test.steady_window, "samples": int(sel.sum())}
-    for key in ("vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "sinkage_m",
-                "deflection_m", "slip"):
+    for key in ("vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "damper_force_N",
+                "sinkage_m", "deflection_m", "slip"):
         v = np.asarray(history[key], dtype=float)[sel]
         out[key] = {"mean": float(np.nanmean(v)), "std": float(np.nanstd(v))}
     return out

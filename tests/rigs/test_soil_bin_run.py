@@ -1,0 +1,98 @@
+"""The soil-bin tire test end to end on a small case: every output file and its format.
+
+The case: the full-size tire (1,000 hexahedra) on a short bed of upscaled gravel, the paper's
+inflate / load / drive sequence compressed (inflation 0-4 ms, load 4-6 ms, drive 6-8 ms) and
+a short travel.  It checks the run directory contract of DESIGN.md and the protocol; the steady
+state acceptance values come from the default scenario (closing note of issue 5).
+"""
+
+import csv
+import json
+import math
+import tomllib
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from rutlab.core.checkpoint import load_checkpoint
+from rutlab.rigs.scenario import scenario_from_dict
+from rutlab.rigs.soil_bin import run_scenario
+from rutlab.rigs.tire_test import HISTORY_COLUMNS
+
+CASE = {
+    "run": {"name": "small", "output_interval": 1e-3, "vtk_interval": 0.01, "checkpoint_interval": 0.01,
+            "progress": False},
+    "gravel": {"radius_min": 0.012, "radius_max": 0.016, "young": 1e8},
+    "bin": {"length": 0.62, "width": 0.45},
+    "bed": {"height": 0.1, "rest_energy": 1e-3},
+    "tire": {"elements": 1000, "mass_scaling_time_step": 2e-6},
+    "test": {"inflation_time": 0.004, "load": 3000.0, "load_start": 0.004, "load_end": 0.006,
+             "drive_start": 0.006, "drive_end": 0.008, "travel": 0.02, "steady_window": 0.01, "start_gap": 0.005,
+             "end_clearance": 0.02},
+}
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    scenario = scenario_from_dict(CASE)
+    summary = run_scenario(scenario, out)
+    return scenario, summary, out
+
+
+@pytest.mark.slow
+def test_run_directory_contract(run):
+    scenario, summary, out = run
+    for name in ("scenario.toml", "history.csv", "summary.json", "checkpoint.h5", "bed.h5",
+                 "plots/vertical_force.png", "plots/tractive_force.png", "plots/sinkage.png",
+                 "plots/torque.png", "plots/displacement_map.png", "vtk/run.pvd"):
+        assert (out / name).is_file(), name
+    # the resolved scenario reads back to the same scenario
+    resolved = scenario_from_dict(tomllib.loads((out / "scenario.toml").read_text()))
+    assert resolved == scenario
+    # history: the documented columns (units in the names), one row per output interval
+    rows = list(csv.reader((out / "history.csv").open()))
+    assert tuple(rows[0]) == HISTORY_COLUMNS
+    data = np.array(rows[1:], dtype=float)
+    n = int(math.ceil(scenario.end_time / summary["dt_s"] - 1e-9))
+    every = max(1, round(scenario.run.output_interval / summary["dt_s"]))
+    assert data.shape == (n // every + (n % every > 0), len(HISTORY_COLUMNS))
+    t = data[:, 0]
+    assert np.all(np.diff(t) > 0) and math.isclose(t[-1], summary["simulated_s"], rel_tol=1e-12)
+    # summary: steady statistics and metadata
+    js = json.loads((out / "summary.json").read_text())
+    for key in ("vertical_force_N", "tractive_force_N", "torque_Nm", "sinkage_m"):
+        assert set(js["steady"][key]) == {"mean", "std"}
+    for key in ("rutlab_version", "wall_s", "steps", "threads", "dt_s", "fe_substeps", "coupling_scheme",
+                "mass_scaling", "bed"):
+        assert key in js
+    assert js["bed"]["particles"] == js["particles"]
+    # ParaView series: particles (part 0) and tire (part 1) at every frame
+    pvd = ET.parse(out / "vtk" / "run.pvd").getroot()
+    sets = pvd.find("Collection").findall("DataSet")
+    assert len(sets) >= 4 and {s.get("part") for s in sets} == {"0", "1"}
+    for s in sets:
+        assert (out / "vtk" / s.get("file")).is_file()
+    # checkpoint: the coupled model and state at the end
+    ck = load_checkpoint(out / "checkpoint.h5")
+    assert ck["state"].step_count == js["steps"]
+
+
+@pytest.mark.slow
+def test_protocol_is_followed(run):
+    scenario, summary, out = run
+    rows = list(csv.DictReader((out / "history.csv").open()))
+    col = {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+    t = col["time_s"]
+    test = scenario.test
+    # pressure table 0 -> 0.35 MPa over the inflation time, then held
+    np.testing.assert_allclose(col["pressure_Pa"], test.pressure * np.minimum(1.0, t / test.inflation_time))
+    # after the ramp the rim moves at the set velocity and spin: slip = 1 - v/(omega R) = 0.2
+    after = t > test.drive_end + 1e-9
+    np.testing.assert_allclose(col["rim_vx_m_s"][after], test.velocity, rtol=1e-9)
+    np.testing.assert_allclose(col["slip"][after], test.slip, rtol=1e-9)
+    # nothing touches the bed before the load; the loaded tire is in contact and sinks
+    assert np.all(col["vertical_force_N"][t < 0.5 * test.inflation_time] == 0.0)
+    assert col["contacts"][-1] > 0 and col["vertical_force_N"][-1] > 0.0
+    assert col["sinkage_m"][-1] > 0.0
