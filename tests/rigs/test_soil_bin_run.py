@@ -1,9 +1,12 @@
-"""The soil-bin tire test end to end on a small case: every output file and its format.
+"""The soil-bin tire test end to end on a small case: every output file, the protocol, and the
+steady-state acceptance properties of issue 5.
 
-The case: the full-size tire (1,000 hexahedra) on a short bed of upscaled gravel, the paper's
-inflate / load / drive sequence compressed (inflation 0-4 ms, load 4-6 ms, drive 6-8 ms) and
-a short travel.  It checks the run directory contract of DESIGN.md and the protocol; the steady
-state acceptance values come from the default scenario (closing note of issue 5).
+The case is the built-in scenario made cheaper: coarser upscaled gravel (equivalent radius
+16-20 mm), a 1,500-element tire, the paper's load, pressure, slip and protocol times, and 0.2 m
+of travel with a lighter rig damper (3,000 N s/m). Reference values: in a steady state the
+rim's vertical momentum balance gives vertical reaction = applied load (the damper force and
+the rim's acceleration average out); the paper's Fig. 7 shows a rut below the track and berms
+beside it.
 """
 
 import csv
@@ -21,15 +24,14 @@ from rutlab.rigs.soil_bin import run_scenario
 from rutlab.rigs.tire_test import HISTORY_COLUMNS
 
 CASE = {
-    "run": {"name": "small", "output_interval": 1e-3, "vtk_interval": 0.01, "checkpoint_interval": 0.01,
+    "run": {"name": "small", "output_interval": 2.5e-3, "vtk_interval": 0.05, "checkpoint_interval": 0.05,
             "progress": False},
-    "gravel": {"radius_min": 0.012, "radius_max": 0.016, "young": 1e8},
-    "bin": {"length": 0.62, "width": 0.45},
-    "bed": {"height": 0.1, "rest_energy": 1e-3},
-    "tire": {"elements": 1000, "mass_scaling_time_step": 2e-6},
-    "test": {"inflation_time": 0.004, "load": 3000.0, "load_start": 0.004, "load_end": 0.006,
-             "drive_start": 0.006, "drive_end": 0.008, "travel": 0.02, "steady_window": 0.01, "start_gap": 0.005,
-             "end_clearance": 0.02},
+    "gravel": {"radius_min": 0.016, "radius_max": 0.020},
+    "bin": {"length": 0.8, "width": 0.48},
+    "bed": {"height": 0.15, "rest_energy": 5e-4, "deposition_friction": 0.1},
+    "tire": {"elements": 1500, "mass_scaling_time_step": 2e-6},
+    "test": {"velocity": 1.0, "slip": 0.2, "travel": 0.2, "vertical_damping": 3000.0, "steady_window": 0.08,
+             "end_clearance": 0.05},
 }
 
 
@@ -92,7 +94,21 @@ def test_protocol_is_followed(run):
     after = t > test.drive_end + 1e-9
     np.testing.assert_allclose(col["rim_vx_m_s"][after], test.velocity, rtol=1e-9)
     np.testing.assert_allclose(col["slip"][after], test.slip, rtol=1e-9)
-    # nothing touches the bed before the load; the loaded tire is in contact and sinks
-    assert np.all(col["vertical_force_N"][t < 0.5 * test.inflation_time] == 0.0)
-    assert col["contacts"][-1] > 0 and col["vertical_force_N"][-1] > 0.0
-    assert col["sinkage_m"][-1] > 0.0
+    # before the load the tire only touches the highest particles while it inflates (the rim is
+    # free, so the growth lifts it): a few per cent of the load at most
+    assert np.all(np.abs(col["vertical_force_N"][t < test.load_start]) < 0.05 * test.load)
+    assert col["contacts"][-1] > 0
+
+
+@pytest.mark.slow
+def test_steady_state_acceptance(run):
+    """Steady window: vertical reaction = load within 5 %; sinkage positive and steady (standard
+    deviation below 10 % of the mean); the rig damper carries less than 10 % of the load; a rut
+    (negative displacement) under the track and berms (positive) beside it."""
+    scenario, summary, out = run
+    st = summary["steady"]
+    load = scenario.test.load
+    assert abs(st["vertical_force_N"]["mean"] / load - 1.0) < 0.05
+    assert st["sinkage_m"]["mean"] > 0.0 and st["sinkage_m"]["std"] < 0.1 * st["sinkage_m"]["mean"]
+    assert abs(st["damper_force_N"]["mean"]) < 0.1 * load
+    assert summary["rut_mean_displacement_m"] < 0.0 < summary["berm_mean_displacement_m"]

@@ -9,13 +9,15 @@ Protocol (``prepare_bed``; keys of the scenario's ``[gravel]``, ``[bin]`` and ``
    every member sphere placed before. The column is as tall as the particles need to fill
    ``insertion_fraction`` of its volume. N fills the bin to 1.05 x ``height`` + one diameter at a packing of 0.55, so
    that trimming leaves a full bed.
-2. **Settle** under gravity until the mean kinetic energy per particle is below
+2. **Settle** under gravity (with the particle friction ``deposition_friction`` if given: a
+   common way to make a dense bed, since low friction lets the particles pack closer) until the mean kinetic energy per particle is below
    ``rest_energy`` x m g d (m, d: mean particle mass and diameter), checked every 10 ms after
    the first 50 ms, at most ``max_settle_time``.
 3. **Compact** (optional, ``compaction_packing`` > 0): a rigid plate comes down at
    ``compaction_speed`` until the particles under it fill ``compaction_packing`` of the volume
    below it, goes back up, and the bed settles again.
-4. **Trim** the particles whose centre lies above ``height`` and settle again.
+4. **Trim** the particles whose centre lies above ``height`` and settle again, now with the
+   gravel's own friction.
 
 Reported (``Bed.report``): particle and sphere counts, surface height (the mean over a grid of
 cells of width 2 d, away from the walls, of the highest sphere top in each cell), packing
@@ -31,7 +33,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -89,11 +91,15 @@ def distribution(scenario) -> SizeDistribution:
     return SizeDistribution([SizeClass(f, shape, g.radius_min, g.radius_max) for shape, f in g.fractions().items()])
 
 
-def _builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 1e-3) -> tuple[ModelBuilder, Material]:
+def _builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 1e-3,
+             friction: float | None = None) -> tuple[ModelBuilder, Material]:
     """Builder with the gravel and the bin walls (floor z = 0, 0 <= x <= L, |y| <= W/2).
-    ``overlap_tolerance``: the initial overlaps allowed (a settled bed has contact overlaps)."""
+    ``overlap_tolerance``: the initial overlaps allowed (a settled bed has contact overlaps);
+    ``friction``: particle friction to use instead of the gravel's (deposition)."""
     b_ = scenario.bin
     mat = gravel_material(scenario)
+    if friction is not None:
+        mat = replace(mat, friction=friction)
     b = ModelBuilder(gravity=(0.0, 0.0, -GRAVITY), overlap_tolerance=overlap_tolerance,
                      characteristic_speed=max(CHARACTERISTIC_SPEED, math.sqrt(2 * GRAVITY * extra_height)))
     b.add_material(mat)
@@ -211,10 +217,10 @@ def _volumes(model) -> np.ndarray:
     return np.array([model.templates[k].volume for k in model.body_template])
 
 
-def _rebuild(scenario, model, state, keep: np.ndarray):
+def _rebuild(scenario, model, state, keep: np.ndarray, friction: float | None = None):
     """A new model and state with the particles ``keep`` only (at their current poses, at rest;
     their contact overlaps are allowed, up to the DEM health bound)."""
-    b, mat = _builder(scenario, overlap_tolerance=REBUILD_OVERLAP)
+    b, mat = _builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=friction)
     tpl = [model.templates[k] for k in model.body_template[keep]]
     b.add_particles(tpl, mat.name, state.body_position[keep], quaternion=state.body_quaternion[keep])
     return b.build()
@@ -237,7 +243,8 @@ def prepare_bed(scenario, progress=None) -> Bed:
     solid = float(sum(t.volume for t in tpls))
     column = max(solid / (bd.insertion_fraction * bn.length * bn.width), 2.5 * max(t.bounding_radius for t in tpls))
     pos, quat = insert_random(tpls, (0.0, -0.5 * bn.width, 0.0), (bn.length, 0.5 * bn.width, column), rng)
-    b, mat = _builder(scenario, column)
+    dep = bd.deposition_friction
+    b, mat = _builder(scenario, column, friction=dep)
     b.add_particles(tpls, mat.name, pos, quaternion=quat)
     model, state = b.build()
     dt = TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
@@ -246,9 +253,9 @@ def prepare_bed(scenario, progress=None) -> Bed:
     settled, t_settle = settle(model, state, dt, rest, bd.max_settle_time, progress, "settle")
     t_compact = 0.0
     if bd.compaction_packing > 0.0:
-        model, state, t_compact = _compact(scenario, model, state, dt, rest, progress)
+        model, state, t_compact = _compact(scenario, model, state, dt, rest, progress, dep)
     keep = np.flatnonzero(state.body_position[:, 2] <= bd.height)
-    model, state = _rebuild(scenario, model, state, keep)
+    model, state = _rebuild(scenario, model, state, keep)   # the gravel's own friction from here on
     settled2, t_settle2 = settle(model, state, dt, rest, bd.max_settle_time, progress, "trim")
     h = surface_height(model, state, 2.0 * d, 2.0 * d, bn.length, bn.width)
     packing = float(_volumes(model).sum() / (bn.length * bn.width * h)) if h > 0 else 0.0
@@ -264,12 +271,12 @@ def prepare_bed(scenario, progress=None) -> Bed:
     return Bed(model, state, signature(scenario), report)
 
 
-def _compact(scenario, model, state, dt, rest, progress):
+def _compact(scenario, model, state, dt, rest, progress, friction=None):
     """Plate compaction (step 3): a new model with a plate wall, pressed and lifted."""
     bn, bd = scenario.bin, scenario.bed
     t0 = state.time
     top = float((state.sphere_position[:, 2] + model.sphere_radius).max())
-    b, mat = _builder(scenario, overlap_tolerance=REBUILD_OVERLAP)
+    b, mat = _builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=friction)
     plate_mat = Material("plate", young=2.0e11, poisson=0.3, density=7850.0, friction=0.0,
                          restitution=mat.restitution)
     b.add_material(plate_mat)
@@ -292,7 +299,7 @@ def _compact(scenario, model, state, dt, rest, progress):
     state.wall_velocity[plate] = 0.0
     settle(model, state, dt, rest, bd.max_settle_time, progress, "compact")
     keep = np.arange(model.body_count)
-    model2, state2 = _rebuild(scenario, model, state, keep)
+    model2, state2 = _rebuild(scenario, model, state, keep, friction)
     return model2, state2, state.time - t0
 
 

@@ -57,7 +57,8 @@ class GravelSection(_Section):
                          "under the plunging tire exceed the 0.3 r overlap bound)")
     poisson: float = Field(0.3, gt=-1.0, lt=0.5, description="Poisson ratio, -")
     density: float = Field(2600.0, gt=0.0, le=25000.0, description="solid density, kg/m^3")
-    friction: float = Field(0.5, ge=0.0, le=10.0, description="particle-particle Coulomb friction, -")
+    friction: float = Field(0.8, ge=0.0, le=10.0, description="particle-particle Coulomb friction, - "
+                            "(angular gravel: the bed must bear the tire, see docs/soil-bin.md)")
     restitution: float = Field(0.3, gt=0.0, le=1.0, description="coefficient of restitution, -")
     rolling_friction: float = Field(0.0, ge=0.0, le=1.0, description="EPSD2 rolling resistance, - (paper: 0)")
     radius_min: float = Field(0.005, gt=0.0, le=0.1, description="smallest equivalent radius, m (paper: 5 mm)")
@@ -100,6 +101,9 @@ class BedSection(_Section):
     rest_energy: float = Field(1e-4, gt=0.0, description="settled when the mean kinetic energy per particle "
                                "is below this x m g d, -")
     max_settle_time: float = Field(2.0, gt=0.0, description="limit of each settling phase, s")
+    deposition_friction: float | None = Field(None, ge=0.0, le=10.0, description="particle friction while "
+                                              "the bed is deposited and settled, -; automatic: gravel.friction "
+                                              "(a low value makes a dense bed; the test uses gravel.friction)")
     compaction_packing: float = Field(0.0, ge=0.0, lt=0.74, description="target packing fraction of a plate "
                                       "compaction (0: no compaction), -")
     compaction_speed: float = Field(0.1, gt=0.0, le=10.0, description="speed of the compaction plate, m/s")

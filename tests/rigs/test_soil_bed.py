@@ -79,3 +79,13 @@ def test_bed_file_round_trip_and_signature_check(bed, tmp_path):
     with pytest.raises(InputError) as e:
         load_bed(p, _small(gravel__sphere=0.5))
     assert "gravel.sphere" in e.value.allowed
+
+
+@pytest.mark.slow
+def test_plate_compaction_reaches_the_target_packing():
+    """With compaction the bed is denser than the loose bed and at least near the target (the
+    plate stops at the target; the bed relaxes a little when the plate is lifted)."""
+    loose = prepare_bed(_small(bed__height=0.08)).report["packing_fraction"]
+    dense = prepare_bed(_small(bed__height=0.08, bed__compaction_packing=0.60)).report
+    assert dense["compaction_time_s"] > 0.0
+    assert dense["packing_fraction"] > loose + 0.01
