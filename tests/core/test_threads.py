@@ -6,7 +6,6 @@ paper-scale run.  ``import rutlab`` selects the workqueue layer, which does not 
 """
 
 import os
-import resource
 import subprocess
 import sys
 

@@ -94,9 +94,10 @@ def test_protocol_is_followed(run):
     after = t > test.drive_end + 1e-9
     np.testing.assert_allclose(col["rim_vx_m_s"][after], test.velocity, rtol=1e-9)
     np.testing.assert_allclose(col["slip"][after], test.slip, rtol=1e-9)
-    # before the load the tire only touches the highest particles while it inflates (the rim is
-    # free, so the growth lifts it): a few per cent of the load at most
-    assert np.all(np.abs(col["vertical_force_N"][t < test.load_start]) < 0.05 * test.load)
+    # before the load the tire does not sink: it starts touching the bed (sinkage = -start_gap = 0)
+    # and the inflation growth lifts the free rim
+    assert np.all(col["sinkage_m"][t < test.load_start] < 1e-3)
+    assert np.all(col["sinkage_m"][t > test.load_end + 0.02] > 0.0)
     assert col["contacts"][-1] > 0
 
 

@@ -26,8 +26,8 @@ Measured every ``run.output_interval`` (``HISTORY_COLUMNS``):
   forward velocity (N, positive when the tire pulls forward); the terrain's x force on the tire
   is given beside it (they agree in the steady state up to the tire's inertia);
 * driving torque: the y moment the prescribed spin needs (N m);
-* sinkage: z_ref - z_rim with z_ref = h_s + R, the rim height at which the undeformed tire
-  (radius R = ``reference_radius``) touches the undisturbed bed surface (m);
+* sinkage: z_ref - z_rim with z_ref the rim height at which the undeformed tire mesh touches
+  the undisturbed bed surface h_s (h_s + R when a node lies at the bottom) (m);
 * deflection: R - (z_rim - lowest outer node z) (m; negative when inflation grew the tire);
 * slip: 1 - v_x / (omega R) from the rim's actual motion;
 * damper force: the rig's vertical damper on the rim, -c v_z with c = ``test.vertical_damping``
@@ -130,7 +130,9 @@ def build_rig(scenario, bed):
     model, state = CouplingBuilder(dm, fm, surface="outer", material=tread, fe_substeps=substeps).build(ds, fs)
     state.fe_applied_force = np.zeros((fm.node_count, 3))
     limits.update({"fe_stable": dt_fe, "fe_substep": dt / substeps})
-    rig = Rig(surface_height=h_s, reference_height=h_s + scenario.reference_radius, start_x=x0, dt=dt,
+    # z_ref: the rim height at which the undeformed mesh's lowest point touches the surface
+    # (the mesh's lowest node may lie slightly above R below the axle on a coarse mesh)
+    rig = Rig(surface_height=h_s, reference_height=z_axle - test.start_gap, start_x=x0, dt=dt,
               fe_substeps=substeps, body_start=ds.body_position.copy(),
               outer_nodes=np.unique(mesh.surfaces["outer"]), time_step=limits,
               mass_scaling=dict(fm.mass_scaling))
