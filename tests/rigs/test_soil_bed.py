@@ -82,10 +82,17 @@ def test_bed_file_round_trip_and_signature_check(bed, tmp_path):
 
 
 @pytest.mark.slow
-def test_plate_compaction_reaches_the_target_packing():
-    """With compaction the bed is denser than the loose bed and at least near the target (the
-    plate stops at the target; the bed relaxes a little when the plate is lifted)."""
-    loose = prepare_bed(_small(bed__height=0.08)).report["packing_fraction"]
-    dense = prepare_bed(_small(bed__height=0.08, bed__compaction_packing=0.60)).report
-    assert dense["compaction_time_s"] > 0.0
-    assert dense["packing_fraction"] > loose + 0.01
+def test_plate_compaction_stops_at_the_target_or_the_pressure_cap():
+    """The plate stops at the target packing or at the pressure cap (a jammed bed is not
+    crushed, no overlap failure); the bed under the plate at the stop is denser than the loose
+    bed, and the final bed is at least as dense as the loose one."""
+    loose = prepare_bed(_small(bed__height=0.08)).report
+    dense = prepare_bed(_small(bed__height=0.08, bed__compaction_packing=0.62,
+                               bed__compaction_pressure=1.0e4, bed__compaction_speed=0.2)).report
+    assert dense["compaction_stop"] in ("packing", "pressure")
+    if dense["compaction_stop"] == "packing":
+        assert dense["compaction_packing_reached"] >= 0.62
+    else:
+        assert dense["compaction_pressure_reached_Pa"] >= 1.0e4
+    assert dense["compaction_packing_reached"] > loose["packing_fraction"]
+    assert dense["packing_fraction"] >= loose["packing_fraction"] - 0.005

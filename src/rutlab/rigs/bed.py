@@ -13,9 +13,10 @@ Protocol (``prepare_bed``; keys of the scenario's ``[gravel]``, ``[bin]`` and ``
    common way to make a dense bed, since low friction lets the particles pack closer) until the mean kinetic energy per particle is below
    ``rest_energy`` x m g d (m, d: mean particle mass and diameter), checked every 10 ms after
    the first 50 ms, at most ``max_settle_time``.
-3. **Compact** (optional, ``compaction_packing`` > 0): a rigid plate comes down at
+3. **Compact** (optional, ``compaction_packing`` > 0): a rigid frictionless plate comes down at
    ``compaction_speed`` until the particles under it fill ``compaction_packing`` of the volume
-   below it, goes back up, and the bed settles again.
+   below it or its pressure reaches ``compaction_pressure`` (a jammed bed is not crushed), goes
+   back up, and the bed settles again; which limit stopped it is reported.
 4. **Trim** the particles whose centre lies above ``height`` and settle again, now with the
    gravel's own friction.
 
@@ -251,9 +252,9 @@ def prepare_bed(scenario, progress=None) -> Bed:
     m_mean = float(model.body_mass.mean())
     rest = bd.rest_energy * m_mean * GRAVITY * d
     settled, t_settle = settle(model, state, dt, rest, bd.max_settle_time, progress, "settle")
-    t_compact = 0.0
+    t_compact, compaction = 0.0, {}
     if bd.compaction_packing > 0.0:
-        model, state, t_compact = _compact(scenario, model, state, dt, rest, progress, dep)
+        model, state, t_compact, compaction = _compact(scenario, model, state, dt, rest, progress, dep)
     keep = np.flatnonzero(state.body_position[:, 2] <= bd.height)
     model, state = _rebuild(scenario, model, state, keep)   # the gravel's own friction from here on
     settled2, t_settle2 = settle(model, state, dt, rest, bd.max_settle_time, progress, "trim")
@@ -265,7 +266,7 @@ def prepare_bed(scenario, progress=None) -> Bed:
         "particles": model.body_count, "spheres": model.sphere_count, "inserted": n,
         "surface_height_m": h, "packing_fraction": packing, "insertion_column_m": column,
         "settled": bool(settled and settled2), "settle_time_s": t_settle, "compaction_time_s": t_compact,
-        "trim_settle_time_s": t_settle2, "dt_s": dt, "wall_s": time.perf_counter() - t_wall,
+        "trim_settle_time_s": t_settle2, "dt_s": dt, "wall_s": time.perf_counter() - t_wall, **compaction,
         "shapes": shape_counts(model),
     }
     return Bed(model, state, signature(scenario), report)
@@ -289,10 +290,19 @@ def _compact(scenario, model, state, dt, rest, progress, friction=None):
     chunk = max(1, int(round(SETTLE_CHECK / dt)))
     state.wall_velocity[plate] = (0.0, 0.0, -bd.compaction_speed)
     limit = bd.max_settle_time + top / bd.compaction_speed
-    while state.time - t0 < limit and vol / (area * state.wall_point[plate, 2]) < bd.compaction_packing:
+    chunk = max(1, chunk // 10)   # check the plate every ms
+    packing, pressure = 0.0, 0.0
+    while state.time - t0 < limit:
         dem_run(model, state, state.time + chunk * dt, dt)
+        packing = vol / (area * state.wall_point[plate, 2])
+        pressure = abs(float(state.wall_reaction[plate, 2])) / area
         if progress is not None:
-            progress("compact", state.time - t0, limit, vol / (area * state.wall_point[plate, 2]))
+            progress("compact", state.time - t0, limit, packing)
+        if packing >= bd.compaction_packing or pressure >= bd.compaction_pressure:
+            break
+    stats = {"compaction_stop": "packing" if packing >= bd.compaction_packing else
+             "pressure" if pressure >= bd.compaction_pressure else "time",
+             "compaction_packing_reached": packing, "compaction_pressure_reached_Pa": pressure}
     state.wall_velocity[plate] = (0.0, 0.0, bd.compaction_speed)
     while state.time - t0 < 2 * limit and state.wall_point[plate, 2] < top + 0.05:
         dem_run(model, state, state.time + chunk * dt, dt)
@@ -300,7 +310,7 @@ def _compact(scenario, model, state, dt, rest, progress, friction=None):
     settle(model, state, dt, rest, bd.max_settle_time, progress, "compact")
     keep = np.arange(model.body_count)
     model2, state2 = _rebuild(scenario, model, state, keep, friction)
-    return model2, state2, state.time - t0
+    return model2, state2, state.time - t0, stats
 
 
 def save_bed(path, bed: Bed) -> None:

@@ -106,6 +106,8 @@ class BedSection(_Section):
                                               "(a low value makes a dense bed; the test uses gravel.friction)")
     compaction_packing: float = Field(0.0, ge=0.0, lt=0.74, description="target packing fraction of a plate "
                                       "compaction (0: no compaction), -")
+    compaction_pressure: float = Field(2.0e4, gt=0.0, description="the compaction plate stops at this "
+                                       "pressure if the target packing is not reached first, Pa")
     compaction_speed: float = Field(0.1, gt=0.0, le=10.0, description="speed of the compaction plate, m/s")
     file: str = Field("", description="bed file (HDF5) to reuse; empty: prepare the bed and save it as "
                       "bed.h5 in the run directory (a relative path is relative to the scenario file)")
