@@ -98,14 +98,14 @@ def _run(args) -> dict:
             "wall_s": summary["wall_s"]}
 
 
-def _print(result: dict, as_json: bool) -> None:
+def _print(result: dict, as_json: bool, title: str = "") -> None:
     if as_json:
         print(json.dumps(result))
         return
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title="rutlab bench")
+    table = Table(title=f"rutlab {title}")
     table.add_column("figure")
     table.add_column("value", justify="right")
     for k, v in result.items():
@@ -173,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     except NumericalError as exc:
         print(f"rutlab: numerical failure: {exc}", file=sys.stderr)
         return 3
-    _print(result, getattr(args, "json", False))
+    _print(result, getattr(args, "json", False), args.command)
     return 0
 
 
