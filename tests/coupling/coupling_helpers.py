@@ -7,7 +7,7 @@ import numpy as np
 from rutlab.contact.materials import Material
 from rutlab.coupling import CouplingBuilder, coupling_forces
 from rutlab.dem import ModelBuilder, templates
-from rutlab.fem import FemModelBuilder, FemOptions, LinearElastic, MooneyRivlin, init_state
+from rutlab.fem import FemModelBuilder, LinearElastic, init_state
 from rutlab.fem.box import box_mesh
 from rutlab.fem.mesh import HexMesh
 

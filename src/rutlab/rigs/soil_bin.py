@@ -113,7 +113,7 @@ def obtain_bed(scenario, run_dir: Path, scenario_dir: Path | None, progress=None
     return bed, str(path)
 
 
-def _node_area(model, state, rig) -> np.ndarray:
+def _node_area(model, state) -> np.ndarray:
     """Tributary area (m^2) of every node of the outer surface (current configuration)."""
     seg = model.fem.mesh.surfaces["outer"]
     x = state.fem.x[seg]
@@ -136,7 +136,7 @@ def write_vtk(model, state, rig, vtk_dir: Path, series: PvdSeries, frame: int) -
     sigma, _ = element_stress(fm, fs)
     s = sigma - np.einsum("eii->e", sigma)[:, None, None] / 3.0 * np.eye(3)
     mises = np.sqrt(1.5 * np.einsum("eij,eij->e", s, s))
-    area = _node_area(model, state, rig)
+    area = _node_area(model, state)
     f = state.coupling.node_force
     pressure = np.divide(np.linalg.norm(f, axis=1), area, out=np.zeros(fm.node_count), where=area > 0)
     write_hex_vtu(vtk_dir / f"tire_{frame:06d}.vtu", fs.x, fm.element_nodes,
