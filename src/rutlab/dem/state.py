@@ -198,6 +198,11 @@ class State:
                                  f"particles inside the walls (overlap up to overlap_tolerance = {tol:g} radius)")
 
     # ------------------------------------------------------------------------------------
+    def body_kinetic_energy(self, model) -> np.ndarray:
+        """(P,) J kinetic energy of every clump, 1/2 m |v|^2 + 1/2 omega . L."""
+        v, w, l = self.body_velocity, self.body_angular_velocity, self.body_angular_momentum
+        return 0.5 * model.body_mass * (v * v).sum(axis=1) + 0.5 * (w * l).sum(axis=1)
+
     def contacts(self, model) -> dict:
         """Active contacts as arrays: sphere-sphere (i, j, force on i) and sphere-wall."""
         rows = np.repeat(np.arange(model.sphere_count), np.diff(self.pair_start))

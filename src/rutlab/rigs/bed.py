@@ -170,20 +170,13 @@ def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int 
     return pos, quat
 
 
-def _kinetic_per_particle(model, state) -> float:
-    v = state.body_velocity
-    w = state.body_angular_velocity
-    l = state.body_angular_momentum
-    return float((0.5 * model.body_mass * (v * v).sum(axis=1) + 0.5 * (w * l).sum(axis=1)).mean())
-
-
 def settle(model, state, dt: float, rest: float, limit: float, progress=None, label: str = "settle") -> tuple[bool, float]:
     """Run until the mean kinetic energy per particle is below ``rest`` (J); (settled, time)."""
     t0 = state.time
     chunk = max(1, int(round(SETTLE_CHECK / dt)))
     while state.time - t0 < limit:
         dem_run(model, state, state.time + chunk * dt, dt)
-        ke = _kinetic_per_particle(model, state)
+        ke = float(state.body_kinetic_energy(model)[model.body_free].mean())
         if progress is not None:
             progress(label, state.time - t0, limit, ke / rest)
         if state.time - t0 >= SETTLE_MIN and ke < rest:

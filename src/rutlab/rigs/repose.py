@@ -110,14 +110,6 @@ def _lattice(n: int, spacing: float, column_radius: float, z0: float) -> np.ndar
     return pts[:n]
 
 
-def _kinetic_per_particle(model, state) -> float:
-    v = state.body_velocity[model.body_free]
-    m = model.body_mass[model.body_free]
-    w = state.body_angular_velocity[model.body_free]
-    l = state.body_angular_momentum[model.body_free]
-    return float((0.5 * m * (v * v).sum(axis=1) + 0.5 * (w * l).sum(axis=1)).mean())
-
-
 def surface_profile(sphere_position, sphere_radius, bin_width: float, r_max: float):
     """Highest sphere top (m) in radial bins about the z axis: (bin centres, heights; NaN empty)."""
     rho = np.hypot(sphere_position[:, 0], sphere_position[:, 1])
@@ -186,7 +178,7 @@ def run_test(test: ReposeTest, progress=None) -> dict:
             dem_run(model, state, state.time + interval * dt, dt)
             if progress is not None:
                 progress(state)
-            if state.time - t0 > 0.05 and extra_stop() and _kinetic_per_particle(model, state) < e_rest:
+            if state.time - t0 > 0.05 and extra_stop() and float(state.body_kinetic_energy(model)[model.body_free].mean()) < e_rest:
                 return True
         return False
 

@@ -173,8 +173,7 @@ def measure(scenario, model, state, rig: Rig) -> dict:
     R = scenario.reference_radius
     slip = 1.0 - float(v_rim[0]) / (omega * R) if omega > 1e-9 else math.nan
     z_low = float(fs.x[rig.outer_nodes, 2].min())
-    ke_dem = float(0.5 * (dm.body_mass * (ds.body_velocity**2).sum(axis=1)).sum()
-                   + 0.5 * (ds.body_angular_velocity * ds.body_angular_momentum).sum())
+    ke_dem = float(ds.body_kinetic_energy(dm).sum())
     return {
         "time_s": state.time, "pressure_Pa": pressure_at(scenario, state.time),
         "rim_x_m": float(x_rim[0]), "rim_z_m": float(x_rim[2]),

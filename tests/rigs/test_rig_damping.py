@@ -1,0 +1,37 @@
+"""The tire test's damping forces (rutlab.rigs.tire_test.apply_damping): relative damping of the
+free nodes, -alpha m (v - v_rigid), and the rig damper on the rim, sum over the tied nodes of
+f_z = -c v_z (closed forms)."""
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from rutlab.fem import FemModelBuilder, MooneyRivlin, init_state
+from rutlab.fem.box import box_mesh
+from rutlab.rigs.scenario import Scenario
+from rutlab.rigs.tire_test import apply_damping, damper_force
+
+
+def test_rim_damper_and_relative_damping():
+    mesh = box_mesh(shape=(3, 2, 2), size=(0.3, 0.2, 0.2))
+    b = FemModelBuilder(mesh, {"all": MooneyRivlin(c10=0.5e6, c01=0.1e6, bulk=50e6, density=1100)})
+    b.add_rigid_body("rim", "x0", mass=2.0, inertia=np.eye(3) * 0.01, center=(0.0, 0.1, 0.1),
+                     velocity={d: 0.0 for d in ("x", "y", "rx", "ry", "rz")})
+    fm = b.build()
+    fs = init_state(fm)
+    fs.body_velocity[0] = (0.0, 0.0, -0.4)
+    u = np.random.default_rng(2).normal(size=fs.v.shape)
+    fs.v[:] = fs.body_velocity[0] + u
+    scenario = Scenario.model_validate({"test": {"vertical_damping": 5000.0}, "tire": {"damping": 80.0}})
+    model = SimpleNamespace(fem=fm)
+    state = SimpleNamespace(fem=fs, time=1.0, fe_applied_force=np.zeros((fm.node_count, 3)))
+    apply_damping(scenario, model, state)
+    f = state.fe_applied_force
+    tied = fm.body_node
+    free = np.setdiff1d(np.arange(fm.node_count), tied)
+    # rig damper: -c v_z = -5000 * (-0.4) = +2000 N on the rim, shared by the tied nodes
+    assert damper_force(scenario, model, state) == 2000.0
+    np.testing.assert_allclose(f[tied, 2].sum(), 2000.0, rtol=1e-12)
+    assert np.all(f[tied, :2] == 0.0)
+    # relative damping after the drive ramp: alpha = tire.damping = 80 1/s
+    np.testing.assert_allclose(f[free], -80.0 * fm.node_mass[free, None] * u[free], rtol=1e-12, atol=1e-15)
