@@ -7,11 +7,9 @@ the coupled Model and State (DEM State, FE State, CouplingState with its contact
 tangential history, the health-check reference), except the wall-clock ``stage_seconds``.
 """
 
-import dataclasses
-import struct
-
 import numpy as np
 
+from identical import assert_identical
 from rutlab.contact.materials import Material
 from rutlab.core.checkpoint import load_checkpoint, save_checkpoint
 from rutlab.coupling import CouplingBuilder, run
@@ -73,30 +71,6 @@ def _history(rows):
     return callback
 
 
-def _assert_identical(a, b, path):
-    """Same types and bytes, recursively through dataclasses (their __dict__, private entries
-    included), dicts, tuples and lists; ``stage_seconds`` (wall time) is skipped."""
-    assert type(a) is type(b), path
-    if isinstance(a, np.ndarray):
-        assert (a.dtype, a.shape) == (b.dtype, b.shape), path
-        assert np.array_equal(a, b, equal_nan=a.dtype.kind in "fc") and a.tobytes() == b.tobytes(), path
-    elif isinstance(a, float):
-        assert struct.pack("<d", a) == struct.pack("<d", b), path
-    elif dataclasses.is_dataclass(a):
-        _assert_identical(vars(a), vars(b), path)
-    elif isinstance(a, dict):
-        assert list(a) == list(b), path
-        for key in a:
-            if key != "stage_seconds":
-                _assert_identical(a[key], b[key], f"{path}.{key}")
-    elif isinstance(a, (list, tuple)):
-        assert len(a) == len(b), path
-        for i, (x, y) in enumerate(zip(a, b)):
-            _assert_identical(x, y, f"{path}[{i}]")
-    else:
-        assert a == b, path
-
-
 def test_coupled_run_resumed_from_a_checkpoint_is_bit_identical(tmp_path):
     model, state = _gravel_on_rubber_block()
     rows_first = []
@@ -122,8 +96,8 @@ def test_coupled_run_resumed_from_a_checkpoint_is_bit_identical(tmp_path):
     # history rows and final state, bit for bit
     assert len(rows_2t) == len(rows_resumed) == N // EVERY
     assert np.array_equal(np.array(rows_2t), np.array(rows_resumed))
-    _assert_identical(model, model2, "model")
-    _assert_identical(state, state2, "state")
+    assert_identical(model, model2, "model")
+    assert_identical(state, state2, "state")
     for name in ("dem", "fem", "coupling"):                              # the three states, explicitly
         for key, value in vars(getattr(state, name)).items():
             if isinstance(value, np.ndarray):

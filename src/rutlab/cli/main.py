@@ -8,9 +8,12 @@
     rutlab repose [--shape S] [--seeds 0,1,2] [--diameter-ratio R] [--lift-speed V]
                   [--friction MU] [--rolling-friction MUR] [--max-time T] [--json]
 
-    rutlab run [SCENARIO.toml] [--out DIR]      the soil-bin tire test (default: built-in scenario)
+    rutlab run [SCENARIO.toml] [--out DIR] [--stop-at T]   the soil-bin tire test (default: built-in)
+    rutlab resume RUN_DIR [--stop-at T]                    continue a stopped or killed run
 
-User errors (:class:`rutlab.core.errors.InputError`) print one line and exit with status 2.
+Exit status: 0 done (or stopped at --stop-at), 2 bad input (:class:`rutlab.core.errors.InputError`,
+one line, no traceback), 3 numerical failure (diagnostic.json in the run directory), 130 / 143
+stopped by SIGINT / SIGTERM after writing a final checkpoint (``rutlab resume`` continues).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import json
 import sys
 from pathlib import Path
 
-from rutlab.core.errors import InputError, NumericalError
+from rutlab.core.errors import InputError, NumericalError, RunStopped
 
 
 def _bench_dem(args) -> dict:
@@ -89,7 +92,17 @@ def _run(args) -> dict:
           f"elements, {est['steps']:,} steps of {est['dt_s']:.3g} s with {est['fe_substeps']} FE sub-steps\n"
           f"  estimated run time: {_duration(est['this_machine_s'])} on 2 cores like this machine, "
           f"{_duration(est['workstation_16_core_s'])} on a 16-core workstation (ideal scaling)", file=sys.stderr)
-    summary = run_scenario(scenario, out, scenario_dir=path.parent)
+    return _result(run_scenario(scenario, out, scenario_dir=path.parent, stop_at=args.stop_at), out)
+
+
+def _resume(args) -> dict:
+    from rutlab.rigs.soil_bin import resume_run
+
+    print(f"rutlab resume: {args.run_dir}", file=sys.stderr)
+    return _result(resume_run(Path(args.run_dir), stop_at=args.stop_at), Path(args.run_dir))
+
+
+def _result(summary: dict, out: Path) -> dict:
     st = summary["steady"]
     return {"run_dir": str(out), "vertical_force_N": st["vertical_force_N"]["mean"],
             "tractive_force_N": st["tractive_force_N"]["mean"], "torque_Nm": st["torque_Nm"]["mean"],
@@ -111,6 +124,16 @@ def _print(result: dict, as_json: bool, title: str = "") -> None:
     for k, v in result.items():
         table.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
     Console().print(table)
+
+
+def _time(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (value > 0.0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: a simulated time > 0 s")
+    return value
 
 
 def parser() -> argparse.ArgumentParser:
@@ -147,8 +170,15 @@ def parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="soil-bin tire test (rigs/soil_bin.py); no argument: the built-in scenario")
     run.add_argument("scenario", nargs="?", default=None, help="scenario TOML file (docs/scenario.md)")
     run.add_argument("--out", default=None, help="run directory (default: runs/<run.name>)")
+    run.add_argument("--stop-at", type=_time, default=None, metavar="T",
+                     help="stop after reaching simulated time T s with a checkpoint (continue with rutlab resume)")
     run.add_argument("--json", action="store_true", help="print the result as one JSON object")
     run.set_defaults(func=_run)
+    res = sub.add_parser("resume", help="continue a stopped or killed run from its checkpoint.h5, bit-identically")
+    res.add_argument("run_dir", help="run directory written by rutlab run")
+    res.add_argument("--stop-at", type=_time, default=None, metavar="T", help="stop again at simulated time T s")
+    res.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    res.set_defaults(func=_resume)
     r = sub.add_parser("repose", help="angle of repose, lifting-cylinder test (rigs/repose.py)")
     r.add_argument("--shape", default="sphere", help="sphere, cylinder, cone, cube or mix")
     r.add_argument("--seeds", default="0,1,2", help="comma-separated random seeds")
@@ -173,6 +203,12 @@ def main(argv: list[str] | None = None) -> int:
     except NumericalError as exc:
         print(f"rutlab: numerical failure: {exc}", file=sys.stderr)
         return 3
+    except RunStopped as exc:
+        print(f"rutlab: {exc}", file=sys.stderr)
+        return exc.exit_status
+    except KeyboardInterrupt:
+        print("rutlab: interrupted; every file written so far is intact (atomic writes)", file=sys.stderr)
+        return 130
     _print(result, getattr(args, "json", False), args.command)
     return 0
 

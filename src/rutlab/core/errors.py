@@ -174,6 +174,23 @@ def _rebuild(summary, kw):
     return NumericalError(summary, **kw)
 
 
+class RunStopped(RutlabError):
+    """A run stopped on request (SIGINT, SIGTERM or a requested stop time) after writing its
+    checkpoint; ``rutlab resume run_dir`` continues it.  ``exit_status`` follows the shell
+    convention 128 + signal number (130 for SIGINT, 143 for SIGTERM) and is 0 for a requested
+    stop time."""
+
+    def __init__(self, run_dir, time: float, step: int, reason: str, signal_number: int | None = None):
+        self.run_dir, self.time, self.step, self.reason = str(run_dir), float(time), int(step), reason
+        self.signal_number = signal_number
+        super().__init__(f"run stopped ({reason}) at t = {self.time:.6g} s, step {self.step}, after writing "
+                         f"{self.run_dir}/checkpoint.h5; continue it with: rutlab resume {self.run_dir}")
+
+    @property
+    def exit_status(self) -> int:
+        return 0 if self.signal_number is None else 128 + int(self.signal_number)
+
+
 def require(condition: bool, field: str, value: object, allowed: str) -> None:
     """Raise :class:`InputError` for ``field`` unless ``condition`` holds."""
     if not condition:

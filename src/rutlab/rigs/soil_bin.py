@@ -7,7 +7,11 @@ Run directory (``DESIGN.md`` contract; every file written atomically):
 * ``scenario.toml``: the fully resolved scenario;
 * ``bed.h5``: the prepared bed (unless ``bed.file`` named an existing one);
 * ``history.csv``: one row per ``run.output_interval``, the columns
-  :data:`rutlab.rigs.tire_test.HISTORY_COLUMNS` (units in the names);
+  :data:`rutlab.rigs.tire_test.HISTORY_COLUMNS` (units in the names); physics only, bit-identical
+  between runs of the same scenario, whether resumed or not;
+* ``timing.csv``: the wall time per step over each history interval;
+* ``status.json``: preparing, running, stopped, failed or finished, the time reached and the
+  time of the last checkpoint;
 * ``summary.json``: steady-window means and standard deviations, the window, the bed and
   the numerics (time steps, FE sub-steps, mass scaling) and run metadata;
 * ``plots/``: vertical force, tractive force, torque and sinkage against time (the paper's
@@ -16,9 +20,15 @@ Run directory (``DESIGN.md`` contract; every file written atomically):
 * ``vtk/``: ``particles_NNNNNN.vtp`` (spheres: clump id, shape, displacement, velocity),
   ``tire_NNNNNN.vtu`` (displacement, contact force and pressure, von Mises stress) and
   ``run.pvd`` (the series for ParaView), every ``run.vtk_interval``;
-* ``checkpoint.h5``: the coupled Model and State, rig and history every
-  ``run.checkpoint_interval`` and at the end;
-* ``diagnostic.json``: only after a numerical failure (what, where, when, likely cause).
+* ``checkpoint.h5``: the coupled Model and State, rig, history and output counters at the
+  start of the test, every ``run.checkpoint_interval``, on a stop request and at the end
+  (``resume_run`` continues from it, bit-identically);
+* ``diagnostic.json``: only after a numerical failure (what, where, when, likely cause, the
+  last good checkpoint).
+
+Stops: SIGINT or SIGTERM (or ``stop_at``) end the run after the current step with a final
+checkpoint (:class:`rutlab.core.errors.RunStopped`); a SIGKILL at any moment leaves every file
+readable (atomic writes) and the previous checkpoint to resume from.
 """
 
 from __future__ import annotations
@@ -34,9 +44,11 @@ import numpy as np
 import rutlab
 from rutlab.core.checkpoint import save_checkpoint
 from rutlab.core.config import dump_toml
-from rutlab.core.errors import InputError, NumericalError
+from rutlab.core.errors import InputError, NumericalError, RunStopped
+from rutlab.core.signals import StopRequests
 from rutlab.core.output import write_csv_atomic, write_json_atomic, write_text_atomic
 from rutlab.core.vtk import PvdSeries, write_hex_vtu, write_spheres_vtp
+from rutlab.coupling import health as coupling_health
 from rutlab.coupling import step
 from rutlab.dem.health import HealthBounds
 from rutlab.fem import element_stress
@@ -98,12 +110,10 @@ def estimate_run_time(scenario) -> dict:
             "workstation_16_core_s": total / 8.0}
 
 
-def obtain_bed(scenario, run_dir: Path, scenario_dir: Path | None, progress=None) -> tuple[Bed, str]:
+def obtain_bed(scenario, run_dir: Path, progress=None) -> tuple[Bed, str]:
     """Load ``bed.file`` if given (checked against the scenario), else prepare and save one."""
     if scenario.bed.file:
         path = Path(scenario.bed.file)
-        if not path.is_absolute() and scenario_dir is not None:
-            path = scenario_dir / path
         if not path.is_file():
             raise InputError("bed.file", str(path), "an existing bed file (or empty to prepare a bed)")
         return load_bed(path, scenario), str(path)
@@ -169,10 +179,10 @@ class _Progress:
             self.bar.update(self.bed, completed=min(t / limit, 1.0), description=f"bed: {phase}",
                             live=f"t {t:.2f} s, KE/rest {ratio:.3g}")
 
-    def start_test(self):
+    def start_test(self, t0: float = 0.0):
         if self.bar is not None:
             self.bar.update(self.bed, completed=1.0)
-            self.task = self.bar.add_task("tire test", total=self.t_end, live="")
+            self.task = self.bar.add_task("tire test", total=self.t_end, completed=t0, live="")
 
     def update(self, row):
         if self.bar is not None and self.task is not None:
@@ -185,80 +195,210 @@ class _Progress:
             self.bar.stop()
 
 
-def _checkpoint(run_dir, model, state, rig, history, scenario):
+TIMING_COLUMNS = ("time_s", "wall_s_per_step")
+"""Columns of timing.csv: the wall time per coupled step over each history interval."""
+RESUMABLE_KEYS = ("run.threads", "run.progress")
+"""Scenario keys that may differ between a checkpoint and the run directory's scenario.toml when a
+run is resumed (they do not change the results)."""
+
+
+def _write_status(run_dir: Path, status: str, state=None, **extra) -> None:
+    """``status.json``: preparing, running, stopped, failed or finished, with the time reached."""
+    info = {"status": status}
+    if state is not None:
+        info.update(time_s=float(state.time), step=int(state.step_count))
+    info.update(extra)
+    write_json_atomic(run_dir / "status.json", info)
+
+
+def _write_tables(run_dir: Path, history: dict, session: dict) -> None:
+    write_csv_atomic(run_dir / "history.csv", tire_test.HISTORY_COLUMNS,
+                     list(zip(*(history[c] for c in tire_test.HISTORY_COLUMNS))))
+    write_csv_atomic(run_dir / "timing.csv", TIMING_COLUMNS, session["timing"])
+
+
+def _checkpoint(run_dir, model, state, rig, history, scenario, session) -> None:
+    session.update(checkpoint_time_s=float(state.time), checkpoint_step=int(state.step_count))
     save_checkpoint(run_dir / "checkpoint.h5", model=model, state=state, rig=rig, history=history,
-                    scenario=scenario.model_dump(mode="json"))
+                    scenario=scenario.model_dump(mode="json"), session=session)
 
 
-def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None) -> dict:
-    """Prepare (or load) the bed, run the test, write the run directory; returns the summary."""
+def _absolute_bed_file(scenario, scenario_dir: Path | None):
+    """The scenario with ``bed.file`` made absolute (relative paths are relative to the scenario
+    file), so that the run directory's scenario.toml works from anywhere (resume, sweeps)."""
+    f = scenario.bed.file
+    if not f or Path(f).is_absolute() or scenario_dir is None:
+        return scenario
+    bed = scenario.bed.model_copy(update={"file": str((scenario_dir / f).resolve())})
+    return scenario.model_copy(update={"bed": bed})
+
+
+def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None, stop_at: float | None = None,
+                 reuse_bed: bool = False) -> dict:
+    """Prepare (or load) the bed, run the test, write the run directory; returns the summary.
+
+    stop_at : stop after the step that reaches this simulated time (s), write the checkpoint and
+        raise :class:`RunStopped` (``resume_run`` continues); SIGINT and SIGTERM do the same.
+    reuse_bed : load the run directory's ``bed.h5`` if it exists (checked against the scenario)
+        instead of preparing the bed again.
+    """
     t_wall = time.perf_counter()
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     for sub in ("plots", "vtk"):
         (run_dir / sub).mkdir(exist_ok=True)
+    scenario = _absolute_bed_file(scenario, scenario_dir)
     write_text_atomic(run_dir / "scenario.toml", dump_toml(scenario))
-    if scenario.run.threads:
-        numba.set_num_threads(min(scenario.run.threads, numba.config.NUMBA_NUM_THREADS))
-    t_end = scenario.end_time
-    progress = _Progress(scenario.run.progress, t_end)
+    _set_threads(scenario)
+    progress = _Progress(scenario.run.progress, scenario.end_time)
     try:
-        bed, bed_path = obtain_bed(scenario, run_dir, scenario_dir, progress.bed_update)
-        t_bed = time.perf_counter() - t_wall
+        _write_status(run_dir, "preparing")
+        if reuse_bed and not scenario.bed.file and (run_dir / "bed.h5").is_file():
+            bed, bed_path = load_bed(run_dir / "bed.h5", scenario), str(run_dir / "bed.h5")
+        else:
+            bed, bed_path = obtain_bed(scenario, run_dir, progress.bed_update)
         model, state, rig = tire_test.build_rig(scenario, bed)
-        summary = _run_test(scenario, run_dir, model, state, rig, progress)
+        session = {"bed": dict(bed.report, file=bed_path, setup_wall_s=time.perf_counter() - t_wall),
+                   "frame": 0, "loop_wall_s": 0.0, "segments": 1, "timing": []}
+        history = {c: [] for c in tire_test.HISTORY_COLUMNS}
+        series = PvdSeries(run_dir / "vtk" / "run.pvd")
+        write_vtk(model, state, rig, run_dir / "vtk", series, 0)
+        _checkpoint(run_dir, model, state, rig, history, scenario, session)
+        return _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at)
     finally:
         progress.stop()
-    summary["bed"] = dict(bed.report, file=bed_path, setup_wall_s=t_bed)
-    summary["wall_s"] = time.perf_counter() - t_wall
-    write_json_atomic(run_dir / "summary.json", summary)
-    return summary
 
 
-def _run_test(scenario, run_dir, model, state, rig, progress) -> dict:
+def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
+    """Continue the run in ``run_dir`` from its ``checkpoint.h5`` to the scenario's end time.
+
+    The continued run is bit-identical to one that was never stopped: the checkpoint holds the
+    complete coupled Model and State (contact histories, rig state, health reference), the
+    history so far and the output counters; rows and ParaView frames written after the
+    checkpoint (by a run that was killed) are discarded and computed again.  Without a
+    checkpoint (a run stopped while its bed was prepared) the run starts again from its
+    ``scenario.toml``, reusing ``bed.h5`` if it was written.  Temporary files left by a killed
+    writer are removed.  Of the scenario keys only
+    :data:`RESUMABLE_KEYS` may have been edited in ``scenario.toml`` since.
+    """
+    from rutlab.core.checkpoint import load_checkpoint
+    from rutlab.rigs.scenario import load_scenario, scenario_from_dict
+
+    run_dir = Path(run_dir)
+    toml = run_dir / "scenario.toml"
+    if not run_dir.is_dir() or not toml.is_file():
+        raise InputError("RUN_DIR", str(run_dir), "a run directory written by rutlab run (with scenario.toml)")
+    edited = load_scenario(toml)
+    for sub in ("", "vtk", "plots"):    # temporary files of a writer that was killed
+        for stale in (run_dir / sub).glob(".*.tmp"):
+            stale.unlink(missing_ok=True)
+    ck_path = run_dir / "checkpoint.h5"
+    if not ck_path.is_file():
+        return run_scenario(edited, run_dir, stop_at=stop_at, reuse_bed=True)
+    ck = load_checkpoint(ck_path)
+    if "session" not in ck:
+        raise InputError("RUN_DIR", str(run_dir), "a run directory whose checkpoint.h5 was written by rutlab run")
+    scenario = scenario_from_dict(ck["scenario"])
+    diff = [d for d in _differences(scenario.model_dump(mode="json"), edited.model_dump(mode="json"))
+            if d[0] not in RESUMABLE_KEYS]
+    if diff:
+        key, was, now = diff[0]
+        raise InputError(f"scenario.toml {key}", now, f"{was!r}, the value in checkpoint.h5 (a resumed run "
+                         f"continues the checkpointed scenario; only {', '.join(RESUMABLE_KEYS)} may change; "
+                         f"start a new run directory for other changes)")
+    scenario = edited
+    _set_threads(scenario)
+    model, state, rig, history, session = ck["model"], ck["state"], ck["rig"], ck["history"], ck["session"]
+    session["segments"] += 1
+    pvd = run_dir / "vtk" / "run.pvd"
+    series = PvdSeries.load(pvd) if pvd.is_file() else PvdSeries(pvd)
+    series.truncate_after(state.time)
+    _write_tables(run_dir, history, session)
+    progress = _Progress(scenario.run.progress, scenario.end_time)
+    try:
+        return _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at)
+    finally:
+        progress.stop()
+
+
+def _differences(a: dict, b: dict, prefix: str = "") -> list[tuple[str, object, object]]:
+    """(dotted key, value in a, value in b) of every leaf that differs."""
+    out = []
+    for k in a.keys() | b.keys():
+        va, vb = a.get(k), b.get(k)
+        if isinstance(va, dict) and isinstance(vb, dict):
+            out += _differences(va, vb, f"{prefix}{k}.")
+        elif va != vb:
+            out.append((f"{prefix}{k}", va, vb))
+    return sorted(out)
+
+
+def _set_threads(scenario) -> None:
+    if scenario.run.threads:
+        numba.set_num_threads(min(scenario.run.threads, numba.config.NUMBA_NUM_THREADS))
+
+
+def _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at) -> dict:
+    """The test loop from ``state.step_count`` to the end: history rows, ParaView frames and
+    checkpoints at their intervals; a stop request (signal or ``stop_at``) checkpoints and raises
+    :class:`RunStopped`; a numerical failure writes ``diagnostic.json`` (with the last good
+    checkpoint) and re-raises."""
     dt = rig.dt
-    t_end = scenario.end_time
     every = max(1, int(round(scenario.run.output_interval / dt)))
     vtk_every = max(1, int(round(scenario.run.vtk_interval / dt))) if scenario.run.vtk_interval > 0 else None
     ckpt_every = max(1, int(round(scenario.run.checkpoint_interval / dt)))
-    n_steps = int(math.ceil(t_end / dt - 1e-9))
+    n_steps = int(math.ceil(scenario.end_time / dt - 1e-9))
     drive = scenario.test.velocity + scenario.spin * scenario.tire.outer_radius
     bounds = HealthBounds(overlap=scenario.run.overlap_bound, surface_overlap=scenario.tire.overlap_bound,
                           drive_speed=drive)
-    history = {c: [] for c in tire_test.HISTORY_COLUMNS}
-    series = PvdSeries(run_dir / "vtk" / "run.pvd")
-    frame = 0
-    write_vtk(model, state, rig, run_dir / "vtk", series, frame)
-    progress.start_test()
-    t_loop = time.perf_counter()
-    t_row = t_loop
-    try:
-        for k in range(1, n_steps + 1):
-            tire_test.apply_damping(scenario, model, state)
-            step(model, state, dt, health=bounds)
-            if k % every == 0 or k == n_steps:
-                now = time.perf_counter()
-                row = tire_test.measure(scenario, model, state, rig)
-                row["wall_s_per_step"] = (now - t_row) / every
-                t_row = now
-                for c in tire_test.HISTORY_COLUMNS:
-                    history[c].append(row[c])
-                write_csv_atomic(run_dir / "history.csv", tire_test.HISTORY_COLUMNS,
-                                 list(zip(*(history[c] for c in tire_test.HISTORY_COLUMNS))))
-                progress.update(row)
-            if (vtk_every and k % vtk_every == 0) or k == n_steps:
-                frame += 1
-                write_vtk(model, state, rig, run_dir / "vtk", series, frame)
-            if k % ckpt_every == 0 or k == n_steps:
-                _checkpoint(run_dir, model, state, rig, history, scenario)
-    except NumericalError as exc:
-        write_json_atomic(run_dir / "diagnostic.json", exc.diagnostic)
-        raise
-    loop_s = time.perf_counter() - t_loop
-    return _finish(scenario, run_dir, model, state, rig, history, loop_s)
+    progress.start_test(state.time)
+    _write_status(run_dir, "running", state, checkpoint_time_s=session["checkpoint_time_s"])
+    t_seg = t_row = time.perf_counter()
+    k_row = state.step_count
+    with StopRequests() as stop:
+        try:
+            for k in range(state.step_count + 1, n_steps + 1):
+                tire_test.apply_damping(scenario, model, state)
+                step(model, state, dt, health=bounds)
+                if k % every == 0 or k == n_steps:
+                    now = time.perf_counter()
+                    row = tire_test.measure(scenario, model, state, rig)
+                    for c in tire_test.HISTORY_COLUMNS:
+                        history[c].append(row[c])
+                    session["timing"].append([row["time_s"], (now - t_row) / (k - k_row)])
+                    t_row, k_row = now, k
+                    _write_tables(run_dir, history, session)
+                    progress.update(row)
+                if (vtk_every and k % vtk_every == 0) or k == n_steps:
+                    session["frame"] += 1
+                    write_vtk(model, state, rig, run_dir / "vtk", series, session["frame"])
+                halt = stop.requested or (stop_at is not None and state.time >= stop_at - 0.5 * dt and k < n_steps)
+                if k % ckpt_every == 0 or k == n_steps or halt:
+                    coupling_health.check(model, state, dt, bounds, update=False)  # never checkpoint a bad state
+                    now = time.perf_counter()
+                    session["loop_wall_s"] += now - t_seg
+                    t_seg = now
+                    _checkpoint(run_dir, model, state, rig, history, scenario, session)
+                if halt:
+                    reason = stop.name or f"stop_at {stop_at:g} s"
+                    _write_status(run_dir, "stopped", state, reason=reason, checkpoint_time_s=state.time)
+                    raise RunStopped(run_dir, state.time, state.step_count, reason, stop.signal_number)
+        except NumericalError as exc:
+            diagnostic = dict(exc.diagnostic)
+            diagnostic["last_good_checkpoint"] = {"file": str(run_dir / "checkpoint.h5"),
+                                                  "time_s": session["checkpoint_time_s"],
+                                                  "step": session["checkpoint_step"]}
+            write_json_atomic(run_dir / "diagnostic.json", diagnostic)
+            _write_status(run_dir, "failed", state, reason=exc.summary,
+                          checkpoint_time_s=session["checkpoint_time_s"])
+            raise
+    summary = _finish(scenario, run_dir, model, state, rig, history, session)
+    write_json_atomic(run_dir / "summary.json", summary)
+    _write_status(run_dir, "finished", state, checkpoint_time_s=state.time)
+    return summary
 
 
-def _finish(scenario, run_dir, model, state, rig, history, loop_s) -> dict:
+def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
     h = {k: np.asarray(v, dtype=float) for k, v in history.items()}
     window = tire_test.steady_window(scenario, history)
     plot_histories(h, run_dir / "plots", load=scenario.test.load, window=window)
@@ -302,7 +442,9 @@ def _finish(scenario, run_dir, model, state, rig, history, loop_s) -> dict:
         "particles": dm.body_count, "spheres": dm.sphere_count, "elements": model.fem.element_count,
         "nodes": model.fem.node_count, "segments": model.coupling.topology.segment_count,
         "surface_height_m": rig.surface_height, "reference_height_m": rig.reference_height,
-        "threads": numba.get_num_threads(), "loop_wall_s": loop_s, "ms_per_step": 1e3 * loop_s / max(state.step_count, 1),
-        "pid": os.getpid(),
+        "threads": numba.get_num_threads(), "loop_wall_s": session["loop_wall_s"],
+        "ms_per_step": 1e3 * session["loop_wall_s"] / max(state.step_count, 1),
+        "bed": session["bed"], "wall_s": session["bed"]["setup_wall_s"] + session["loop_wall_s"],
+        "segments": session["segments"], "pid": os.getpid(),
     }
     return summary

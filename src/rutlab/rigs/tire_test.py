@@ -55,9 +55,10 @@ HISTORY_COLUMNS = (
     "time_s", "pressure_Pa", "rim_x_m", "rim_z_m", "rim_vx_m_s", "rim_vz_m_s", "spin_rad_s", "slip",
     "vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "damper_force_N", "sinkage_m",
     "deflection_m",
-    "contacts", "kinetic_energy_J", "wall_s_per_step",
+    "contacts", "kinetic_energy_J",
 )
-"""Columns of history.csv (name_unit)."""
+"""Columns of history.csv (name_unit): physics only, so that the file is bit-identical between
+runs of the same scenario (the wall time per step goes to timing.csv)."""
 
 TIME_STEP_FACTOR = 0.7
 """Automatic coupled time step as a fraction of the coupled stable limit."""

@@ -1,0 +1,201 @@
+"""Long runs are safe: a stopped, interrupted or killed soil-bin run resumes bit for bit.
+
+Reference: issue "Long runs are safe" §1 and §4: "A run of 2T and a run of T followed by a resume
+to 2T give bit-identical history.csv rows and final state"; "a run killed with SIGKILL at any
+moment leaves the previous checkpoint and all output files readable, and resume continues from
+it"; "SIGINT/SIGTERM stop the run cleanly after writing a final checkpoint"; "the same scenario
+with the same thread count gives bit-identical outputs".  Expected values are exact: the bytes
+of history.csv and every array and float of the final coupled Model and State.
+
+The case is tiny (about 1,100 particles, half spheres and half cubes, 16-mm gravel; a
+480-element tire; the protocol compressed to 10 ms: inflate 0-4 ms, load 4-5 ms, drive 5-6 ms)
+so that one run takes seconds; the bed is prepared once and reused through ``bed.file``.
+"""
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+import xml.etree.ElementTree as ET
+
+import numba
+import pytest
+
+from identical import assert_identical
+from rutlab.core.checkpoint import load_checkpoint
+from rutlab.core.config import dump_toml
+from rutlab.core.errors import RunStopped
+from rutlab.rigs.bed import prepare_bed, save_bed
+from rutlab.rigs.scenario import scenario_from_dict
+from rutlab.rigs.soil_bin import resume_run, run_scenario
+
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("run_safety")]
+
+CASE = {
+    "run": {"name": "tiny", "output_interval": 5e-4, "vtk_interval": 2e-3, "checkpoint_interval": 1.5e-3,
+            "progress": False, "threads": 2},
+    "gravel": {"radius_min": 0.014, "radius_max": 0.016, "sphere": 0.5, "cylinder": 0.0, "cone": 0.0, "cube": 0.5},
+    "bin": {"length": 0.62, "width": 0.44},
+    "bed": {"height": 0.1, "rest_energy": 1e-3, "deposition_friction": 0.1},
+    "tire": {"elements": 500, "mass_scaling_time_step": 2e-6},
+    "test": {"inflation_time": 0.004, "load_start": 0.004, "load_end": 0.005, "drive_start": 0.005,
+             "drive_end": 0.006, "duration": 0.01, "steady_window": 0.002, "end_clearance": 0.0,
+             "vertical_damping": 3000.0},
+}
+
+
+def _case(bed_file, **run):
+    data = {k: dict(v) for k, v in CASE.items()}
+    data["bed"]["file"] = str(bed_file)
+    data["run"].update(run)
+    return scenario_from_dict(data)
+
+
+@pytest.fixture(scope="module")
+def bed_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("bed") / "bed.h5"
+    save_bed(path, prepare_bed(scenario_from_dict(CASE)))
+    return path
+
+
+@pytest.fixture(scope="module")
+def reference(bed_file, tmp_path_factory):
+    """The uninterrupted run (2 threads)."""
+    out = tmp_path_factory.mktemp("reference")
+    threads = numba.get_num_threads()
+    try:
+        summary = run_scenario(_case(bed_file), out)
+    finally:
+        numba.set_num_threads(threads)
+    return out, summary
+
+
+def _same_run(a, b):
+    """history.csv byte for byte, and the final checkpoint's Model, State, rig and history."""
+    assert (a / "history.csv").read_bytes() == (b / "history.csv").read_bytes()
+    ca, cb = load_checkpoint(a / "checkpoint.h5"), load_checkpoint(b / "checkpoint.h5")
+    for key in ("model", "state", "rig", "history"):
+        assert_identical(ca[key], cb[key], key)
+    assert json.loads((b / "status.json").read_text())["status"] == "finished"
+
+
+def _cli(*args):
+    return [sys.executable, "-m", "rutlab.cli.main", *map(str, args)]
+
+
+def _start(scenario, tmp_path):
+    toml = tmp_path / "case.toml"
+    toml.write_text(dump_toml(scenario))
+    out = tmp_path / "run"
+    return out, subprocess.Popen(_cli("run", toml, "--out", out), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+
+
+def _rows(out):
+    try:
+        return max(0, len((out / "history.csv").read_text().splitlines()) - 1)
+    except FileNotFoundError:
+        return 0
+
+
+def _wait(predicate, proc, limit=600.0):
+    t0 = time.monotonic()
+    while not predicate():
+        assert proc.poll() is None, f"the run ended early: {proc.communicate()}"
+        assert time.monotonic() - t0 < limit, "timed out"
+        time.sleep(0.001)
+
+
+def _all_files_readable(out):
+    """Every output file parses: a killed run leaves no partial file behind."""
+    rows = list(csv.reader((out / "history.csv").open()))
+    assert all(len(r) == len(rows[0]) for r in rows) and all(math.isfinite(float(v)) or v == "nan"
+                                                             for r in rows[1:] for v in r)
+    list(csv.reader((out / "timing.csv").open()))
+    tomllib.loads((out / "scenario.toml").read_text())
+    json.loads((out / "status.json").read_text())
+    ck = load_checkpoint(out / "checkpoint.h5")
+    assert len(ck["history"]["time_s"]) <= len(rows) - 1
+    for ds in ET.parse(out / "vtk" / "run.pvd").getroot().iter("DataSet"):
+        assert (out / "vtk" / ds.get("file")).stat().st_size > 0
+    return ck
+
+
+def test_stop_and_resume_is_bit_identical(reference, bed_file, tmp_path):
+    ref, _ = reference
+    out = tmp_path / "run"
+    with pytest.raises(RunStopped) as stop:
+        run_scenario(_case(bed_file), out, stop_at=0.0047)      # mid-load, between checkpoints
+    assert stop.value.exit_status == 0 and abs(stop.value.time - 0.0047) < 2e-5
+    status = json.loads((out / "status.json").read_text())
+    assert status["status"] == "stopped" and status["checkpoint_time_s"] == stop.value.time
+    assert load_checkpoint(out / "checkpoint.h5")["state"].time == stop.value.time
+    summary = resume_run(out)
+    assert summary["segments"] == 2
+    _same_run(ref, out)
+
+
+def test_sigterm_writes_a_final_checkpoint_and_resumes_bit_identically(reference, bed_file, tmp_path):
+    ref, _ = reference
+    out, proc = _start(_case(bed_file), tmp_path)
+    _wait(lambda: _rows(out) >= 3, proc)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "Traceback" not in err and f"rutlab resume {out}" in err
+    status = json.loads((out / "status.json").read_text())
+    assert status["status"] == "stopped" and status["reason"] == "SIGTERM"
+    ck = _all_files_readable(out)
+    assert ck["state"].time == status["time_s"]                   # the final checkpoint is the stop
+    resume_run(out)
+    _same_run(ref, out)
+
+
+@pytest.mark.parametrize("target", ["checkpoint.h5", "history.csv"])
+def test_sigkill_during_a_write_leaves_every_file_readable_and_resumes(reference, bed_file, tmp_path, target):
+    """Killed while the checkpoint (or history.csv) is half written: its temporary file is
+    present at the kill, the previous version is intact, and the resumed run is the same run."""
+    ref, _ = reference
+    out, proc = _start(_case(bed_file), tmp_path)
+    _wait(lambda: _rows(out) >= 2, proc)
+    _wait(lambda: any(out.glob(f".{target}.*.tmp")), proc)
+    proc.kill()
+    proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    assert json.loads((out / "status.json").read_text())["status"] == "running"
+    _all_files_readable(out)
+    resume_run(out)
+    assert not list(out.glob(".*.tmp"))
+    _same_run(ref, out)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 cores to compare thread counts")
+def test_one_and_two_threads_give_the_same_bits(reference, bed_file, tmp_path):
+    """DESIGN.md principle 5: forces are gathered per body from sorted contact lists, so the
+    result does not depend on the thread count (preferred over 'same thread count only')."""
+    ref, _ = reference
+    threads = numba.get_num_threads()
+    try:
+        run_scenario(_case(bed_file, threads=1), tmp_path / "one")
+    finally:
+        numba.set_num_threads(threads)
+    _same_run(ref, tmp_path / "one")
+
+
+def test_resume_refuses_an_edited_scenario_and_a_missing_directory(reference, bed_file, tmp_path):
+    from rutlab.core.errors import InputError
+
+    out = tmp_path / "run"
+    with pytest.raises(RunStopped):
+        run_scenario(_case(bed_file), out, stop_at=0.002)
+    text = (out / "scenario.toml").read_text()
+    (out / "scenario.toml").write_text(text.replace("slip = 0.2", "slip = 0.3"))
+    with pytest.raises(InputError, match=r"test\.slip.*0\.2"):
+        resume_run(out)
+    with pytest.raises(InputError, match="RUN_DIR"):
+        resume_run(tmp_path / "nothing")
