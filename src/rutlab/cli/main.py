@@ -10,6 +10,7 @@
 
     rutlab run [SCENARIO.toml] [--out DIR] [--stop-at T]   the soil-bin tire test (default: built-in)
     rutlab resume RUN_DIR [--stop-at T]                    continue a stopped or killed run
+    rutlab check [SCENARIO.toml]                           validate a scenario, print warnings and estimates
 
 Exit status: 0 done (or stopped at --stop-at), 2 bad input (:class:`rutlab.core.errors.InputError`,
 one line, no traceback), 3 numerical failure (diagnostic.json in the run directory), 130 / 143
@@ -79,19 +80,49 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 86400:.1f} days"
 
 
-def _run(args) -> dict:
+def _scenario(args):
     from rutlab.rigs.scenario import DEFAULT_SCENARIO, load_scenario
-    from rutlab.rigs.soil_bin import estimate_run_time, run_scenario
 
     path = Path(args.scenario) if args.scenario else DEFAULT_SCENARIO
-    scenario = load_scenario(path)
+    return path, load_scenario(path)
+
+
+def _report(path, out, scenario, check: dict) -> None:
+    """The pre-run report on stderr: size, steps, run time, warnings."""
+    est = check["estimate"]
+    lines = [f"rutlab: scenario {path}" + (f" -> {out}" if out else ""),
+             f"  about {est['particles']:,} particles, {est['spheres']:,} spheres, {scenario.tire.elements:,} tire "
+             f"elements, {est['steps']:,} steps of {est['dt_s']:.3g} s with {est['fe_substeps']} FE sub-steps",
+             f"  estimated run time: {_duration(est['this_machine_s'])} on 2 cores like this machine, "
+             f"{_duration(est['workstation_16_core_s'])} on a 16-core workstation (ideal scaling); memory about "
+             f"{est['memory_bytes'] / 2**20:,.0f} MiB"]
+    lines += [f"  warning: {w}" for w in check["warnings"]]
+    print("\n".join(lines), file=sys.stderr)
+
+
+def _check(args) -> dict:
+    from rutlab.rigs.preflight import preflight
+
+    from rutlab.rigs.scenario import absolute_bed_file
+
+    path, scenario = _scenario(args)
+    check = preflight(absolute_bed_file(scenario, path.parent))
+    _report(path, None, scenario, check)
+    est, lim = check["estimate"], check["limits"]
+    return {"scenario": str(path), "valid": True, "warnings": len(check["warnings"]),
+            "dt_s": est["dt_s"], "stable_limit_s": lim["coupled_max_stable"], "steps": est["steps"],
+            "particles": est["particles"], "spheres": est["spheres"], "estimated_wall_s": est["this_machine_s"],
+            "memory_MiB": est["memory_bytes"] / 2**20}
+
+
+def _run(args) -> dict:
+    from rutlab.rigs.preflight import preflight
+    from rutlab.rigs.scenario import absolute_bed_file
+    from rutlab.rigs.soil_bin import run_scenario
+
+    path, scenario = _scenario(args)
     out = Path(args.out) if args.out else Path("runs") / scenario.run.name
-    est = estimate_run_time(scenario)
-    print(f"rutlab run: scenario {path} -> {out}\n"
-          f"  about {est['particles']:,} particles, {est['spheres']:,} spheres, {scenario.tire.elements:,} tire "
-          f"elements, {est['steps']:,} steps of {est['dt_s']:.3g} s with {est['fe_substeps']} FE sub-steps\n"
-          f"  estimated run time: {_duration(est['this_machine_s'])} on 2 cores like this machine, "
-          f"{_duration(est['workstation_16_core_s'])} on a 16-core workstation (ideal scaling)", file=sys.stderr)
+    _report(path, out, scenario, preflight(absolute_bed_file(scenario, path.parent)))
     return _result(run_scenario(scenario, out, scenario_dir=path.parent, stop_at=args.stop_at), out)
 
 
@@ -174,6 +205,11 @@ def parser() -> argparse.ArgumentParser:
                      help="stop after reaching simulated time T s with a checkpoint (continue with rutlab resume)")
     run.add_argument("--json", action="store_true", help="print the result as one JSON object")
     run.set_defaults(func=_run)
+    chk = sub.add_parser("check", help="check a scenario before running it: errors (exit 2), warnings, "
+                         "time step, size and run-time estimate")
+    chk.add_argument("scenario", nargs="?", default=None, help="scenario TOML file (default: the built-in one)")
+    chk.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    chk.set_defaults(func=_check)
     res = sub.add_parser("resume", help="continue a stopped or killed run from its checkpoint.h5, bit-identically")
     res.add_argument("run_dir", help="run directory written by rutlab run")
     res.add_argument("--stop-at", type=_time, default=None, metavar="T", help="stop again at simulated time T s")
@@ -205,6 +241,9 @@ def main(argv: list[str] | None = None) -> int:
         return 3
     except RunStopped as exc:
         print(f"rutlab: {exc}", file=sys.stderr)
+        if getattr(args, "json", False):
+            print(json.dumps({"status": "stopped", "reason": exc.reason, "time_s": exc.time, "step": exc.step,
+                              "run_dir": exc.run_dir}))
         return exc.exit_status
     except KeyboardInterrupt:
         print("rutlab: interrupted; every file written so far is intact (atomic writes)", file=sys.stderr)

@@ -91,6 +91,14 @@ def coupling_forces(model, state, dt_history: float) -> None:
     _tic(cs, "gather", t0)
 
 
+def surface_collision_time(mass: float, radius: float, e_star: float, speed: float) -> float:
+    """Hertz collision time (s) of a sphere of radius ``radius`` (m) on a clump of mass ``mass``
+    (kg) hitting a rigid surface at ``speed`` (m/s) with the effective modulus ``e_star`` (Pa):
+    t_c = 2.868 (m^2 / (R E*^2 v))^(1/5) (Johnson, Contact Mechanics, 1985, eq. 11.24 with
+    m* = m, R* = R)."""
+    return 2.868 * (mass * mass / (radius * e_star * e_star * speed)) ** 0.2
+
+
 def time_step_estimates(model) -> dict:
     """Time-step limits (s): the DEM estimates, the FE stable step (times fe_substeps) and the
     Hertz collision time of the lightest clump's smallest sphere on the surface (rigid surface,
@@ -103,8 +111,8 @@ def time_step_estimates(model) -> dict:
         s0, s1 = dm.body_sphere_start[b], dm.body_sphere_start[b + 1]
         s = s0 + int(np.argmin(dm.sphere_radius[s0:s1]))
         e_star = float(cm.pair_e_star[dm.sphere_material[s]])
-        m, r, v = float(dm.body_mass[b]), float(dm.sphere_radius[s]), dm.characteristic_speed
-        t_c = 2.868 * (m * m / (r * e_star * e_star * v)) ** 0.2
+        t_c = surface_collision_time(float(dm.body_mass[b]), float(dm.sphere_radius[s]), e_star,
+                                     dm.characteristic_speed)
     est["surface_collision"] = t_c
     est["coupled_max_stable"] = min(est["max_stable"], t_c / dem_timestep.COLLISION_STEPS)
     return est

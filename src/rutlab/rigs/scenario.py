@@ -29,13 +29,14 @@ DEFAULT_SCENARIO = Path(__file__).resolve().parents[1] / "data" / "default.toml"
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_default=True, frozen=True)
+    model_config = ConfigDict(extra="forbid", validate_default=True, frozen=True, allow_inf_nan=False)
 
 
 class RunSection(_Section):
     """Numerics and output."""
 
-    name: str = Field("soil-bin", min_length=1, description="run name (text)")
+    name: str = Field("soil-bin", min_length=1, max_length=100, pattern=r"^[A-Za-z0-9][A-Za-z0-9._=+-]*$",
+                      description="run name: letters, digits and ._=+- (the default run directory is runs/<name>)")
     dt: float | None = Field(None, gt=0.0, description="coupled time step, s; automatic: 0.7 x the coupled "
                              "stable limit (DEM Rayleigh / Hertz, sphere-tire Hertz / 10)")
     output_interval: float = Field(2.5e-3, gt=0.0, description="history.csv row interval, s")
@@ -252,6 +253,16 @@ def check_consistency(s: Scenario) -> None:
                          f"<= run.dt = {s.run.dt} s (the FE step is a sub-step of the coupled step)")
     if s.test.start_gap + 0.0 > s.tire.outer_radius:
         raise InputError("test.start_gap", t.start_gap, "< tire.outer_radius")
+
+
+def absolute_bed_file(scenario, scenario_dir: Path | None):
+    """The scenario with ``bed.file`` made absolute (relative paths are relative to the scenario
+    file), so that the run directory's scenario.toml works from anywhere (resume, sweeps)."""
+    f = scenario.bed.file
+    if not f or Path(f).is_absolute() or scenario_dir is None:
+        return scenario
+    bed = scenario.bed.model_copy(update={"file": str((scenario_dir / f).resolve())})
+    return scenario.model_copy(update={"bed": bed})
 
 
 def load_scenario(path: str | Path | None = None) -> Scenario:

@@ -54,6 +54,8 @@ from rutlab.dem.health import HealthBounds
 from rutlab.fem import element_stress
 from rutlab.rigs import tire_test
 from rutlab.rigs.bed import Bed, load_bed, prepare_bed, save_bed
+from rutlab.rigs.preflight import preflight
+from rutlab.rigs.scenario import absolute_bed_file
 from rutlab.rigs.soil_bin_plots import plot_displacement_map, plot_histories
 
 PAPER_SINKAGE = 0.0536
@@ -62,52 +64,6 @@ SHAPE_CODES = {"sphere": 0, "cylinder": 1, "cone": 2, "cube": 3}
 """The ``shape`` array of the particle VTK files (-1: a user template)."""
 SURFACE_LAYER = 2.0
 """Particles whose centre starts within this many mean diameters of the surface are mapped."""
-
-
-DEM_SECONDS_PER_SPHERE_STEP = 0.27e-6
-"""Measured cost of the DEM phase on the 2-core development machine (s per sphere-step)."""
-FE_SECONDS_PER_ELEMENT_STEP = 0.44e-6
-"""Measured cost of one FE sub-step on the 2-core development machine (s per element-step)."""
-PREPARATION_TIME = 0.8
-"""Simulated time (s) a bed preparation typically needs (fall, settle, trim, settle)."""
-SPHERES_PER_PARTICLE = {"sphere": 1, "cylinder": 4, "cone": 4, "cube": 8}
-
-
-def estimate_run_time(scenario) -> dict:
-    """Rough wall time (s) of a run before it starts: particle and sphere counts from the bed
-    volume at a packing of 0.57, the DEM step from the stable limit of the gravel, the FE
-    sub-steps from the mass-scaling step (or 0.85 us, the unscaled cord layers), times the
-    measured costs per sphere-step and element-step on a 2-core machine; a 16-core workstation
-    is taken as 8x faster (ideal scaling of the Numba kernels, an optimistic bound)."""
-    from rutlab.dem import timestep
-    from rutlab.dem.model import ModelBuilder
-    from rutlab.rigs.bed import TIME_STEP_FACTOR as BED_FACTOR
-    from rutlab.rigs.bed import distribution, gravel_material
-
-    g, b = scenario.gravel, scenario.bin
-    r_mean = 0.5 * (g.radius_min + g.radius_max)
-    particles = 0.57 * b.length * b.width * scenario.bed.height / (4.0 / 3.0 * math.pi * r_mean**3)
-    spp = sum(f * SPHERES_PER_PARTICLE[k] for k, f in g.fractions().items())
-    spheres = particles * spp
-    dist = distribution(scenario)
-    probe = ModelBuilder(characteristic_speed=2.0)
-    probe.add_material(gravel_material(scenario))
-    tpls = dist.particle_templates(dist.sample(16, 0))
-    probe.add_particles(tpls, "gravel", np.column_stack([np.arange(16) * 0.1, np.zeros(16), np.zeros(16)]))
-    dt_max = timestep.estimates(probe.build()[0])["max_stable"]
-    dt = scenario.run.dt or tire_test.TIME_STEP_FACTOR * dt_max
-    dt_fe = tire_test.FE_SUBSTEP_SAFETY * (scenario.tire.mass_scaling_time_step or 0.85e-6)
-    substeps = max(1, math.ceil(dt / dt_fe))
-    steps = scenario.end_time / dt
-    bed_s = PREPARATION_TIME / (BED_FACTOR * dt_max) * spheres * DEM_SECONDS_PER_SPHERE_STEP
-    test_s = steps * (spheres * DEM_SECONDS_PER_SPHERE_STEP + substeps * scenario.tire.elements
-                      * FE_SECONDS_PER_ELEMENT_STEP)
-    if scenario.bed.file:
-        bed_s = 0.0
-    total = bed_s + test_s
-    return {"particles": int(particles), "spheres": int(spheres), "dt_s": dt, "steps": int(steps),
-            "fe_substeps": substeps, "bed_s": bed_s, "test_s": test_s, "this_machine_s": total,
-            "workstation_16_core_s": total / 8.0}
 
 
 def obtain_bed(scenario, run_dir: Path, progress=None) -> tuple[Bed, str]:
@@ -223,16 +179,6 @@ def _checkpoint(run_dir, model, state, rig, history, scenario, session) -> None:
                     scenario=scenario.model_dump(mode="json"), session=session)
 
 
-def _absolute_bed_file(scenario, scenario_dir: Path | None):
-    """The scenario with ``bed.file`` made absolute (relative paths are relative to the scenario
-    file), so that the run directory's scenario.toml works from anywhere (resume, sweeps)."""
-    f = scenario.bed.file
-    if not f or Path(f).is_absolute() or scenario_dir is None:
-        return scenario
-    bed = scenario.bed.model_copy(update={"file": str((scenario_dir / f).resolve())})
-    return scenario.model_copy(update={"bed": bed})
-
-
 def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None, stop_at: float | None = None,
                  reuse_bed: bool = False) -> dict:
     """Prepare (or load) the bed, run the test, write the run directory; returns the summary.
@@ -243,11 +189,12 @@ def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None, stop_at
         instead of preparing the bed again.
     """
     t_wall = time.perf_counter()
+    scenario = absolute_bed_file(scenario, scenario_dir)
+    check = preflight(scenario)          # before any work or file: bad input loses nothing
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     for sub in ("plots", "vtk"):
         (run_dir / sub).mkdir(exist_ok=True)
-    scenario = _absolute_bed_file(scenario, scenario_dir)
     write_text_atomic(run_dir / "scenario.toml", dump_toml(scenario))
     _set_threads(scenario)
     progress = _Progress(scenario.run.progress, scenario.end_time)
@@ -259,7 +206,7 @@ def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None, stop_at
             bed, bed_path = obtain_bed(scenario, run_dir, progress.bed_update)
         model, state, rig = tire_test.build_rig(scenario, bed)
         session = {"bed": dict(bed.report, file=bed_path, setup_wall_s=time.perf_counter() - t_wall),
-                   "frame": 0, "loop_wall_s": 0.0, "segments": 1, "timing": []}
+                   "frame": 0, "loop_wall_s": 0.0, "segments": 1, "timing": [], "warnings": check["warnings"]}
         history = {c: [] for c in tire_test.HISTORY_COLUMNS}
         series = PvdSeries(run_dir / "vtk" / "run.pvd")
         write_vtk(model, state, rig, run_dir / "vtk", series, 0)
@@ -445,6 +392,6 @@ def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
         "threads": numba.get_num_threads(), "loop_wall_s": session["loop_wall_s"],
         "ms_per_step": 1e3 * session["loop_wall_s"] / max(state.step_count, 1),
         "bed": session["bed"], "wall_s": session["bed"]["setup_wall_s"] + session["loop_wall_s"],
-        "segments": session["segments"], "pid": os.getpid(),
+        "segments": session["segments"], "warnings": session["warnings"], "pid": os.getpid(),
     }
     return summary

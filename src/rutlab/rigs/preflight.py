@@ -1,0 +1,189 @@
+"""Pre-run data check of a soil-bin scenario: everything that can be known before any work
+starts (the "datacheck" of Abaqus, LAMMPS's input checks).  ``rutlab check`` prints it and
+``rutlab run`` runs it before the bed is prepared.
+
+    report = preflight(load_scenario("examples/paper.toml"))   # raises InputError, or:
+    report["warnings"]    # legal but risky settings, one sentence each
+    report["limits"]      # stable time steps (s)
+    report["estimate"]    # particles, spheres, steps, run time, memory
+
+Errors (:class:`InputError`, exit status 2), on top of the schema's types and ranges and
+:func:`rutlab.rigs.scenario.check_consistency`:
+
+* ``run.dt`` above the coupled stable limit, i.e. min(0.3 x Rayleigh time, Hertz collision time
+  / 10) of the smallest particle of each shape at ``gravel.radius_min`` (``rutlab.dem.timestep``),
+  and a tenth of the Hertz collision time of that particle's smallest sphere on the tread
+  (``rutlab.coupling.simulation.surface_collision_time``); the rig checks the exact limit of the
+  prepared bed again;
+* a bed whose estimated memory exceeds this machine's memory;
+* a ``bed.file`` that does not exist (give the scenario with ``bed.file`` made absolute, as
+  ``run_scenario`` does).
+
+The limits use the smallest particles, so they are a lower bound on the limits of any bed the
+scenario can produce (the Rayleigh time and the collision time both grow with the radius).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import psutil
+
+from rutlab.contact.effective import effective_young
+from rutlab.core.errors import InputError
+from rutlab.coupling.simulation import surface_collision_time
+from rutlab.dem import timestep
+from rutlab.dem.templates import SHAPES
+
+DEM_SECONDS_PER_SPHERE_STEP = 0.27e-6
+"""Measured cost of the DEM phase on the 2-core development machine (s per sphere-step)."""
+FE_SECONDS_PER_ELEMENT_STEP = 0.44e-6
+"""Measured cost of one FE sub-step on the 2-core development machine (s per element-step)."""
+PREPARATION_TIME = 0.8
+"""Simulated time (s) a bed preparation typically needs (fall, settle, trim, settle)."""
+SPHERES_PER_PARTICLE = {"sphere": 1, "cylinder": 4, "cone": 4, "cube": 8}
+PACKING = 0.57
+"""Packing fraction assumed for the particle count (the built-in bed: 0.574)."""
+BYTES_PER_SPHERE = 2000.0
+"""Memory per sphere (bytes): ``rutlab bench dem`` measures 1.0 kB per sphere of resident
+memory without contacts (50,000 spheres); doubled for the contact lists and histories of a
+dense bed."""
+UNSCALED_FE_STEP = 0.85e-6
+"""FE stable step of the tire's unscaled cord layers (s), for the estimate without mass scaling."""
+STEP_MARGIN = 0.9
+"""A set ``run.dt`` above this fraction of the stable limit is legal but warned about."""
+
+
+def probe_model(scenario):
+    """DEM model of the smallest particle of each shape of the scenario (equivalent radius
+    ``gravel.radius_min``), with the bed's materials and characteristic speed."""
+    from rutlab.rigs.bed import _builder
+
+    g = scenario.gravel
+    b, _ = _builder(scenario)
+    templates = [SHAPES[shape](g.radius_min).scaled(g.radius_min) for shape in g.fractions()]
+    spacing = 4.0 * g.radius_min
+    pos = np.column_stack([spacing * (1 + np.arange(len(templates))), np.zeros(len(templates)),
+                           np.full(len(templates), spacing)])
+    pos[:, 1] = 0.0
+    b.add_particles(templates, "gravel", pos)
+    return b.build()[0]
+
+
+def time_step_limits(scenario) -> dict:
+    """Stable time steps (s) of the scenario's smallest particles (module docstring): the DEM
+    estimates, ``surface_collision`` (sphere on the tread) and ``coupled_max_stable``."""
+    dm = probe_model(scenario)
+    est = timestep.estimates(dm)
+    g, t = scenario.gravel, scenario.tire
+    e_star = effective_young(g.young, g.poisson, t.tread_young, t.tread_poisson)
+    b = int(np.argmin(dm.body_mass))
+    s0, s1 = dm.body_sphere_start[b], dm.body_sphere_start[b + 1]
+    r = float(dm.sphere_radius[s0:s1].min())
+    est["surface_collision"] = surface_collision_time(float(dm.body_mass[b]), r, e_star, dm.characteristic_speed)
+    est["coupled_max_stable"] = min(est["max_stable"], est["surface_collision"] / timestep.COLLISION_STEPS)
+    return est
+
+
+def estimate(scenario, limits: dict | None = None) -> dict:
+    """Rough size and wall time of a run before it starts: particle and sphere counts from the
+    bed volume at a packing of :data:`PACKING`, the step from the stable limit, the FE sub-steps
+    from the mass-scaling step, times the measured costs per sphere-step and element-step on a
+    2-core machine; a 16-core workstation is taken as 8x faster (ideal scaling of the Numba
+    kernels, an optimistic bound); memory at :data:`BYTES_PER_SPHERE`."""
+    from rutlab.rigs import tire_test
+    from rutlab.rigs.bed import TIME_STEP_FACTOR as BED_FACTOR
+
+    limits = limits or time_step_limits(scenario)
+    g, b = scenario.gravel, scenario.bin
+    r_mean = 0.5 * (g.radius_min + g.radius_max)
+    particles = PACKING * b.length * b.width * scenario.bed.height / (4.0 / 3.0 * math.pi * r_mean**3)
+    spheres = particles * sum(f * SPHERES_PER_PARTICLE[k] for k, f in g.fractions().items())
+    dt = scenario.run.dt or tire_test.TIME_STEP_FACTOR * limits["coupled_max_stable"]
+    dt_fe = tire_test.FE_SUBSTEP_SAFETY * (scenario.tire.mass_scaling_time_step or UNSCALED_FE_STEP)
+    substeps = max(1, math.ceil(dt / dt_fe))
+    steps = scenario.end_time / dt
+    bed_s = 0.0 if scenario.bed.file else (PREPARATION_TIME / (BED_FACTOR * limits["max_stable"]) * spheres
+                                           * DEM_SECONDS_PER_SPHERE_STEP)
+    test_s = steps * (spheres * DEM_SECONDS_PER_SPHERE_STEP + substeps * scenario.tire.elements
+                      * FE_SECONDS_PER_ELEMENT_STEP)
+    total = bed_s + test_s
+    return {"particles": int(particles), "spheres": int(spheres), "dt_s": dt, "steps": int(steps),
+            "fe_substeps": substeps, "bed_s": bed_s, "test_s": test_s, "this_machine_s": total,
+            "workstation_16_core_s": total / 8.0, "memory_bytes": spheres * BYTES_PER_SPHERE}
+
+
+def preflight(scenario) -> dict:
+    """Check ``scenario`` before any work (module docstring); returns limits, estimate and
+    warnings, or raises :class:`InputError` naming the key."""
+    if scenario.bed.file and not Path(scenario.bed.file).is_file():
+        raise InputError("bed.file", scenario.bed.file, "an existing bed file written by rutlab (relative paths "
+                         "are relative to the scenario file), or empty to prepare a bed")
+    limits = time_step_limits(scenario)
+    r = scenario.run
+    if r.dt is not None and r.dt > limits["coupled_max_stable"]:
+        raise InputError("run.dt", r.dt, f"<= {limits['coupled_max_stable']:.3g} s, the stable limit of the "
+                         f"smallest particles (DEM {limits['max_stable']:.3g} s, sphere-tire Hertz / 10 "
+                         f"{limits['surface_collision'] / 10:.3g} s); leave it out for the automatic 0.7 x limit")
+    est = estimate(scenario, limits)
+    memory = psutil.virtual_memory().total
+    if est["memory_bytes"] > memory:
+        raise InputError("bin.length", scenario.bin.length, f"a bed that fits this machine's memory: about "
+                         f"{est['spheres']:,.0f} spheres need {est['memory_bytes'] / 2**30:.1f} GiB, the machine has "
+                         f"{memory / 2**30:.1f} GiB (reduce bin.length, bin.width or bed.height, or use larger "
+                         f"gravel.radius_min/radius_max)")
+    return {"limits": limits, "estimate": est, "warnings": warnings(scenario, limits, est, memory)}
+
+
+def warnings(scenario, limits: dict, est: dict, memory: float) -> list[str]:
+    """Legal but risky settings, one sentence each naming the key."""
+    r, g, t, test, bed = scenario.run, scenario.gravel, scenario.tire, scenario.test, scenario.bed
+    out = []
+    d_max = 2.0 * g.radius_max
+    if r.dt is not None and r.dt > STEP_MARGIN * limits["coupled_max_stable"]:
+        out.append(f"run.dt = {r.dt:.3g} s is {r.dt / limits['coupled_max_stable']:.0%} of the stable limit "
+                   f"{limits['coupled_max_stable']:.3g} s: denser force chains than the estimate assumes can blow up")
+    if r.output_interval < 10.0 * est["dt_s"]:
+        out.append(f"run.output_interval = {r.output_interval:g} s is under 10 steps: writing history.csv "
+                   "will dominate the run time")
+    if r.vtk_interval > 0.0 and scenario.end_time / r.vtk_interval > 500:
+        out.append(f"run.vtk_interval = {r.vtk_interval:g} s gives {scenario.end_time / r.vtk_interval:.0f} "
+                   "ParaView frames: check the disk space")
+    if r.checkpoint_interval >= scenario.end_time:
+        out.append(f"run.checkpoint_interval = {r.checkpoint_interval:g} s is not shorter than the run "
+                   f"({scenario.end_time:.3g} s): only the start and the end are checkpointed")
+    if g.restitution < 0.05:
+        out.append(f"gravel.restitution = {g.restitution:g}: nearly critically damped contacts, far below "
+                   "measured values for gravel (0.2-0.6)")
+    if g.poisson < 0.0:
+        out.append(f"gravel.poisson = {g.poisson:g}: a negative Poisson ratio is not a rock")
+    if max(g.friction, t.tread_friction) > 1.5:
+        out.append("a friction coefficient above 1.5 (gravel.friction or tire.tread_friction) is outside "
+                   "measured values; angular shapes should come from the particle models")
+    if g.young < 1e7:
+        out.append(f"gravel.young = {g.young:.3g} Pa: under the tire load such soft particles overlap beyond "
+                   "run.overlap_bound")
+    if bed.height < 5.0 * d_max:
+        out.append(f"bed.height = {bed.height:g} m is under 5 particle diameters: the bin floor will carry "
+                   "part of the load")
+    if scenario.bin.width < t.section_width + 10.0 * d_max:
+        out.append(f"bin.width = {scenario.bin.width:g} m leaves under 5 particle diameters each side of the "
+                   "tire: the side walls confine the berms")
+    if bed.insertion_fraction > 0.35:
+        out.append(f"bed.insertion_fraction = {bed.insertion_fraction:g}: random insertion may not place "
+                   "all particles")
+    if test.slip > 0.6:
+        out.append(f"test.slip = {test.slip:g} is beyond the paper's 0-60 % range")
+    if t.elements < 1500:
+        out.append(f"tire.elements = {t.elements}: a coarse tread resolves the contact patch with few "
+                   "segments")
+    if est["memory_bytes"] > 0.5 * memory:
+        out.append(f"the bed needs about {est['memory_bytes'] / 2**30:.1f} GiB, over half of this machine's "
+                   f"{memory / 2**30:.1f} GiB")
+    if est["this_machine_s"] > 86400.0:
+        out.append(f"the run is estimated at {est['this_machine_s'] / 3600:.0f} h on 2 cores: checkpoints "
+                   f"every run.checkpoint_interval = {r.checkpoint_interval:g} s; stop with Ctrl-C and continue "
+                   "with rutlab resume")
+    return out
