@@ -24,6 +24,7 @@ import tomllib
 import xml.etree.ElementTree as ET
 
 import numba
+import numpy as np
 import pytest
 
 from identical import assert_identical
@@ -199,3 +200,82 @@ def test_resume_refuses_an_edited_scenario_and_a_missing_directory(reference, be
         resume_run(out)
     with pytest.raises(InputError, match="RUN_DIR"):
         resume_run(tmp_path / "nothing")
+
+
+@pytest.fixture(scope="module")
+def stopped(bed_file, tmp_path_factory):
+    """A run stopped at 3 ms (inflating, the tire touching the bed), to be doctored and resumed."""
+    out = tmp_path_factory.mktemp("stopped") / "run"
+    with pytest.raises(RunStopped):
+        run_scenario(_case(bed_file), out, stop_at=0.003)
+    return out
+
+
+def _doctored(stopped, tmp_path, change):
+    """A copy of the stopped run whose checkpointed state ``change(state)`` has corrupted."""
+    import shutil
+
+    from rutlab.core.checkpoint import save_checkpoint
+
+    out = tmp_path / "run"
+    shutil.copytree(stopped, out)
+    ck = load_checkpoint(out / "checkpoint.h5")
+    change(ck["state"])
+    save_checkpoint(out / "checkpoint.h5", **ck)
+    return out, ck["state"].time
+
+
+def _fails_with(out, t_checkpoint):
+    """resume -> NumericalError; diagnostic.json, status.json and the last good checkpoint."""
+    from rutlab.core.errors import NumericalError
+
+    rows_before = (out / "history.csv").read_bytes()
+    with pytest.raises(NumericalError) as err:
+        resume_run(out)
+    diag = json.loads((out / "diagnostic.json").read_text())
+    assert diag["last_good_checkpoint"]["time_s"] == t_checkpoint
+    assert load_checkpoint(out / "checkpoint.h5")["state"].time == t_checkpoint     # not overwritten
+    status = json.loads((out / "status.json").read_text())
+    assert status["status"] == "failed" and status["checkpoint_time_s"] == t_checkpoint
+    assert (out / "history.csv").read_bytes().startswith(rows_before.split(b"\n", 1)[0])
+    return err.value, diag
+
+
+def test_nan_injected_into_a_clump_stops_the_run_naming_the_clump(stopped, tmp_path):
+    """A NaN velocity of body 17 (as a memory error or a bad restart would leave it): the DEM
+    health check names body 17 and the run stops with the checkpoint it started from."""
+    out, t0 = _doctored(stopped, tmp_path, lambda s: s.dem.body_velocity.__setitem__((17, 0), float("nan")))
+    err, diag = _fails_with(out, t0)
+    assert diag["what"] == "non-finite" and diag["solver"] == "dem"
+    assert diag["entity"] == "body" and diag["index"] == 17
+
+
+def test_inverted_tire_element_stops_the_run_naming_the_element(stopped, tmp_path):
+    """One node of the tire moved through its element (beyond the opposite face): the FE check
+    names an inverted element that holds that node."""
+    state_holder = {}
+
+    def invert(s):
+        ck = load_checkpoint(stopped / "checkpoint.h5")
+        fm = ck["model"].fem
+        centre = s.fem.x.mean(axis=0)
+        d = s.fem.x[fm.element_nodes].mean(axis=1) - centre
+        e = int(np.argmax(d[:, 0] ** 2 + d[:, 2] ** 2))  # a tread element, far from the rim's nodes
+        nodes = fm.element_nodes[e]
+        a, opposite = nodes[0], nodes[6]                  # hex8: node 6 is opposite node 0
+        s.fem.x[a] = s.fem.x[opposite] + (s.fem.x[opposite] - s.fem.x[a])
+        state_holder.update(element=e, node=int(a), elements=np.flatnonzero((fm.element_nodes == a).any(axis=1)))
+
+    out, t0 = _doctored(stopped, tmp_path, invert)
+    err, diag = _fails_with(out, t0)
+    assert diag["what"] == "inverted element"
+    assert diag["solver"] == "fem" and diag["entity"] == "element"
+    assert diag["index"] in state_holder["elements"]
+
+
+def test_numerical_failure_through_the_cli_exits_3_without_traceback(stopped, tmp_path):
+    out, _ = _doctored(stopped, tmp_path, lambda s: s.fem.v.__setitem__((5, 2), float("inf")))
+    proc = subprocess.run(_cli("resume", out), capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 3, proc.stderr
+    assert "Traceback" not in proc.stderr and "rutlab: numerical failure" in proc.stderr
+    assert json.loads((out / "diagnostic.json").read_text())["solver"] == "fem"

@@ -19,7 +19,8 @@ in the moment, tested).  The time step
 must satisfy the DEM limits (``rutlab.dem.timestep``), the FE Courant limit for dt/k (checked by
 the FE step) and t_c/10 of the stiffest sphere-surface Hertz contact (``time_step_estimates``).
 
-Health checks (``rutlab.coupling.health``): every ``check_every`` coupled steps (default
+Health checks (``rutlab.coupling.health``): every step a cheap finiteness test of the clumps
+(``rutlab.dem.health.finite_motion``, the full check at once if it fails); every ``check_every`` coupled steps (default
 ``rutlab.dem.health.CHECK_EVERY``, counted on ``state.step_count``; 0 switches them off) and
 after the last step of ``run``: sphere-segment overlap beyond ``health.overlap`` (default 0.2 of
 the sphere radius), then the DEM checks (non-finite, sphere-sphere / sphere-wall overlap, energy
@@ -151,6 +152,8 @@ def step(model, state, dt: float, *, allow_unsafe_dt: bool = False, check_every:
         _step(model, state, dt, allow_unsafe_dt)
         if check_every and state.step_count % check_every == 0:
             coupling_health.check(model, state, dt, health)
+        elif check_every and not dem_health.finite_motion(state.dem):
+            coupling_health.check(model, state, dt, health, update=False)
 
 
 def _step(model, state, dt, allow_unsafe_dt):
@@ -192,6 +195,8 @@ def run(model, state, t_end: float, dt: float, callback: Callable | None = None,
             if check_every and state.step_count % check_every == 0:
                 coupling_health.check(model, state, dt, health)
                 checked = True
+            elif check_every and not dem_health.finite_motion(state.dem):
+                coupling_health.check(model, state, dt, health, update=False)
             if callback is not None and (k + 1) % every == 0:
                 if callback(model, state) is False:
                     break

@@ -61,6 +61,8 @@ this 2-core machine while another job was running, median of 5: one check 1.75 m
 ``CHECK_EVERY`` = 20 keeps it at 0.7-0.75 % of the run (``rutlab.dem.simulation.step``/``run``
 check every ``check_every`` steps, and ``run`` also on its last step); a blow-up is then seen
 within 20 steps, and even a NaN it has produced by then is diagnosed with its time-step cause.
+Between the full checks every step runs :func:`finite_motion` (three array sums), and a
+non-finite sum triggers the full check at once: a NaN is named in the step it appears.
 
 The reference (e_0, h_top, the running drive speed) is a :class:`HealthRecord` kept on the State
 as ``state.health_record`` (saved in checkpoints with the State, so a resumed run checks against the
@@ -303,6 +305,16 @@ def scan(model, state, *, h_top: float = 0.0, e_base: float = 1.0) -> dict:
             res["wall_overlap"], res["wall_sphere"], res["wall"] = float(o[7]), int(o[8]), int(o[9])
     res["bad_body"] = next((b for b in first if b >= 0), -1)
     return res
+
+
+def finite_motion(state) -> bool:
+    """Cheap test run after every step between the full checks: the sums of the clump positions,
+    velocities and angular velocities are finite.  A NaN or inf anywhere makes its sum
+    non-finite (O(N) reads, no temporary array: about 0.1 ms for 200,000 clumps), so an injected
+    or produced NaN is caught in the step it appears, before it spreads to the neighbours'
+    poses, and the full check then names the clump it came from."""
+    return math.isfinite(float(state.body_position.sum()) + float(state.body_velocity.sum())
+                         + float(state.body_angular_velocity.sum()))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -81,7 +81,8 @@ def step(model, state, dt: float, *, allow_unsafe_dt: bool = False, check_every:
 
     Models with fewer than ``model.parallel_threshold`` spheres run on one thread (same result).
     After the step the State is checked (``rutlab.dem.health.check``, bounds ``health``) when
-    ``state.step_count`` is a multiple of ``check_every`` (0: never); a failed check raises
+    ``state.step_count`` is a multiple of ``check_every`` (0: never), and at once when the cheap
+    per-step test ``rutlab.dem.health.finite_motion`` fails; a failed check raises
     NumericalError and leaves the State at the step that failed.
     """
     check_every = dem_health.check_every_value(check_every)
@@ -91,6 +92,8 @@ def step(model, state, dt: float, *, allow_unsafe_dt: bool = False, check_every:
         _step(model, state, dt, allow_unsafe_dt)
         if check_every and state.step_count % check_every == 0:
             dem_health.check(model, state, dt, health)
+        elif check_every and not dem_health.finite_motion(state):
+            dem_health.check(model, state, dt, health, update=False)
 
 
 def _step(model, state, dt, allow_unsafe_dt):
@@ -160,6 +163,8 @@ def run(model, state, t_end: float, dt: float, callback: Callable | None = None,
             if check_every and state.step_count % check_every == 0:
                 dem_health.check(model, state, dt, health)
                 checked = True
+            elif check_every and not dem_health.finite_motion(state):
+                dem_health.check(model, state, dt, health, update=False)
             if callback is not None and (k + 1) % every == 0:
                 if callback(model, state) is False:
                     break
