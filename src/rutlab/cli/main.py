@@ -7,6 +7,10 @@
                          [--layers K] [--press-depth D] [--json]
     rutlab repose [--shape S] [--seeds 0,1,2] [--diameter-ratio R] [--lift-speed V]
                   [--friction MU] [--rolling-friction MUR] [--max-time T] [--json]
+    rutlab triaxial [--shape S] [--confinements 25e3,50e3,100e3] [--seeds 0,1,2] [--friction MU]
+                    [--rolling-friction MUR] [--strain-rate R | --inertial-number I] [--out DIR] [--json]
+    rutlab calibrate --target-peak-angle DEG[,DEG,DEG] [--target-repose-angle DEG] [--shape S]
+                     [--tolerance DEG] [--max-evaluations N] [--fast] [--out DIR] [--json]
 
     rutlab run [SCENARIO.toml] [--out DIR] [--stop-at T]   the soil-bin tire test (default: built-in)
     rutlab resume RUN_DIR [--stop-at T]                    continue a stopped or killed run
@@ -68,6 +72,91 @@ def _repose(args) -> dict:
             r.pop("profile_r_m")
             r.pop("profile_z_m")
     return result
+
+
+def _numbers(text: str, kind, field: str, allowed: str) -> list:
+    try:
+        return [kind(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(field, text, allowed) from None
+
+
+def _triaxial_series(args, seeds_default: str, **fast):
+    from rutlab.rigs.triaxial_series import TriaxialSeries, gravel_test
+
+    fields = dict(diameter_ratio=args.diameter_ratio, axial_strain=args.axial_strain,
+                  inertial_number=args.inertial_number, strain_rate=args.strain_rate)
+    fields.update({k: v for k, v in fast.items() if k == "axial_strain" or fields[k] is None})
+    test = gravel_test(args.shape, args.friction, args.rolling_friction, **fields)
+    confinements = _numbers(args.confinements, float, "--confinements", "comma-separated stresses in Pa, e.g. 25e3,1e5")
+    seeds = _numbers(args.seeds or seeds_default, int, "--seeds", "comma-separated integers >= 0, e.g. 0,1,2")
+    return TriaxialSeries(test, confinements, seeds)
+
+
+def _triaxial_report(i: int, n: int, row: dict) -> None:
+    print(f"rutlab triaxial: {i}/{n} sigma_3 {row['confinement_Pa'] / 1e3:g} kPa, seed {row['seed']}: phi_peak "
+          f"{row['phi_peak_deg']:.2f} deg at eps_a {100 * row['eps_a_peak']:.1f} %, phi_residual "
+          f"{row['phi_residual_deg']:.2f} deg, I {row['inertial_number']:.2g}, "
+          f"D {row['specimen_diameter_ratio']:.1f} d, {row['particles']} particles, {row['wall_s']:.0f} s",
+          file=sys.stderr)
+
+
+def _triaxial(args) -> dict:
+    from rutlab.rigs.triaxial_series import run_series, write_series
+
+    series = _triaxial_series(args, "0,1,2")
+    out = Path(args.out) if args.out else Path("runs") / f"triaxial-{args.shape}"
+    result = run_series(series, _triaxial_report)
+    write_series(result, out)
+    flat = {"out": str(out), "shape": result["shape"], "friction": result["friction"],
+            "rolling_friction": result["rolling_friction"]}
+    for state in ("peak", "residual"):
+        e = result[state]
+        if "phi_deg" in e:
+            flat.update({f"{state}_phi_deg": e["phi_deg"], f"{state}_cohesion_Pa": e["cohesion_Pa"],
+                         f"{state}_phi_deg_seed_mean": e["phi_deg_mean"],
+                         f"{state}_phi_deg_seed_std": e["phi_deg_std"]})
+        for b in e["by_confinement"]:
+            key = f"{state}_phi_c0_deg_{b['confinement_Pa'] / 1e3:g}kPa"
+            flat.update({key: b["phi_c0_deg_mean"], f"{key}_std": b["phi_c0_deg_std"]})
+    flat.update(inertial_number_max=result["inertial_number_max"],
+                sigma3_error_peak_max=result["sigma3_error_peak_max"], wall_s=result["wall_s"])
+    return flat
+
+
+def _calibrate(args) -> dict:
+    from dataclasses import replace
+
+    from rutlab.rigs.calibration import DemSimulator, Targets, calibrate, gravel_block, write_calibration
+    from rutlab.rigs.repose import ReposeTest
+
+    fast = dict(diameter_ratio=6.0, axial_strain=0.06, inertial_number=1e-3) if args.fast else {}
+    series = _triaxial_series(args, "0" if args.fast else "0,1,2", **fast)
+    peak = _numbers(args.target_peak_angle, float, "--target-peak-angle", "one angle in deg or one per confinement")
+    targets = Targets(tuple(peak), args.target_repose_angle, args.tolerance)
+    repose = None
+    if args.target_repose_angle is not None:
+        repose = ReposeTest(shape=args.shape, diameter_ratio=8.0 if args.fast else 20.0, material=series.test.material)
+    def report(line: str) -> None:
+        print(line, file=sys.stderr)
+
+    sim = DemSimulator(series, repose, tuple(series.seeds), progress=report)
+    out = Path(args.out) if args.out else Path("runs") / f"calibrate-{args.shape}"
+    out.mkdir(parents=True, exist_ok=True)
+
+    def logged(friction, rolling):
+        report(f"rutlab calibrate: friction {friction:.4f}, rolling friction {rolling:.4f}")
+        return sim(friction, rolling)
+
+    fit = calibrate(targets, logged, series.confinements, rolling_friction=args.rolling_friction or 0.0,
+                    max_evaluations=args.max_evaluations, log_path=out / "calibration.csv")
+    t = series.test
+    block = gravel_block(replace(t.material, friction=fit["friction"], rolling_friction=fit["rolling_friction"]),
+                         t.shape, t.radius_min, t.radius_max)
+    write_calibration(out, fit, block)
+    return {"out": str(out), "method": fit["method"], "friction": fit["friction"],
+            "rolling_friction": fit["rolling_friction"], "converged": fit["converged"], "stopped": fit["stopped"],
+            "evaluations": fit["evaluations"], "residual_max_deg": fit["best"]["residual_max_deg"]}
 
 
 def _duration(seconds: float) -> str:
@@ -226,6 +315,38 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--profiles", action="store_true", help="include the surface profiles")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=_repose)
+    for name, help_text in (("triaxial", "triaxial series and Mohr-Coulomb envelope (rigs/triaxial_series.py)"),
+                            ("calibrate", "fit the particle friction (and rolling friction) to target angles "
+                                          "(rigs/calibration.py)")):
+        t = sub.add_parser(name, help=help_text)
+        t.add_argument("--shape", default="mix", help="sphere, cylinder, cone, cube or mix (the scenario's GPM mix)")
+        t.add_argument("--confinements", default="25e3,50e3,100e3", help="comma-separated sigma_3, Pa")
+        t.add_argument("--seeds", default=None, help="comma-separated random packings (default 0,1,2; --fast: 0)")
+        fixed = "; fixed unless a repose target is given" if name == "calibrate" else ""
+        t.add_argument("--rolling-friction", type=float, default=None,
+                       help=f"particle EPSD2 rolling friction (default: the scenario's, 0){fixed}")
+        t.add_argument("--diameter-ratio", type=float, default=None,
+                       help="lattice diameter / particle diameter (default: per shape, rigs/triaxial_series.py)")
+        t.add_argument("--axial-strain", type=float, default=0.15, help="axial strain to reach")
+        rate = t.add_mutually_exclusive_group()
+        rate.add_argument("--inertial-number", type=float, default=None, help="I of the shear (default 2.5e-4)")
+        rate.add_argument("--strain-rate", type=float, default=None, help="axial strain rate, 1/s (instead of I)")
+        t.add_argument("--out", default=None, help=f"output directory (default: runs/{name}-<shape>)")
+        t.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    tx = sub.choices["triaxial"]
+    tx.add_argument("--friction", type=float, default=None, help="particle friction (default: the scenario's, 0.8)")
+    tx.set_defaults(func=_triaxial)
+    cal = sub.choices["calibrate"]
+    cal.add_argument("--target-peak-angle", required=True, metavar="DEG[,DEG,...]",
+                     help="peak friction angle (c = 0), one for all confinements or one per confinement")
+    cal.add_argument("--target-repose-angle", type=float, default=None, metavar="DEG",
+                     help="angle of repose; also fits the rolling friction")
+    cal.add_argument("--tolerance", type=float, default=0.5, metavar="DEG",
+                     help="stop when the residuals are this small")
+    cal.add_argument("--max-evaluations", type=int, default=12, help="simulations at most")
+    cal.add_argument("--fast", action="store_true",
+                     help="tiny specimens and one seed, to try the loop (not a calibration)")
+    cal.set_defaults(func=_calibrate, friction=None)
     return p
 
 
