@@ -14,6 +14,8 @@
 
     rutlab run [SCENARIO.toml] [--out DIR] [--stop-at T]   the soil-bin tire test (default: built-in)
     rutlab resume RUN_DIR [--stop-at T]                    continue a stopped or killed run
+    rutlab sweep [SCENARIO.toml] --param KEY=v1,v2,... [--param ...] [--out DIR] [--workers N]
+                 [--threads T] [--scheduler ADDRESS] [--retry-failed]   one run per combination, on Dask
     rutlab check [SCENARIO.toml]                           validate a scenario, print warnings and estimates
 
 Exit status: 0 done (or stopped at --stop-at), 2 bad input (:class:`rutlab.core.errors.InputError`,
@@ -222,6 +224,22 @@ def _resume(args) -> dict:
     return _result(resume_run(Path(args.run_dir), stop_at=args.stop_at), Path(args.run_dir))
 
 
+def _sweep(args) -> dict:
+    from rutlab.rigs.sweep import parse_param, run_sweep
+
+    path, scenario = _scenario(args)
+    params = [parse_param(p) for p in args.param]
+    out = Path(args.out) if args.out else Path("sweeps") / scenario.run.name
+    result = run_sweep(scenario, params, out, scenario_dir=path.parent, threads=args.threads, workers=args.workers,
+                       scheduler=args.scheduler, retry_failed=args.retry_failed,
+                       report=lambda line: print(line, file=sys.stderr))
+    if result["failed"]:
+        _print(result, args.json, "sweep")
+        raise NumericalError(f"{result['failed']} of {result['runs']} runs failed (errors in {result['sweep_csv']}, "
+                             f"diagnostic.json in their run directories)")
+    return result
+
+
 def _result(summary: dict, out: Path) -> dict:
     st = summary["steady"]
     return {"run_dir": str(out), "vertical_force_N": st["vertical_force_N"]["mean"],
@@ -304,6 +322,19 @@ def parser() -> argparse.ArgumentParser:
     res.add_argument("--stop-at", type=_time, default=None, metavar="T", help="stop again at simulated time T s")
     res.add_argument("--json", action="store_true", help="print the result as one JSON object")
     res.set_defaults(func=_resume)
+    sw = sub.add_parser("sweep", help="one soil-bin run per combination of swept keys, on Dask (docs/sweep.md)")
+    sw.add_argument("scenario", nargs="?", default=None, help="scenario TOML file (default: built-in)")
+    sw.add_argument("--param", action="append", required=True, metavar="KEY=V1,V2,...",
+                    help="swept key (dotted, or slip, load, velocity, pressure) and its values, or KEY=start:stop:step "
+                         "(inclusive); repeat for the Cartesian product")
+    sw.add_argument("--out", default=None, help="sweep directory (default: sweeps/<run.name>)")
+    sw.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: cores / threads)")
+    sw.add_argument("--threads", type=int, default=1, help="Numba threads of each run (run.threads; default 1)")
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="address of an existing Dask scheduler (workers started with --nthreads 1) instead of a LocalCluster")
+    sw.add_argument("--retry-failed", action="store_true", help="start failed runs again from scratch")
+    sw.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    sw.set_defaults(func=_sweep)
     r = sub.add_parser("repose", help="angle of repose, lifting-cylinder test (rigs/repose.py)")
     r.add_argument("--shape", default="sphere", help="sphere, cylinder, cone, cube or mix")
     r.add_argument("--seeds", default="0,1,2", help="comma-separated random seeds")

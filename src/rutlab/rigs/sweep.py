@@ -1,0 +1,380 @@
+"""Parameter sweeps of the soil-bin tire test on a Dask cluster: one run per combination.
+
+    params = [parse_param("slip=0:0.6:0.1"), parse_param("load=5000,10163")]
+    result = run_sweep(load_scenario("examples/paper.toml"), params, "sweeps/paper")
+
+Why Dask (``dask.distributed``): the runs are independent and each takes minutes to days, so a
+sweep is a bag of tasks; Dask schedules them on the cores of this machine (a ``LocalCluster``)
+or on any existing cluster given by its scheduler address (e.g. one on SLURM through
+dask-jobqueue), retries a task whose worker died, and hands back results and exceptions.
+
+Parameters: ``KEY=v1,v2,...`` or ``KEY=start:stop:step`` (inclusive end).  ``KEY`` is a dotted
+scenario key (``test.slip``, ``gravel.friction``) or an alias of :data:`ALIASES`; several
+parameters give the Cartesian product.  Every combination's scenario is validated and
+pre-checked (:func:`rutlab.rigs.preflight.preflight`) before anything is submitted
+(:class:`InputError` names the key, the value and the combination).
+
+Sweep directory (``SWEEP_DIR``):
+
+* ``<name>/``: the run directory of each combination (:func:`rutlab.rigs.soil_bin.run_scenario`),
+  named by the swept values, e.g. ``slip=0.2`` or ``slip=0.2_load=5000``;
+* ``bed-<hash>.h5``: the bed shared by every run with the same bed signature
+  (:func:`rutlab.rigs.bed.signature`: ``[gravel]``, ``[bin]``, ``[bed]``, ``run.seed``),
+  prepared once on a worker; one bed when only non-bed keys are swept (none when the scenario
+  names its own ``bed.file``);
+* ``sweep.csv``: one row per combination (:data:`CSV_STEADY` steady means and standard
+  deviations, status, wall time, run directory, error), rewritten atomically as runs complete;
+* ``plots/``: drawbar pull, torque and sinkage against the first swept key, one line per value
+  of the others (:mod:`rutlab.rigs.sweep_plots`).
+
+Re-running a sweep skips finished runs, resumes stopped or killed ones from their checkpoint
+(bit-identically, :func:`rutlab.rigs.soil_bin.resume_run`) and reports failed ones (numerical
+failure, ``diagnostic.json``) without retrying them unless ``retry_failed`` (which starts them
+again from scratch).  A run directory holding a different scenario is an :class:`InputError`.
+
+Threads: the Numba kernels use the workqueue threading layer, which is not safe under
+concurrent calls from several Python threads of one process, so the Dask workers are processes
+with one task thread each, and each run uses ``threads`` Numba threads (``run.threads``; default 1,
+with as many workers as cores).  Workers of an external cluster should be started with
+``--nthreads 1``; a process-wide lock serialises the runs of a worker that has more.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import hashlib
+import itertools
+import json
+import math
+import re
+import shutil
+import threading
+import uuid
+from collections.abc import Callable, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from rutlab.core.errors import InputError, NumericalError
+from rutlab.core.output import write_csv_atomic
+from rutlab.rigs.bed import prepare_bed, save_bed, signature
+from rutlab.rigs.preflight import preflight
+from rutlab.rigs.scenario import Scenario, absolute_bed_file, load_scenario, scenario_from_dict
+from rutlab.rigs.soil_bin import RESUMABLE_KEYS, _differences, _set_threads, resume_run, run_scenario
+from rutlab.rigs.sweep_plots import plot_sweep
+
+ALIASES = {"slip": "test.slip", "load": "test.load", "velocity": "test.velocity", "pressure": "test.pressure"}
+"""Short names of the most swept keys."""
+FIXED_KEYS = ("run.progress",)
+"""Keys the sweep sets itself (no progress bars in workers)."""
+CSV_STEADY = ("vertical_force_N", "tractive_force_N", "torque_Nm", "sinkage_m")
+"""Steady-window quantities of ``summary.json`` in sweep.csv (mean, and ``<name>_std``)."""
+MAX_RANGE_VALUES = 10000
+"""Largest number of values a ``start:stop:step`` range may give (a guard against typos)."""
+RESUMED_STATUSES = ("preparing", "running", "stopped")
+"""Run statuses a re-run sweep continues (:func:`rutlab.rigs.soil_bin.resume_run`)."""
+
+_NUMBA_LOCK = threading.Lock()
+"""One run at a time per worker process (the workqueue layer is not thread-safe)."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One swept scenario key: ``key`` dotted, ``label`` its name in run directory names (the
+    alias if it has one), ``texts`` the values as given (the schema converts them)."""
+
+    key: str
+    label: str
+    texts: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Combination:
+    """One run of a sweep: its ``name``, swept ``values`` (dotted key -> validated value), fully
+    resolved ``scenario``, ``run_dir``, the shared ``bed`` file it reads (None: none) and the
+    pre-run ``warnings`` of its scenario."""
+
+    name: str
+    values: dict
+    scenario: Scenario
+    run_dir: Path
+    bed: Path | None
+    warnings: tuple[str, ...]
+
+
+def parse_param(text: str) -> Param:
+    """``KEY=v1,v2,...`` or ``KEY=start:stop:step`` as a :class:`Param` (see the module docstring).
+
+    The range gives start, start + step, ... up to and including stop, robust to round-off
+    (``0:0.6:0.1`` gives 7 values, the last 0.6); values are written with 12 significant digits.
+    """
+    key, sep, values = (s.strip() for s in text.partition("="))
+    if not sep or not key or not values:
+        raise InputError("--param", text, "KEY=v1,v2,... or KEY=start:stop:step, e.g. slip=0.1,0.2")
+    dotted = ALIASES.get(key, key)
+    section, _, name = dotted.partition(".")
+    fields = Scenario.model_fields
+    if section not in fields or name not in fields[section].annotation.model_fields:
+        raise InputError("--param", key, f"a dotted scenario key such as test.slip (docs/scenario.md) or "
+                                         f"one of the aliases {', '.join(ALIASES)}")
+    if dotted in FIXED_KEYS:
+        raise InputError("--param", key, "a key the sweep does not set itself (it sets "
+                                         f"{', '.join(FIXED_KEYS)})")
+    label = next((a for a, k in ALIASES.items() if k == dotted), dotted)
+    if ":" in values:
+        texts = _range(key, values)
+    else:
+        texts = tuple(v.strip() for v in values.split(","))
+        if not all(texts):
+            raise InputError(f"--param {key}", values, "comma-separated values, none empty")
+    return Param(dotted, label, texts)
+
+
+def _range(key: str, text: str) -> tuple[str, ...]:
+    allowed = "start:stop:step, numbers with (stop - start) / step >= 0, e.g. 0:0.6:0.1"
+    try:
+        start, stop, step = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise InputError(f"--param {key}", text, allowed) from None
+    count = (stop - start) / step if step != 0 and all(map(math.isfinite, (start, stop, step))) else -1.0
+    if not count >= 0.0:
+        raise InputError(f"--param {key}", text, allowed)
+    n = int(math.floor(count + 1e-9)) + 1
+    if n > MAX_RANGE_VALUES:
+        raise InputError(f"--param {key}", text, f"a range of at most {MAX_RANGE_VALUES} values (this gives {n})")
+    return tuple(f"{start + i * step:.12g}" for i in range(n))
+
+
+def _text(value) -> str:
+    """A swept value as it appears in run directory names."""
+    if isinstance(value, bool):
+        text = str(value).lower()
+    elif isinstance(value, float):
+        text = f"{value:.12g}"
+    else:
+        text = str(value)
+    return re.sub(r"[^A-Za-z0-9.+-]", "-", text)
+
+
+def plan(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenario_dir: Path | None = None,
+         threads: int = 1) -> list[Combination]:
+    """Every combination of ``params`` applied to ``scenario``, validated, with its run directory
+    under ``sweep_dir`` and its shared bed; nothing is run.
+
+    threads : Numba threads of each run (``run.threads``, unless swept).
+    scenario_dir : relative ``bed.file`` paths are relative to it (the scenario file's folder).
+    """
+    if not params:
+        raise InputError("--param", "none", "at least one swept key, e.g. --param slip=0.1,0.2")
+    if not (isinstance(threads, int) and threads >= 1):
+        raise InputError("--threads", threads, "an integer >= 1 (Numba threads of each run)")
+    keys = [p.key for p in params]
+    if len(set(keys)) < len(keys):
+        raise InputError("--param", ", ".join(keys), "each scenario key swept once")
+    sweep_dir = Path(sweep_dir).resolve()
+    base = scenario.model_dump(mode="json")
+    base["run"].update(progress=False, threads=threads)
+    combos = []
+    for texts in itertools.product(*(p.texts for p in params)):
+        data = copy.deepcopy(base)
+        for p, t in zip(params, texts):
+            section, name = p.key.split(".")
+            data[section][name] = t
+        try:
+            s = absolute_bed_file(scenario_from_dict(data), scenario_dir or Path.cwd())
+            check = preflight(s)
+        except InputError as exc:
+            where = ", ".join(f"{p.label}={t}" for p, t in zip(params, texts))
+            raise InputError(exc.field, exc.value, f"{exc.allowed} (sweep combination {where})") from None
+        values = {p.key: functools.reduce(getattr, p.key.split("."), s) for p in params}
+        name = "_".join(f"{p.label}={_text(values[p.key])}" for p in params)
+        combos.append(Combination(name, values, s, sweep_dir / name, None, tuple(check["warnings"])))
+    names = [c.name for c in combos]
+    if len(set(names)) < len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        raise InputError("--param", dup, "distinct values (two values give the same run directory)")
+    return [_share_bed(c, sweep_dir) for c in combos]
+
+
+def _share_bed(c: Combination, sweep_dir: Path) -> Combination:
+    """Point a combination without its own ``bed.file`` at the bed of its signature."""
+    if c.scenario.bed.file:
+        return c
+    digest = hashlib.sha1(json.dumps(signature(c.scenario), sort_keys=True).encode()).hexdigest()[:12]
+    bed = sweep_dir / f"bed-{digest}.h5"
+    s = c.scenario.model_copy(update={"bed": c.scenario.bed.model_copy(update={"file": str(bed)})})
+    return Combination(c.name, c.values, s, c.run_dir, bed, c.warnings)
+
+
+def run_status(run_dir: Path) -> str | None:
+    """The ``status.json`` status of a run directory (finished only with its summary.json);
+    None if the run has not started."""
+    try:
+        status = json.loads((run_dir / "status.json").read_text())["status"]
+    except FileNotFoundError:
+        return None
+    if status == "finished" and not (run_dir / "summary.json").is_file():
+        return "running"
+    return status
+
+
+def _check_existing(c: Combination) -> None:
+    """A run directory already there must hold this combination's scenario."""
+    toml = c.run_dir / "scenario.toml"
+    if not toml.is_file():
+        return
+    old = load_scenario(toml).model_dump(mode="json")
+    diff = [d for d in _differences(old, c.scenario.model_dump(mode="json")) if d[0] not in RESUMABLE_KEYS]
+    if diff:
+        key, was, now = diff[0]
+        raise InputError(f"{c.run_dir}/scenario.toml {key}", was, f"{now!r} as in this sweep (the directory "
+                         f"holds a run of another scenario; sweep into a new --out)")
+
+
+def _prepare_bed_task(path: str, scenario: Scenario) -> str:
+    """Worker task: prepare and save the shared bed unless it is there already."""
+    with _NUMBA_LOCK:
+        if not Path(path).is_file():
+            _set_threads(scenario)
+            save_bed(path, prepare_bed(scenario))
+    return path
+
+
+def _run_task(run_dir: str, scenario: Scenario, bed: str | None) -> dict:
+    """Worker task: resume a stopped or killed run (also after Dask retries a task whose worker
+    died), or start the run afresh (a failed one from scratch); returns its summary.
+    ``bed`` is the shared bed's task result, so that the run waits for it."""
+    with _NUMBA_LOCK:
+        run_dir = Path(run_dir)
+        status = run_status(run_dir)
+        if status in RESUMED_STATUSES and (run_dir / "scenario.toml").is_file():
+            return resume_run(run_dir)
+        if status == "failed":
+            shutil.rmtree(run_dir)
+        return run_scenario(scenario, run_dir)
+
+
+@contextmanager
+def _client(scheduler: str | None, workers: int | None, threads: int):
+    """A Dask client of the cluster at ``scheduler``, or of a LocalCluster of process workers."""
+    from dask.distributed import Client, LocalCluster
+    from dask.system import CPU_COUNT
+
+    if scheduler:
+        with Client(scheduler) as client:
+            yield client
+        return
+    n = workers or max(1, CPU_COUNT // threads)
+    # no dashboard; the scheduler's HTTP routes on a free local port (not 8787, which may be taken)
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                      scheduler_kwargs={"dashboard_address": "localhost:0"}) as cluster, Client(cluster) as client:
+        yield client
+
+
+def _message(exc: BaseException) -> str:
+    text = exc.summary if isinstance(exc, NumericalError) else f"{type(exc).__name__}: {exc}"
+    return " ".join(text.split())
+
+
+def _row(c: Combination, status: str, summary: dict | None = None, error: str = "") -> dict:
+    row = dict(c.values, name=c.name, status=status, run_dir=str(c.run_dir), error=error)
+    if summary is not None:
+        for k in CSV_STEADY:
+            row[k] = summary["steady"][k]["mean"]
+            row[f"{k}_std"] = summary["steady"][k]["std"]
+        row["wall_s"] = summary["wall_s"]
+    return row
+
+
+def _failed_row(c: Combination) -> dict:
+    reason = json.loads((c.run_dir / "status.json").read_text()).get("reason", "")
+    return _row(c, "failed", error=" ".join(str(reason).split()))
+
+
+def _write(sweep_dir: Path, params: Sequence[Param], combos: list[Combination], rows: dict) -> None:
+    columns = ["name", *(p.key for p in params), "status"]
+    columns += [c for k in CSV_STEADY for c in (k, f"{k}_std")] + ["wall_s", "run_dir", "error"]
+    write_csv_atomic(sweep_dir / "sweep.csv", columns, [[rows[c.name].get(k) for k in columns] for c in combos])
+    done = [rows[c.name] for c in combos if rows[c.name]["status"] == "finished"]
+    if done:
+        plot_sweep(done, [(p.key, p.label) for p in params], sweep_dir / "plots")
+
+
+def _compute(client, todo: list[Combination], record: Callable[[Combination, dict], None],
+             say: Callable[[str], None]) -> None:
+    """Submit the shared beds and the runs (each run waits for its bed) and record every run's
+    row as it completes, failed or not."""
+    from dask.distributed import as_completed
+
+    beds = {}
+    for c in todo:
+        if c.bed is not None and c.bed not in beds:
+            beds[c.bed] = client.submit(_prepare_bed_task, str(c.bed), c.scenario, pure=False,
+                                        key=f"rutlab-bed-{c.bed.stem}-{uuid.uuid4().hex[:8]}")
+    if beds:
+        say(f"  preparing {len(beds)} shared bed(s) on the workers")
+    futures = {client.submit(_run_task, str(c.run_dir), c.scenario, beds.get(c.bed), pure=False,
+                             key=f"rutlab-run-{c.name}-{uuid.uuid4().hex[:8]}"): c for c in todo}
+    for done, f in enumerate(as_completed(futures), 1):
+        c = futures[f]
+        if f.status == "finished":
+            summary = f.result()
+            record(c, _row(c, "finished", summary))
+            st = summary["steady"]
+            say(f"  [{done}/{len(todo)}] {c.name}: finished, drawbar pull {st['tractive_force_N']['mean']:.0f} N, "
+                f"sinkage {1e3 * st['sinkage_m']['mean']:.1f} mm ({summary['wall_s']:.0f} s)")
+        else:
+            bed = beds.get(c.bed)
+            prefix = "bed preparation: " if bed is not None and bed.status == "error" else ""
+            exc = f.exception() if f.status == "error" else None
+            error = prefix + (_message(exc) if exc else f"task {f.status}")
+            record(c, _row(c, "failed", error=error))
+            say(f"  [{done}/{len(todo)}] {c.name}: failed: {error}")
+
+
+def run_sweep(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenario_dir: Path | None = None,
+              threads: int = 1, workers: int | None = None, scheduler: str | None = None,
+              retry_failed: bool = False, report: Callable[[str], None] | None = None) -> dict:
+    """Run every combination (:func:`plan`) on Dask and gather sweep.csv and the plots.
+
+    workers : LocalCluster worker processes (default: the cores // ``threads``); ignored with
+        ``scheduler``, the address of an existing Dask scheduler (``tcp://host:8786``).
+    retry_failed : start failed runs again from scratch instead of reporting them.
+    report : called with one line per event (start, each run done).
+    Returns ``runs`` (combinations), ``finished`` and ``failed`` (runs in that state now, this
+    sweep or an earlier one), ``skipped`` (not run this time: finished or failed before) and
+    ``sweep_csv``.  No run starts unless every combination is valid.
+    """
+    if workers is not None and not (isinstance(workers, int) and workers >= 1):
+        raise InputError("--workers", workers, "an integer >= 1 (LocalCluster worker processes)")
+    say = report or (lambda line: None)
+    combos = plan(scenario, params, sweep_dir, scenario_dir=scenario_dir, threads=threads)
+    sweep_dir = Path(sweep_dir).resolve()
+    rows, todo = {}, []
+    for c in combos:
+        _check_existing(c)
+        status = run_status(c.run_dir)
+        if status == "finished":
+            rows[c.name] = _row(c, "finished", json.loads((c.run_dir / "summary.json").read_text()))
+        elif status == "failed" and not retry_failed:
+            rows[c.name] = _failed_row(c)
+        else:
+            rows[c.name] = _row(c, "pending")
+            todo.append(c)
+    skipped = len(combos) - len(todo)
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    _write(sweep_dir, params, combos, rows)
+    say(f"rutlab sweep: {len(combos)} runs in {sweep_dir}, {skipped} done before, {len(todo)} to run")
+    for w in dict.fromkeys(w for c in todo for w in c.warnings):
+        say(f"  warning: {w}")
+    if todo:
+        def record(c: Combination, row: dict) -> None:
+            rows[c.name] = row
+            _write(sweep_dir, params, combos, rows)
+
+        with _client(scheduler, workers, threads) as client:
+            _compute(client, todo, record, say)
+    statuses = [rows[c.name]["status"] for c in combos]
+    return {"runs": len(combos), "finished": statuses.count("finished"), "failed": statuses.count("failed"),
+            "skipped": skipped, "sweep_csv": str(sweep_dir / "sweep.csv")}
