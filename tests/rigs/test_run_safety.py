@@ -145,6 +145,10 @@ def test_sigterm_writes_a_final_checkpoint_and_resumes_bit_identically(reference
     ref, _ = reference
     out, proc = _start(_case(bed_file), tmp_path)
     _wait(lambda: _rows(out) >= 3, proc)
+    from rutlab.core.errors import InputError
+
+    with pytest.raises(InputError, match=f"process {proc.pid} on this host is still running it"):
+        resume_run(out)                                       # two writers in one directory: refused
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 128 + signal.SIGTERM, err
@@ -279,3 +283,23 @@ def test_numerical_failure_through_the_cli_exits_3_without_traceback(stopped, tm
     assert proc.returncode == 3, proc.stderr
     assert "Traceback" not in proc.stderr and "rutlab: numerical failure" in proc.stderr
     assert json.loads((out / "diagnostic.json").read_text())["solver"] == "fem"
+
+
+def test_sigterm_while_the_bed_is_prepared_resumes_to_the_same_bed(bed_file, tmp_path):
+    """SIGTERM during the bed's settling: the preparation is checkpointed (bed-checkpoint.h5) and
+    the resumed run prepares the same bed, bit for bit, as an uninterrupted preparation."""
+    data = {k: dict(v) for k, v in CASE.items()}
+    out, proc = _start(scenario_from_dict(data), tmp_path)
+    _wait(lambda: (out / "bed-checkpoint.h5").is_file(), proc)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    status = json.loads((out / "status.json").read_text())
+    assert status["status"] == "stopped" and "preparing the bed (settle)" in status["reason"]
+    assert not (out / "bed.h5").exists()
+    with pytest.raises(RunStopped):
+        resume_run(out, stop_at=0.001)               # finishes the bed, then stops early in the test
+    assert not (out / "bed-checkpoint.h5").exists()
+    a, b = load_checkpoint(bed_file), load_checkpoint(out / "bed.h5")
+    assert_identical(a["model"], b["model"], "model")
+    assert_identical(a["state"], b["state"], "state")

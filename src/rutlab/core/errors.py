@@ -44,6 +44,9 @@ class InputError(RutlabError, ValueError):
         self.allowed = allowed
         super().__init__(f"{field} = {value!r} is not allowed: {allowed}")
 
+    def __reduce__(self):  # picklable (Dask sweeps report a worker's error with its fields)
+        return (type(self), (self.field, self.value, self.allowed))
+
 
 DIAGNOSTIC_KEYS = ("summary", "what", "solver", "entity", "index", "position", "time", "step",
                    "quantity", "value", "bound", "cause", "hint", "related")
@@ -185,6 +188,9 @@ class RunStopped(RutlabError):
         self.signal_number = signal_number
         super().__init__(f"run stopped ({reason}) at t = {self.time:.6g} s, step {self.step}, after writing "
                          f"{self.run_dir}/checkpoint.h5; continue it with: rutlab resume {self.run_dir}")
+
+    def __reduce__(self):
+        return (type(self), (self.run_dir, self.time, self.step, self.reason, self.signal_number))
 
     @property
     def exit_status(self) -> int:

@@ -20,6 +20,10 @@ Protocol (``prepare_bed``; keys of the scenario's ``[gravel]``, ``[bin]`` and ``
 4. **Trim** the particles whose centre lies above ``height`` and settle again, now with the
    gravel's own friction.
 
+A preparation given :class:`BedCheckpoints` saves a :class:`Preparation` (phase, Model, State,
+what was measured) every checkpoint interval of simulated time and on SIGINT/SIGTERM, and
+continues from it when run again: the bed is bit-identical to an uninterrupted preparation.
+
 Reported (``Bed.report``): particle and sphere counts, surface height (the mean over a grid of
 cells of width 2 d, away from the walls, of the highest sphere top in each cell), packing
 fraction (solid volume / bin floor area x surface height), settling times and wall time.
@@ -40,7 +44,7 @@ import numpy as np
 
 from rutlab.contact.materials import Material
 from rutlab.core.checkpoint import load_checkpoint, save_checkpoint
-from rutlab.core.errors import InputError
+from rutlab.core.errors import InputError, RunStopped
 from rutlab.dem import timestep
 from rutlab.dem.model import ModelBuilder
 from rutlab.dem.quaternion import random_unit, to_matrix
@@ -170,9 +174,13 @@ def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int 
     return pos, quat
 
 
-def settle(model, state, dt: float, rest: float, limit: float, progress=None, label: str = "settle") -> tuple[bool, float]:
-    """Run until the mean kinetic energy per particle is below ``rest`` (J); (settled, time)."""
-    t0 = state.time
+def settle(model, state, dt: float, rest: float, limit: float, progress=None, label: str = "settle",
+           *, t0: float | None = None, tick=None) -> tuple[bool, float]:
+    """Run until the mean kinetic energy per particle is below ``rest`` (J); (settled, time).
+
+    t0 : the time the settling started (default now; a resumed preparation passes the saved one);
+    tick : called after every criterion check (``Preparation`` checkpoints and stop requests)."""
+    t0 = state.time if t0 is None else t0
     chunk = max(1, int(round(SETTLE_CHECK / dt)))
     while state.time - t0 < limit:
         dem_run(model, state, state.time + chunk * dt, dt)
@@ -181,6 +189,8 @@ def settle(model, state, dt: float, rest: float, limit: float, progress=None, la
             progress(label, state.time - t0, limit, ke / rest)
         if state.time - t0 >= SETTLE_MIN and ke < rest:
             return True, state.time - t0
+        if tick is not None:
+            tick()
     return False, state.time - t0
 
 
@@ -220,10 +230,104 @@ def _rebuild(scenario, model, state, keep: np.ndarray, friction: float | None = 
     return b.build()
 
 
-def prepare_bed(scenario, progress=None) -> Bed:
+@dataclass(eq=False)
+class Preparation:
+    """Where a bed preparation stands, so that an interrupted one continues (``prepare_bed`` with
+    ``checkpoints``): the phase, the DEM Model and State of that phase, the time the phase
+    started, the step, the settling energy and what has been measured so far (``info``)."""
+
+    phase: str
+    model: object
+    state: object
+    phase_start: float
+    dt: float
+    rest: float
+    info: dict
+
+
+@dataclass
+class BedCheckpoints:
+    """Checkpointing of a bed preparation: ``path`` (a ``Preparation`` and the bed's signature) is
+    written every ``interval`` s of simulated time; a request on ``stop``
+    (:class:`rutlab.core.signals.StopRequests`) makes the preparation write it and raise
+    :class:`RunStopped` for ``run_dir``."""
+
+    path: object
+    interval: float
+    run_dir: object = None
+    stop: object = None
+    _last: float = field(default=-math.inf, repr=False)
+
+
+PHASES = ("settle", "compact", "compact_press", "compact_lift", "compact_settle", "trim", "trim_settle", "done")
+"""Phases of ``prepare_bed`` in order (compaction only with ``bed.compaction_packing`` > 0)."""
+
+
+def prepare_bed(scenario, progress=None, checkpoints: BedCheckpoints | None = None) -> Bed:
     """Insert, settle, optionally compact, trim and settle the bed (module docstring).
-    ``progress(phase, time, limit, energy_ratio)`` is called every settling check."""
+    ``progress(phase, time, limit, energy_ratio)`` is called every settling check.
+
+    With ``checkpoints`` the preparation is saved every ``checkpoints.interval`` of simulated time
+    and on a stop request, and a preparation found at ``checkpoints.path`` (made with the same
+    scenario keys) is continued instead of started: the bed is bit-identical to an uninterrupted
+    preparation."""
     t_wall = time.perf_counter()
+    sig = signature(scenario)
+    prep = _load_preparation(checkpoints, sig) if checkpoints is not None else None
+    if prep is None:
+        prep = _insert(scenario)
+    wall_before = prep.info.get("wall_s", 0.0)
+
+    def tick():
+        if checkpoints is None:
+            return
+        stop = checkpoints.stop is not None and checkpoints.stop.requested
+        if stop or prep.state.time - checkpoints._last >= checkpoints.interval:
+            prep.info["wall_s"] = wall_before + time.perf_counter() - t_wall
+            save_checkpoint(checkpoints.path, preparation=prep, signature=sig)
+            checkpoints._last = prep.state.time
+        if stop:
+            raise RunStopped(checkpoints.run_dir, prep.state.time, prep.state.step_count,
+                             f"{checkpoints.stop.name} while preparing the bed ({prep.phase})",
+                             checkpoints.stop.signal_number)
+
+    while prep.phase != "done":
+        _PHASE_RUNNERS[prep.phase](scenario, prep, progress, tick)
+    model, state, info = prep.model, prep.state, prep.info
+    bn = scenario.bin
+    d = 2.0 * 0.5 * (scenario.gravel.radius_min + scenario.gravel.radius_max)
+    h = surface_height(model, state, 2.0 * d, 2.0 * d, bn.length, bn.width)
+    packing = float(_volumes(model).sum() / (bn.length * bn.width * h)) if h > 0 else 0.0
+    state.time = 0.0
+    state.step_count = 0
+    report = {
+        "particles": model.body_count, "spheres": model.sphere_count, "inserted": info["inserted"],
+        "surface_height_m": h, "packing_fraction": packing, "insertion_column_m": info["column"],
+        "settled": bool(info["settled"] and info["settled2"]), "settle_time_s": info["t_settle"],
+        "compaction_time_s": info.get("t_compact", 0.0), "trim_settle_time_s": info["t_settle2"], "dt_s": prep.dt,
+        "wall_s": wall_before + time.perf_counter() - t_wall, **info.get("compaction", {}),
+        "shapes": shape_counts(model),
+    }
+    return Bed(model, state, sig, report)
+
+
+def _load_preparation(checkpoints: BedCheckpoints, sig: dict) -> Preparation | None:
+    from pathlib import Path
+
+    path = Path(checkpoints.path)
+    if not path.is_file():
+        return None
+    saved = load_checkpoint(path)
+    diff = _differences(saved.get("signature", {}), sig)
+    if "preparation" not in saved or diff:
+        raise InputError("bed preparation checkpoint", str(path), "one made with the scenario's [gravel], [bin], "
+                         "[bed] and run.seed" + ("; this one differs in " + "; ".join(diff) if diff else ""))
+    checkpoints._last = saved["preparation"].state.time
+    return saved["preparation"]
+
+
+def _insert(scenario) -> Preparation:
+    """Phase 1: random sequential addition in the insertion column; the settling phase next."""
     g, bn, bd = scenario.gravel, scenario.bin, scenario.bed
     rng = np.random.default_rng(scenario.run.seed)
     dist = distribution(scenario)
@@ -237,73 +341,117 @@ def prepare_bed(scenario, progress=None) -> Bed:
     solid = float(sum(t.volume for t in tpls))
     column = max(solid / (bd.insertion_fraction * bn.length * bn.width), 2.5 * max(t.bounding_radius for t in tpls))
     pos, quat = insert_random(tpls, (0.0, -0.5 * bn.width, 0.0), (bn.length, 0.5 * bn.width, column), rng)
-    dep = bd.deposition_friction
-    b, mat = _builder(scenario, column, friction=dep)
+    b, mat = _builder(scenario, column, friction=bd.deposition_friction)
     b.add_particles(tpls, mat.name, pos, quaternion=quat)
     model, state = b.build()
     dt = TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
-    m_mean = float(model.body_mass.mean())
-    rest = bd.rest_energy * m_mean * GRAVITY * d
-    settled, t_settle = settle(model, state, dt, rest, bd.max_settle_time, progress, "settle")
-    t_compact, compaction = 0.0, {}
-    if bd.compaction_packing > 0.0:
-        model, state, t_compact, compaction = _compact(scenario, model, state, dt, rest, progress, dep)
-    keep = np.flatnonzero(state.body_position[:, 2] <= bd.height)
-    model, state = _rebuild(scenario, model, state, keep)   # the gravel's own friction from here on
-    settled2, t_settle2 = settle(model, state, dt, rest, bd.max_settle_time, progress, "trim")
-    h = surface_height(model, state, 2.0 * d, 2.0 * d, bn.length, bn.width)
-    packing = float(_volumes(model).sum() / (bn.length * bn.width * h)) if h > 0 else 0.0
-    state.time = 0.0
-    state.step_count = 0
-    report = {
-        "particles": model.body_count, "spheres": model.sphere_count, "inserted": n,
-        "surface_height_m": h, "packing_fraction": packing, "insertion_column_m": column,
-        "settled": bool(settled and settled2), "settle_time_s": t_settle, "compaction_time_s": t_compact,
-        "trim_settle_time_s": t_settle2, "dt_s": dt, "wall_s": time.perf_counter() - t_wall, **compaction,
-        "shapes": shape_counts(model),
-    }
-    return Bed(model, state, signature(scenario), report)
+    rest = bd.rest_energy * float(model.body_mass.mean()) * GRAVITY * d
+    return Preparation("settle", model, state, state.time, dt, rest, {"inserted": n, "column": column})
 
 
-def _compact(scenario, model, state, dt, rest, progress, friction=None):
-    """Plate compaction (step 3): a new model with a plate wall, pressed and lifted."""
+def _next(prep: Preparation, phase: str, model=None, state=None) -> None:
+    if model is not None:
+        prep.model, prep.state = model, state
+    prep.phase, prep.phase_start = phase, prep.state.time
+
+
+def _phase_settle(scenario, prep, progress, tick):
+    """Phase 2: settle the deposited particles."""
+    settled, t = settle(prep.model, prep.state, prep.dt, prep.rest, scenario.bed.max_settle_time, progress, "settle",
+                        t0=prep.phase_start, tick=tick)
+    prep.info.update(settled=settled, t_settle=t)
+    _next(prep, "compact" if scenario.bed.compaction_packing > 0.0 else "trim")
+
+
+def _phase_compact(scenario, prep, progress, tick):
+    """Phase 3a: a new model with a frictionless plate above the bed, moving down."""
     bn, bd = scenario.bin, scenario.bed
-    t0 = state.time
+    model, state = prep.model, prep.state
     top = float((state.sphere_position[:, 2] + model.sphere_radius).max())
-    b, mat = _builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=friction)
-    plate_mat = Material("plate", young=2.0e11, poisson=0.3, density=7850.0, friction=0.0,
-                         restitution=mat.restitution)
-    b.add_material(plate_mat)
+    b, mat = _builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=bd.deposition_friction)
+    b.add_material(Material("plate", young=2.0e11, poisson=0.3, density=7850.0, friction=0.0,
+                            restitution=mat.restitution))
     plate = b.add_wall((0.0, 0.0, top + 1e-3), (0, 0, -1), "plate", name="plate")
     tpl = [model.templates[k] for k in model.body_template]
     b.add_particles(tpl, mat.name, state.body_position, quaternion=state.body_quaternion)
     model, state = b.build()
+    state.time = prep.state.time          # one clock for the compaction limit
+    state.wall_velocity[plate] = (0.0, 0.0, -bd.compaction_speed)
+    prep.info.update(plate=plate, compact_top=top, compact_t0=state.time)
+    _next(prep, "compact_press", model, state)
+
+
+def _compaction_limit(scenario, prep) -> float:
+    return scenario.bed.max_settle_time + prep.info["compact_top"] / scenario.bed.compaction_speed
+
+
+def _phase_compact_press(scenario, prep, progress, tick):
+    """Phase 3b: press until the packing or the pressure limit (checked every ms)."""
+    bn, bd = scenario.bin, scenario.bed
+    model, state, plate = prep.model, prep.state, prep.info["plate"]
     vol = float(_volumes(model).sum())
     area = bn.length * bn.width
-    chunk = max(1, int(round(SETTLE_CHECK / dt)))
-    state.wall_velocity[plate] = (0.0, 0.0, -bd.compaction_speed)
-    limit = bd.max_settle_time + top / bd.compaction_speed
-    chunk = max(1, chunk // 10)   # check the plate every ms
+    chunk = max(1, max(1, int(round(SETTLE_CHECK / prep.dt))) // 10)
+    limit = _compaction_limit(scenario, prep)
+    t0 = prep.info["compact_t0"]
     packing, pressure = 0.0, 0.0
     while state.time - t0 < limit:
-        dem_run(model, state, state.time + chunk * dt, dt)
+        dem_run(model, state, state.time + chunk * prep.dt, prep.dt)
         packing = vol / (area * state.wall_point[plate, 2])
         pressure = abs(float(state.wall_reaction[plate, 2])) / area
         if progress is not None:
             progress("compact", state.time - t0, limit, packing)
         if packing >= bd.compaction_packing or pressure >= bd.compaction_pressure:
             break
-    stats = {"compaction_stop": "packing" if packing >= bd.compaction_packing else
-             "pressure" if pressure >= bd.compaction_pressure else "time",
-             "compaction_packing_reached": packing, "compaction_pressure_reached_Pa": pressure}
+        tick()
+    prep.info["compaction"] = {
+        "compaction_stop": "packing" if packing >= bd.compaction_packing else
+        "pressure" if pressure >= bd.compaction_pressure else "time",
+        "compaction_packing_reached": packing, "compaction_pressure_reached_Pa": pressure}
     state.wall_velocity[plate] = (0.0, 0.0, bd.compaction_speed)
+    _next(prep, "compact_lift")
+
+
+def _phase_compact_lift(scenario, prep, progress, tick):
+    """Phase 3c: lift the plate 5 cm above where it started."""
+    model, state, plate = prep.model, prep.state, prep.info["plate"]
+    chunk = max(1, max(1, int(round(SETTLE_CHECK / prep.dt))) // 10)
+    limit = _compaction_limit(scenario, prep)
+    t0, top = prep.info["compact_t0"], prep.info["compact_top"]
     while state.time - t0 < 2 * limit and state.wall_point[plate, 2] < top + 0.05:
-        dem_run(model, state, state.time + chunk * dt, dt)
+        dem_run(model, state, state.time + chunk * prep.dt, prep.dt)
+        tick()
     state.wall_velocity[plate] = 0.0
-    settle(model, state, dt, rest, bd.max_settle_time, progress, "compact")
-    keep = np.arange(model.body_count)
-    model2, state2 = _rebuild(scenario, model, state, keep, friction)
-    return model2, state2, state.time - t0, stats
+    _next(prep, "compact_settle")
+
+
+def _phase_compact_settle(scenario, prep, progress, tick):
+    """Phase 3d: settle under the lifted plate, then drop the plate."""
+    settle(prep.model, prep.state, prep.dt, prep.rest, scenario.bed.max_settle_time, progress, "compact",
+           t0=prep.phase_start, tick=tick)
+    prep.info["t_compact"] = prep.state.time - prep.info["compact_t0"]
+    keep = np.arange(prep.model.body_count)
+    _next(prep, "trim", *_rebuild(scenario, prep.model, prep.state, keep, scenario.bed.deposition_friction))
+
+
+def _phase_trim(scenario, prep, progress, tick):
+    """Phase 4a: remove the particles whose centre is above the bed height; the gravel's own
+    friction from here on."""
+    keep = np.flatnonzero(prep.state.body_position[:, 2] <= scenario.bed.height)
+    _next(prep, "trim_settle", *_rebuild(scenario, prep.model, prep.state, keep))    # its clock starts at 0
+
+
+def _phase_trim_settle(scenario, prep, progress, tick):
+    """Phase 4b: settle the trimmed bed."""
+    settled, t = settle(prep.model, prep.state, prep.dt, prep.rest, scenario.bed.max_settle_time, progress, "trim",
+                        t0=prep.phase_start, tick=tick)
+    prep.info.update(settled2=settled, t_settle2=t)
+    _next(prep, "done")
+
+
+_PHASE_RUNNERS = {"settle": _phase_settle, "compact": _phase_compact, "compact_press": _phase_compact_press,
+                  "compact_lift": _phase_compact_lift, "compact_settle": _phase_compact_settle,
+                  "trim": _phase_trim, "trim_settle": _phase_trim_settle}
 
 
 def save_bed(path, bed: Bed) -> None:

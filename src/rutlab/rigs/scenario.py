@@ -37,12 +37,12 @@ class RunSection(_Section):
 
     name: str = Field("soil-bin", min_length=1, max_length=100, pattern=r"^[A-Za-z0-9][A-Za-z0-9._=+-]*$",
                       description="run name: letters, digits and ._=+- (the default run directory is runs/<name>)")
-    dt: float | None = Field(None, gt=0.0, description="coupled time step, s; automatic: 0.7 x the coupled "
+    dt: float | None = Field(None, gt=0.0, le=1e-2, description="coupled time step, s; automatic: 0.7 x the coupled "
                              "stable limit (DEM Rayleigh / Hertz, sphere-tire Hertz / 10)")
-    output_interval: float = Field(2.5e-3, gt=0.0, description="history.csv row interval, s")
-    vtk_interval: float = Field(0.05, ge=0.0, description="ParaView snapshot interval, s (0: first and last only)")
-    checkpoint_interval: float = Field(0.05, gt=0.0, description="checkpoint.h5 interval of simulated time, s")
-    threads: int = Field(0, ge=0, description="Numba threads (0: all cores)")
+    output_interval: float = Field(2.5e-3, gt=0.0, le=100.0, description="history.csv row interval, s")
+    vtk_interval: float = Field(0.05, ge=0.0, le=1e4, description="ParaView snapshot interval, s (0: first and last only)")
+    checkpoint_interval: float = Field(0.05, gt=0.0, le=1e4, description="checkpoint.h5 interval of simulated time, s")
+    threads: int = Field(0, ge=0, le=4096, description="Numba threads (0: all cores)")
     seed: int = Field(0, ge=0, description="random seed of the bed (sizes, shapes, positions, orientations)")
     progress: bool = Field(True, description="show a progress bar")
     overlap_bound: float = Field(0.3, gt=0.0, lt=1.0, description="health check: largest sphere-sphere or "
@@ -53,17 +53,17 @@ class RunSection(_Section):
 class GravelSection(_Section):
     """Gravel particles: contact material and the multi-sphere particle models."""
 
-    young: float = Field(1.0e9, gt=0.0, le=1e12, description="Young's modulus of the particles, Pa (softened "
+    young: float = Field(1.0e9, ge=1e5, le=1e12, description="Young's modulus of the particles, Pa (softened "
                          "gravel, the DEM-Engine value, paper-data.md §3.1; softer gravel lets the force chains "
                          "under the plunging tire exceed the 0.3 r overlap bound)")
     poisson: float = Field(0.3, gt=-1.0, lt=0.5, description="Poisson ratio, -")
-    density: float = Field(2600.0, gt=0.0, le=25000.0, description="solid density, kg/m^3")
+    density: float = Field(2600.0, ge=100.0, le=25000.0, description="solid density, kg/m^3")
     friction: float = Field(0.8, ge=0.0, le=10.0, description="particle-particle Coulomb friction, - "
                             "(angular gravel: the bed must bear the tire, see docs/soil-bin.md)")
-    restitution: float = Field(0.3, gt=0.0, le=1.0, description="coefficient of restitution, -")
+    restitution: float = Field(0.3, ge=0.01, le=1.0, description="coefficient of restitution, -")
     rolling_friction: float = Field(0.0, ge=0.0, le=1.0, description="EPSD2 rolling resistance, - (paper: 0)")
-    radius_min: float = Field(0.005, gt=0.0, le=0.1, description="smallest equivalent radius, m (paper: 5 mm)")
-    radius_max: float = Field(0.007, gt=0.0, le=0.1, description="largest equivalent radius, m (paper: 7 mm)")
+    radius_min: float = Field(0.005, ge=1e-4, le=0.1, description="smallest equivalent radius, m (paper: 5 mm)")
+    radius_max: float = Field(0.007, ge=1e-4, le=0.1, description="largest equivalent radius, m (paper: 7 mm)")
     cylinder: float = Field(1.0 / 3.0, ge=0.0, le=1.0, description="number fraction of cylindrical GPMs, -")
     cone: float = Field(1.0 / 3.0, ge=0.0, le=1.0, description="number fraction of conical GPMs, -")
     cube: float = Field(1.0 / 3.0, ge=0.0, le=1.0, description="number fraction of cubical GPMs, -")
@@ -99,15 +99,15 @@ class BedSection(_Section):
     height: float = Field(0.2, gt=0.0, le=10.0, description="bed height after trimming, m")
     insertion_fraction: float = Field(0.25, gt=0.0, le=0.4, description="solid volume fraction of the "
                                       "particles in the insertion column, -")
-    rest_energy: float = Field(1e-4, gt=0.0, description="settled when the mean kinetic energy per particle "
+    rest_energy: float = Field(1e-4, gt=0.0, le=1e3, description="settled when the mean kinetic energy per particle "
                                "is below this x m g d, -")
-    max_settle_time: float = Field(2.0, gt=0.0, description="limit of each settling phase, s")
+    max_settle_time: float = Field(2.0, gt=0.0, le=100.0, description="limit of each settling phase, s")
     deposition_friction: float | None = Field(None, ge=0.0, le=10.0, description="particle friction while "
                                               "the bed is deposited and settled, -; automatic: gravel.friction "
                                               "(a low value makes a dense bed; the test uses gravel.friction)")
     compaction_packing: float = Field(0.0, ge=0.0, lt=0.74, description="target packing fraction of a plate "
                                       "compaction (0: no compaction), -")
-    compaction_pressure: float = Field(2.0e4, gt=0.0, description="the compaction plate stops at this "
+    compaction_pressure: float = Field(2.0e4, gt=0.0, le=1e9, description="the compaction plate stops at this "
                                        "pressure if the target packing is not reached first, Pa")
     compaction_speed: float = Field(0.1, gt=0.0, le=10.0, description="speed of the compaction plate, m/s")
     file: str = Field("", description="bed file (HDF5) to reuse; empty: prepare the bed and save it as "
@@ -120,22 +120,22 @@ class TireSection(_Section):
     outer_radius: float = Field(0.445, gt=0.1, le=2.0, description="unloaded outer radius, m (paper: 445 mm)")
     section_width: float = Field(0.310, gt=0.05, le=1.5, description="section width, m (paper: 310 mm)")
     elements: int = Field(4320, ge=500, le=500000, description="approximate number of hexahedra")
-    mass_scaling_time_step: float = Field(0.0, ge=0.0, description="selective mass scaling of the cord layers "
+    mass_scaling_time_step: float = Field(0.0, ge=0.0, le=1e-3, description="selective mass scaling of the cord layers "
                                           "to this FE time step, s (0: none); the added mass is reported")
-    rim_mass: float = Field(20.0, ge=0.0, description="rigid rim mass, kg (assumed HMMWV 16.5 x 8.25 rim)")
-    inflation_damping: float = Field(300.0, ge=0.0, description="relative damping of the tire's deformation "
+    rim_mass: float = Field(20.0, ge=0.0, le=1e4, description="rigid rim mass, kg (assumed HMMWV 16.5 x 8.25 rim)")
+    inflation_damping: float = Field(300.0, ge=0.0, le=1e5, description="relative damping of the tire's deformation "
                                      "until the end of the drive ramp (inflation, load, spin-up), 1/s")
-    damping: float = Field(100.0, ge=0.0, description="relative damping of the tire's deformation afterwards "
+    damping: float = Field(100.0, ge=0.0, le=1e5, description="relative damping of the tire's deformation afterwards "
                            "(about 12 % of critical at the tread ring's 65 Hz mode), 1/s")
     hourglass: float = Field(0.1, ge=0.0, le=1.0, description="hourglass coefficient, -")
-    tread_young: float = Field(2.0e7, gt=0.0, description="contact modulus of the tread surface against "
+    tread_young: float = Field(2.0e7, ge=1e5, le=1e12, description="contact modulus of the tread surface against "
                                "gravel, Pa (within the 2e6-2e7 Pa used for rubber-gravel contact by Chrono, "
                                "paper-data.md §3.1; the coarse FE tread cannot resolve a gravel dent, so this Hertz "
                                "modulus is the sub-element compliance; 3 x the tread's 1.5 MPa shear modulus lets "
                                "gravel sink over 0.6 r into the tread while the loaded tire plunges)")
     tread_poisson: float = Field(0.49, gt=-1.0, lt=0.5, description="contact Poisson ratio of the tread, -")
     tread_friction: float = Field(0.8, ge=0.0, le=10.0, description="gravel-tire friction, -")
-    tread_restitution: float = Field(0.3, gt=0.0, le=1.0, description="gravel-tire restitution, -")
+    tread_restitution: float = Field(0.3, ge=0.01, le=1.0, description="gravel-tire restitution, -")
     overlap_bound: float = Field(0.8, gt=0.0, lt=1.0, description="health check: largest sphere-tire overlap "
                                  "/ sphere radius before the run stops (soft tread rubber is indented deeply; the "
                                  "facet contact holds until the centre is one radius behind the surface), -")
@@ -145,24 +145,24 @@ class TestSection(_Section):
     """The test protocol (paper Section 4): inflate, load, drive at a slip, steady travel."""
 
     pressure: float = Field(0.35e6, ge=0.0, le=5e6, description="inflation pressure, Pa")
-    inflation_time: float = Field(0.010, gt=0.0, description="pressure ramp 0 -> pressure over 0..this, s")
+    inflation_time: float = Field(0.010, gt=0.0, le=100.0, description="pressure ramp 0 -> pressure over 0..this, s")
     load: float = Field(10163.0, ge=0.0, le=1e6, description="vertical load on the rim, N")
-    load_start: float = Field(0.010, ge=0.0, description="start of the load ramp, s")
-    load_end: float = Field(0.012, gt=0.0, description="end of the load ramp, s")
-    drive_start: float = Field(0.012, ge=0.0, description="start of the velocity and spin ramp, s")
-    drive_end: float = Field(0.015, gt=0.0, description="end of the velocity and spin ramp, s")
-    vertical_damping: float = Field(0.0, ge=0.0, description="viscous damper of the loading carriage on the "
+    load_start: float = Field(0.010, ge=0.0, le=100.0, description="start of the load ramp, s")
+    load_end: float = Field(0.012, gt=0.0, le=100.0, description="end of the load ramp, s")
+    drive_start: float = Field(0.012, ge=0.0, le=100.0, description="start of the velocity and spin ramp, s")
+    drive_end: float = Field(0.015, gt=0.0, le=100.0, description="end of the velocity and spin ramp, s")
+    vertical_damping: float = Field(0.0, ge=0.0, le=1e7, description="viscous damper of the loading carriage on the "
                                     "rim's vertical motion, N s/m (0: the paper's free rim)")
-    velocity: float = Field(1.0, gt=0.0, le=20.0, description="forward rim velocity, m/s (paper: not given)")
+    velocity: float = Field(1.0, ge=0.01, le=20.0, description="forward rim velocity, m/s (paper: not given)")
     slip: float = Field(0.2, ge=-1.0, le=0.9, description="slip s = 1 - v / (omega R), -")
-    reference_radius: float | None = Field(None, gt=0.0, description="R in the slip, m; automatic: "
+    reference_radius: float | None = Field(None, gt=0.0, le=2.0, description="R in the slip, m; automatic: "
                                            "tire.outer_radius (the unloaded radius)")
-    travel: float = Field(1.0, gt=0.0, description="distance travelled after the velocity ramp, m")
-    duration: float | None = Field(None, gt=0.0, description="total simulated time, s; overrides travel")
-    steady_window: float = Field(0.3, gt=0.0, description="the last this many metres of travel are the steady window, m")
+    travel: float = Field(1.0, gt=0.0, le=100.0, description="distance travelled after the velocity ramp, m")
+    duration: float | None = Field(None, gt=0.0, le=100.0, description="total simulated time, s; overrides travel")
+    steady_window: float = Field(0.3, gt=0.0, le=100.0, description="the last this many metres of travel are the steady window, m")
     start_gap: float = Field(0.0, ge=0.0, le=0.2, description="gap between the tire's lowest point and the bed surface "
                              "at the start (0: touching; the rim is free vertically, so the inflation growth lifts it), m")
-    end_clearance: float = Field(0.1, ge=0.0, description="clearance between the contact zone and the bin's "
+    end_clearance: float = Field(0.1, ge=0.0, le=10.0, description="clearance between the contact zone and the bin's "
                                  "end walls, at the start and the end of the travel, m")
 
     @model_validator(mode="after")

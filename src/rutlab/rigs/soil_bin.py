@@ -33,8 +33,10 @@ readable (atomic writes) and the previous checkpoint to resume from.
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import socket
 import time
 from pathlib import Path
 
@@ -53,7 +55,7 @@ from rutlab.coupling import step
 from rutlab.dem.health import HealthBounds
 from rutlab.fem import element_stress
 from rutlab.rigs import tire_test
-from rutlab.rigs.bed import Bed, load_bed, prepare_bed, save_bed
+from rutlab.rigs.bed import Bed, BedCheckpoints, load_bed, prepare_bed, save_bed
 from rutlab.rigs.preflight import preflight
 from rutlab.rigs.scenario import absolute_bed_file
 from rutlab.rigs.soil_bin_plots import plot_displacement_map, plot_histories
@@ -66,16 +68,19 @@ SURFACE_LAYER = 2.0
 """Particles whose centre starts within this many mean diameters of the surface are mapped."""
 
 
-def obtain_bed(scenario, run_dir: Path, progress=None) -> tuple[Bed, str]:
-    """Load ``bed.file`` if given (checked against the scenario), else prepare and save one."""
+def obtain_bed(scenario, run_dir: Path, progress=None, checkpoints: BedCheckpoints | None = None) -> tuple[Bed, str]:
+    """Load ``bed.file`` if given (checked against the scenario), else prepare (continuing an
+    interrupted preparation found by ``checkpoints``) and save one."""
     if scenario.bed.file:
         path = Path(scenario.bed.file)
         if not path.is_file():
             raise InputError("bed.file", str(path), "an existing bed file (or empty to prepare a bed)")
         return load_bed(path, scenario), str(path)
-    bed = prepare_bed(scenario, progress)
+    bed = prepare_bed(scenario, progress, checkpoints)
     path = run_dir / "bed.h5"
     save_bed(path, bed)
+    if checkpoints is not None:
+        Path(checkpoints.path).unlink(missing_ok=True)
     return bed, str(path)
 
 
@@ -151,6 +156,8 @@ class _Progress:
             self.bar.stop()
 
 
+BED_CHECKPOINT = "bed-checkpoint.h5"
+"""The checkpoint of a bed preparation in progress (removed once bed.h5 is written)."""
 TIMING_COLUMNS = ("time_s", "wall_s_per_step")
 """Columns of timing.csv: the wall time per coupled step over each history interval."""
 RESUMABLE_KEYS = ("run.threads", "run.progress")
@@ -160,11 +167,31 @@ run is resumed (they do not change the results)."""
 
 def _write_status(run_dir: Path, status: str, state=None, **extra) -> None:
     """``status.json``: preparing, running, stopped, failed or finished, with the time reached."""
-    info = {"status": status}
+    info = {"status": status, "pid": os.getpid(), "host": socket.gethostname()}
     if state is not None:
         info.update(time_s=float(state.time), step=int(state.step_count))
     info.update(extra)
     write_json_atomic(run_dir / "status.json", info)
+
+
+def _check_not_running(run_dir: Path) -> None:
+    """Refuse to resume a run directory that a live process on this host is still running."""
+    try:
+        info = json.loads((run_dir / "status.json").read_text())
+    except (OSError, ValueError):
+        return
+    pid = info.get("pid")
+    if info.get("status") not in ("preparing", "running") or info.get("host") != socket.gethostname() \
+            or not isinstance(pid, int) or pid == os.getpid():
+        return
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return                       # the writer is gone (killed): safe to resume
+    except PermissionError:
+        pass
+    raise InputError("RUN_DIR", str(run_dir), f"a run directory no process is running; process {pid} on this "
+                     "host is still running it (stop it with Ctrl-C or kill -TERM first)")
 
 
 def _write_tables(run_dir: Path, history: dict, session: dict) -> None:
@@ -198,22 +225,29 @@ def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None, stop_at
     write_text_atomic(run_dir / "scenario.toml", dump_toml(scenario))
     _set_threads(scenario)
     progress = _Progress(scenario.run.progress, scenario.end_time)
-    try:
-        _write_status(run_dir, "preparing")
-        if reuse_bed and not scenario.bed.file and (run_dir / "bed.h5").is_file():
-            bed, bed_path = load_bed(run_dir / "bed.h5", scenario), str(run_dir / "bed.h5")
-        else:
-            bed, bed_path = obtain_bed(scenario, run_dir, progress.bed_update)
-        model, state, rig = tire_test.build_rig(scenario, bed)
-        session = {"bed": dict(bed.report, file=bed_path, setup_wall_s=time.perf_counter() - t_wall),
-                   "frame": 0, "loop_wall_s": 0.0, "segments": 1, "timing": [], "warnings": check["warnings"]}
-        history = {c: [] for c in tire_test.HISTORY_COLUMNS}
-        series = PvdSeries(run_dir / "vtk" / "run.pvd")
-        write_vtk(model, state, rig, run_dir / "vtk", series, 0)
-        _checkpoint(run_dir, model, state, rig, history, scenario, session)
-        return _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at)
-    finally:
-        progress.stop()
+    with StopRequests() as stop:
+        try:
+            _write_status(run_dir, "preparing")
+            if reuse_bed and not scenario.bed.file and (run_dir / "bed.h5").is_file():
+                bed, bed_path = load_bed(run_dir / "bed.h5", scenario), str(run_dir / "bed.h5")
+            else:
+                bed, bed_path = obtain_bed(scenario, run_dir, progress.bed_update,
+                                           BedCheckpoints(run_dir / BED_CHECKPOINT, scenario.run.checkpoint_interval,
+                                                          run_dir, stop))
+            model, state, rig = tire_test.build_rig(scenario, bed)
+            session = {"bed": dict(bed.report, file=bed_path, setup_wall_s=time.perf_counter() - t_wall),
+                       "frame": 0, "loop_wall_s": 0.0, "segments": 1, "timing": [], "warnings": check["warnings"]}
+            history = {c: [] for c in tire_test.HISTORY_COLUMNS}
+            series = PvdSeries(run_dir / "vtk" / "run.pvd")
+            write_vtk(model, state, rig, run_dir / "vtk", series, 0)
+            _checkpoint(run_dir, model, state, rig, history, scenario, session)
+            return _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at, stop)
+        except RunStopped as exc:
+            if "preparing the bed" in exc.reason:
+                _write_status(run_dir, "stopped", reason=exc.reason, bed_time_s=exc.time)
+            raise
+        finally:
+            progress.stop()
 
 
 def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
@@ -236,6 +270,7 @@ def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
     if not run_dir.is_dir() or not toml.is_file():
         raise InputError("RUN_DIR", str(run_dir), "a run directory written by rutlab run (with scenario.toml)")
     edited = load_scenario(toml)
+    _check_not_running(run_dir)
     for sub in ("", "vtk", "plots"):    # temporary files of a writer that was killed
         for stale in (run_dir / sub).glob(".*.tmp"):
             stale.unlink(missing_ok=True)
@@ -262,10 +297,11 @@ def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
     series.truncate_after(state.time)
     _write_tables(run_dir, history, session)
     progress = _Progress(scenario.run.progress, scenario.end_time)
-    try:
-        return _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at)
-    finally:
-        progress.stop()
+    with StopRequests() as stop:
+        try:
+            return _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at, stop)
+        finally:
+            progress.stop()
 
 
 def _differences(a: dict, b: dict, prefix: str = "") -> list[tuple[str, object, object]]:
@@ -285,7 +321,7 @@ def _set_threads(scenario) -> None:
         numba.set_num_threads(min(scenario.run.threads, numba.config.NUMBA_NUM_THREADS))
 
 
-def _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at) -> dict:
+def _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at, stop) -> dict:
     """The test loop from ``state.step_count`` to the end: history rows, ParaView frames and
     checkpoints at their intervals; a stop request (signal or ``stop_at``) checkpoints and raises
     :class:`RunStopped`; a numerical failure writes ``diagnostic.json`` (with the last good
@@ -302,43 +338,42 @@ def _run_test(scenario, run_dir, model, state, rig, history, series, session, pr
     _write_status(run_dir, "running", state, checkpoint_time_s=session["checkpoint_time_s"])
     t_seg = t_row = time.perf_counter()
     k_row = state.step_count
-    with StopRequests() as stop:
-        try:
-            for k in range(state.step_count + 1, n_steps + 1):
-                tire_test.apply_damping(scenario, model, state)
-                step(model, state, dt, health=bounds)
-                if k % every == 0 or k == n_steps:
-                    now = time.perf_counter()
-                    row = tire_test.measure(scenario, model, state, rig)
-                    for c in tire_test.HISTORY_COLUMNS:
-                        history[c].append(row[c])
-                    session["timing"].append([row["time_s"], (now - t_row) / (k - k_row)])
-                    t_row, k_row = now, k
-                    _write_tables(run_dir, history, session)
-                    progress.update(row)
-                if (vtk_every and k % vtk_every == 0) or k == n_steps:
-                    session["frame"] += 1
-                    write_vtk(model, state, rig, run_dir / "vtk", series, session["frame"])
-                halt = stop.requested or (stop_at is not None and state.time >= stop_at - 0.5 * dt and k < n_steps)
-                if k % ckpt_every == 0 or k == n_steps or halt:
-                    coupling_health.check(model, state, dt, bounds, update=False)  # never checkpoint a bad state
-                    now = time.perf_counter()
-                    session["loop_wall_s"] += now - t_seg
-                    t_seg = now
-                    _checkpoint(run_dir, model, state, rig, history, scenario, session)
-                if halt:
-                    reason = stop.name or f"stop_at {stop_at:g} s"
-                    _write_status(run_dir, "stopped", state, reason=reason, checkpoint_time_s=state.time)
-                    raise RunStopped(run_dir, state.time, state.step_count, reason, stop.signal_number)
-        except NumericalError as exc:
-            diagnostic = dict(exc.diagnostic)
-            diagnostic["last_good_checkpoint"] = {"file": str(run_dir / "checkpoint.h5"),
-                                                  "time_s": session["checkpoint_time_s"],
-                                                  "step": session["checkpoint_step"]}
-            write_json_atomic(run_dir / "diagnostic.json", diagnostic)
-            _write_status(run_dir, "failed", state, reason=exc.summary,
-                          checkpoint_time_s=session["checkpoint_time_s"])
-            raise
+    try:
+        for k in range(state.step_count + 1, n_steps + 1):
+            tire_test.apply_damping(scenario, model, state)
+            step(model, state, dt, health=bounds)
+            if k % every == 0 or k == n_steps:
+                now = time.perf_counter()
+                row = tire_test.measure(scenario, model, state, rig)
+                for c in tire_test.HISTORY_COLUMNS:
+                    history[c].append(row[c])
+                session["timing"].append([row["time_s"], (now - t_row) / (k - k_row)])
+                t_row, k_row = now, k
+                _write_tables(run_dir, history, session)
+                progress.update(row)
+            if (vtk_every and k % vtk_every == 0) or k == n_steps:
+                session["frame"] += 1
+                write_vtk(model, state, rig, run_dir / "vtk", series, session["frame"])
+            halt = stop.requested or (stop_at is not None and state.time >= stop_at - 0.5 * dt and k < n_steps)
+            if k % ckpt_every == 0 or k == n_steps or halt:
+                coupling_health.check(model, state, dt, bounds, update=False)  # never checkpoint a bad state
+                now = time.perf_counter()
+                session["loop_wall_s"] += now - t_seg
+                t_seg = now
+                _checkpoint(run_dir, model, state, rig, history, scenario, session)
+            if halt:
+                reason = stop.name or f"stop_at {stop_at:g} s"
+                _write_status(run_dir, "stopped", state, reason=reason, checkpoint_time_s=state.time)
+                raise RunStopped(run_dir, state.time, state.step_count, reason, stop.signal_number)
+    except NumericalError as exc:
+        diagnostic = dict(exc.diagnostic)
+        diagnostic["last_good_checkpoint"] = {"file": str(run_dir / "checkpoint.h5"),
+                                              "time_s": session["checkpoint_time_s"],
+                                              "step": session["checkpoint_step"]}
+        write_json_atomic(run_dir / "diagnostic.json", diagnostic)
+        _write_status(run_dir, "failed", state, reason=exc.summary,
+                      checkpoint_time_s=session["checkpoint_time_s"])
+        raise
     summary = _finish(scenario, run_dir, model, state, rig, history, session)
     write_json_atomic(run_dir / "summary.json", summary)
     _write_status(run_dir, "finished", state, checkpoint_time_s=state.time)
