@@ -69,6 +69,19 @@ def validate(model: type[BaseModel], data: dict, source: str = "scenario") -> Ba
         raise InputError(key, err.get("input"), what + (f" ({desc})" if desc else "")) from None
 
 
+def differences(a: dict, b: dict, prefix: str = "") -> list[tuple[str, object, object]]:
+    """(dotted key, value in ``a``, value in ``b``) of every leaf that differs between two nested
+    dicts (a key missing on one side has the value None there), sorted by key."""
+    out = []
+    for k in a.keys() | b.keys():
+        va, vb = a.get(k), b.get(k)
+        if isinstance(va, dict) and isinstance(vb, dict):
+            out += differences(va, vb, f"{prefix}{k}.")
+        elif va != vb:
+            out.append((f"{prefix}{k}", va, vb))
+    return sorted(out)
+
+
 def _plain(obj):
     if isinstance(obj, dict):
         return {k: _plain(v) for k, v in obj.items() if v is not None}

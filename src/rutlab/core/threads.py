@@ -16,6 +16,13 @@ PARALLEL_MIN_ITEMS = 2000
 """Default size (spheres, elements) below which kernels run on one thread."""
 
 
+def set_threads(threads: int) -> None:
+    """Use ``threads`` Numba threads from now on (0: leave the default, all cores), at most the
+    ``NUMBA_NUM_THREADS`` the process started with."""
+    if threads:
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+
+
 @contextlib.contextmanager
 def serial_below(n: int, threshold: int = PARALLEL_MIN_ITEMS):
     """Run the enclosed Numba kernels on one thread if ``n < threshold``."""

@@ -44,6 +44,7 @@ import numpy as np
 
 from rutlab.contact.materials import Material
 from rutlab.core.checkpoint import load_checkpoint, save_checkpoint
+from rutlab.core.config import differences
 from rutlab.core.errors import InputError, RunStopped
 from rutlab.dem import timestep
 from rutlab.dem.model import ModelBuilder
@@ -459,15 +460,9 @@ def save_bed(path, bed: Bed) -> None:
     save_checkpoint(path, model=bed.model, state=bed.state, signature=bed.signature, report=bed.report)
 
 
-def _differences(a, b, prefix=""):
-    out = []
-    for k in sorted(set(a) | set(b)):
-        va, vb = a.get(k), b.get(k)
-        if isinstance(va, dict) and isinstance(vb, dict):
-            out += _differences(va, vb, f"{prefix}{k}.")
-        elif va != vb:
-            out.append(f"{prefix}{k} (bed file {va!r}, scenario {vb!r})")
-    return out
+def _differences(saved: dict, wanted: dict) -> list[str]:
+    """The keys in which a saved bed's signature differs from the scenario's, for a message."""
+    return [f"{k} (bed file {va!r}, scenario {vb!r})" for k, va, vb in differences(saved, wanted)]
 
 
 def load_bed(path, scenario) -> Bed:

@@ -45,9 +45,10 @@ import numpy as np
 
 import rutlab
 from rutlab.core.checkpoint import save_checkpoint
-from rutlab.core.config import dump_toml
+from rutlab.core.config import differences, dump_toml
 from rutlab.core.errors import InputError, NumericalError, RunStopped
 from rutlab.core.signals import StopRequests
+from rutlab.core.threads import set_threads
 from rutlab.core.output import write_csv_atomic, write_json_atomic, write_text_atomic
 from rutlab.core.vtk import PvdSeries, write_hex_vtu, write_spheres_vtp
 from rutlab.coupling import health as coupling_health
@@ -223,7 +224,7 @@ def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None, stop_at
     for sub in ("plots", "vtk"):
         (run_dir / sub).mkdir(exist_ok=True)
     write_text_atomic(run_dir / "scenario.toml", dump_toml(scenario))
-    _set_threads(scenario)
+    set_threads(scenario.run.threads)
     progress = _Progress(scenario.run.progress, scenario.end_time)
     with StopRequests() as stop:
         try:
@@ -281,7 +282,7 @@ def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
     if "session" not in ck:
         raise InputError("RUN_DIR", str(run_dir), "a run directory whose checkpoint.h5 was written by rutlab run")
     scenario = scenario_from_dict(ck["scenario"])
-    diff = [d for d in _differences(scenario.model_dump(mode="json"), edited.model_dump(mode="json"))
+    diff = [d for d in differences(scenario.model_dump(mode="json"), edited.model_dump(mode="json"))
             if d[0] not in RESUMABLE_KEYS]
     if diff:
         key, was, now = diff[0]
@@ -289,7 +290,7 @@ def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
                          f"continues the checkpointed scenario; only {', '.join(RESUMABLE_KEYS)} may change; "
                          f"start a new run directory for other changes)")
     scenario = edited
-    _set_threads(scenario)
+    set_threads(scenario.run.threads)
     model, state, rig, history, session = ck["model"], ck["state"], ck["rig"], ck["history"], ck["session"]
     session["segments"] += 1
     pvd = run_dir / "vtk" / "run.pvd"
@@ -302,23 +303,6 @@ def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
             return _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at, stop)
         finally:
             progress.stop()
-
-
-def _differences(a: dict, b: dict, prefix: str = "") -> list[tuple[str, object, object]]:
-    """(dotted key, value in a, value in b) of every leaf that differs."""
-    out = []
-    for k in a.keys() | b.keys():
-        va, vb = a.get(k), b.get(k)
-        if isinstance(va, dict) and isinstance(vb, dict):
-            out += _differences(va, vb, f"{prefix}{k}.")
-        elif va != vb:
-            out.append((f"{prefix}{k}", va, vb))
-    return sorted(out)
-
-
-def _set_threads(scenario) -> None:
-    if scenario.run.threads:
-        numba.set_num_threads(min(scenario.run.threads, numba.config.NUMBA_NUM_THREADS))
 
 
 def _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at, stop) -> dict:

@@ -74,7 +74,7 @@ def plot_histories(history: Mapping[str, np.ndarray], out_dir: str | os.PathLike
     for stem, column, ylabel, factor in _HISTORY_PLOTS:
         if column not in columns:
             continue
-        fig, ax = _figure()
+        fig, ax = new_figure()
         if window is not None:
             ax.axvspan(*window, color="0.88", lw=0, label="steady window")
         ax.plot(columns["time_s"], columns[column] * factor, color="C0", lw=1.2, label="simulation")
@@ -85,7 +85,7 @@ def plot_histories(history: Mapping[str, np.ndarray], out_dir: str | os.PathLike
         ax.grid(True, lw=0.4, alpha=0.5)
         if window is not None or (load is not None and column == "vertical_force_N"):
             ax.legend(loc="best", fontsize="small")
-        paths.append(_save(fig, out_dir / f"{stem}.png"))
+        paths.append(save_figure(fig, out_dir / f"{stem}.png"))
     return paths
 
 
@@ -181,7 +181,7 @@ def plot_displacement_map(x, y, dz, out_path: str | os.PathLike, *,
     limit = limit if limit > 0 else float(values.max()) if values.size and values.max() > 0 else 1.0
 
     aspect = np.ptp(y_edges) / np.ptp(x_edges)  # height / width of the map
-    fig, ax = _figure(figsize=(7.0, float(np.clip(5.6 * aspect + 1.0, 2.5, 8.0))))
+    fig, ax = new_figure(figsize=(7.0, float(np.clip(5.6 * aspect + 1.0, 2.5, 8.0))))
     ax.set_facecolor("0.7")  # empty cells grey, distinct from the near-white of dz = 0
     mesh = ax.pcolormesh(x_edges, y_edges, mm, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="flat")
     # colour bar in an inset beside the axes: it follows the box that the equal aspect leaves
@@ -194,7 +194,7 @@ def plot_displacement_map(x, y, dz, out_path: str | os.PathLike, *,
     ax.set_aspect("equal")
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
-    return _save(fig, out_path)
+    return save_figure(fig, out_path)
 
 
 def default_bin_size(x, y) -> float:
@@ -224,12 +224,13 @@ def _interval(field: str, value) -> tuple[float, float] | None:
     return a, b
 
 
-def _figure(figsize: tuple[float, float] = (6.0, 4.0)):
+def new_figure(figsize: tuple[float, float] = (6.0, 4.0)):
+    """A headless matplotlib Figure (no pyplot state, safe in worker processes) and its axes."""
     fig = Figure(figsize=figsize, layout="constrained")
     return fig, fig.add_subplot()
 
 
-def _save(fig: Figure, path: Path) -> Path:
+def save_figure(fig: Figure, path: Path) -> Path:
     """Render ``fig`` as PNG and write it to ``path`` atomically (temp file + os.replace)."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI, bbox_inches="tight", pad_inches=0.05)

@@ -56,12 +56,14 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from rutlab.core.config import differences
 from rutlab.core.errors import InputError, NumericalError
 from rutlab.core.output import write_csv_atomic
+from rutlab.core.threads import set_threads
 from rutlab.rigs.bed import prepare_bed, save_bed, signature
 from rutlab.rigs.preflight import preflight
 from rutlab.rigs.scenario import Scenario, absolute_bed_file, load_scenario, scenario_from_dict
-from rutlab.rigs.soil_bin import RESUMABLE_KEYS, _differences, _set_threads, resume_run, run_scenario
+from rutlab.rigs.soil_bin import RESUMABLE_KEYS, resume_run, run_scenario
 from rutlab.rigs.sweep_plots import plot_sweep
 
 ALIASES = {"slip": "test.slip", "load": "test.load", "velocity": "test.velocity", "pressure": "test.pressure"}
@@ -225,7 +227,7 @@ def _check_existing(c: Combination) -> None:
     if not toml.is_file():
         return
     old = load_scenario(toml).model_dump(mode="json")
-    diff = [d for d in _differences(old, c.scenario.model_dump(mode="json")) if d[0] not in RESUMABLE_KEYS]
+    diff = [d for d in differences(old, c.scenario.model_dump(mode="json")) if d[0] not in RESUMABLE_KEYS]
     if diff:
         key, was, now = diff[0]
         raise InputError(f"{c.run_dir}/scenario.toml {key}", was, f"{now!r} as in this sweep (the directory "
@@ -236,7 +238,7 @@ def _prepare_bed_task(path: str, scenario: Scenario) -> str:
     """Worker task: prepare and save the shared bed unless it is there already."""
     with _NUMBA_LOCK:
         if not Path(path).is_file():
-            _set_threads(scenario)
+            set_threads(scenario.run.threads)
             save_bed(path, prepare_bed(scenario))
     return path
 

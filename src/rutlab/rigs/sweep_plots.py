@@ -19,7 +19,7 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from rutlab.rigs.soil_bin_plots import _figure, _save
+from rutlab.rigs.soil_bin_plots import new_figure, save_figure
 
 # (file stem, sweep.csv column, y label, factor from the column's unit to the plotted unit)
 SWEEP_PLOTS = (
@@ -45,7 +45,7 @@ def plot_sweep(rows: Sequence[Mapping], keys: Sequence[tuple[str, str]], out_dir
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for stem, column, ylabel, factor in SWEEP_PLOTS:
-        fig, ax = _figure()
+        fig, ax = new_figure()
         for i, (values, group) in enumerate(sorted(groups.items())):
             group = sorted(group, key=lambda r: r[x_key])
             label = ", ".join(f"{lab}={v:g}" if isinstance(v, float) else f"{lab}={v}"
@@ -58,5 +58,5 @@ def plot_sweep(rows: Sequence[Mapping], keys: Sequence[tuple[str, str]], out_dir
         ax.grid(True, lw=0.4, alpha=0.5)
         if others:
             ax.legend(loc="best", fontsize="small")
-        paths.append(_save(fig, out_dir / f"{stem}_{x_label}.png"))
+        paths.append(save_figure(fig, out_dir / f"{stem}_{x_label}.png"))
     return paths
