@@ -192,12 +192,14 @@ def test_one_and_two_threads_give_the_same_bits(reference, bed_file, tmp_path):
     _same_run(ref, tmp_path / "one")
 
 
-def test_resume_refuses_an_edited_scenario_and_a_missing_directory(reference, bed_file, tmp_path):
+def test_run_and_resume_refuse_to_lose_or_mix_work(reference, bed_file, tmp_path):
     from rutlab.core.errors import InputError
 
     out = tmp_path / "run"
     with pytest.raises(RunStopped):
         run_scenario(_case(bed_file), out, stop_at=0.002)
+    with pytest.raises(InputError, match=f"holds a stopped run.*rutlab resume {out}"):
+        run_scenario(_case(bed_file), out)                # a repeated command does not lose the work
     text = (out / "scenario.toml").read_text()
     (out / "scenario.toml").write_text(text.replace("slip = 0.2", "slip = 0.3"))
     with pytest.raises(InputError, match=r"test\.slip.*0\.2"):

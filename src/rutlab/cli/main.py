@@ -12,7 +12,7 @@
     rutlab calibrate --target-peak-angle DEG[,DEG,DEG] [--target-repose-angle DEG] [--shape S]
                      [--tolerance DEG] [--max-evaluations N] [--fast] [--out DIR] [--json]
 
-    rutlab run [SCENARIO.toml] [--out DIR] [--stop-at T]   the soil-bin tire test (default: built-in)
+    rutlab run [SCENARIO.toml] [--out DIR] [--stop-at T] [--overwrite]   the soil-bin tire test
     rutlab resume RUN_DIR [--stop-at T]                    continue a stopped or killed run
     rutlab sweep [SCENARIO.toml] --param KEY=v1,v2,... [--param ...] [--out DIR] [--workers N]
                  [--threads T] [--scheduler ADDRESS] [--retry-failed]   one run per combination, on Dask
@@ -214,7 +214,8 @@ def _run(args) -> dict:
     path, scenario = _scenario(args)
     out = Path(args.out) if args.out else Path("runs") / scenario.run.name
     _report(path, out, scenario, preflight(absolute_bed_file(scenario, path.parent)))
-    return _result(run_scenario(scenario, out, scenario_dir=path.parent, stop_at=args.stop_at), out)
+    return _result(run_scenario(scenario, out, scenario_dir=path.parent, stop_at=args.stop_at,
+                                overwrite=args.overwrite), out)
 
 
 def _resume(args) -> dict:
@@ -310,6 +311,8 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default=None, help="run directory (default: runs/<run.name>)")
     run.add_argument("--stop-at", type=_time, default=None, metavar="T",
                      help="stop after reaching simulated time T s with a checkpoint (continue with rutlab resume)")
+    run.add_argument("--overwrite", action="store_true",
+                     help="start again in a run directory that holds an unfinished (stopped or killed) run")
     run.add_argument("--json", action="store_true", help="print the result as one JSON object")
     run.set_defaults(func=_run)
     chk = sub.add_parser("check", help="check a scenario before running it: errors (exit 2), warnings, "

@@ -175,12 +175,25 @@ def _write_status(run_dir: Path, status: str, state=None, **extra) -> None:
     write_json_atomic(run_dir / "status.json", info)
 
 
+def _status(run_dir: Path) -> dict:
+    try:
+        return json.loads((run_dir / "status.json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _check_not_unfinished(run_dir: Path) -> None:
+    """Refuse to start a new run over an unfinished one (see ``run_scenario``'s ``overwrite``)."""
+    info = _status(run_dir)
+    if info.get("status") in ("preparing", "running", "stopped"):
+        raise InputError("run directory", str(run_dir), f"a directory without an unfinished run; this one holds a "
+                         f"{info['status']} run (t = {info.get('time_s', 0.0):.4g} s); continue it with: rutlab resume "
+                         f"{run_dir}, or start again with --overwrite")
+
+
 def _check_not_running(run_dir: Path) -> None:
     """Refuse to resume a run directory that a live process on this host is still running."""
-    try:
-        info = json.loads((run_dir / "status.json").read_text())
-    except (OSError, ValueError):
-        return
+    info = _status(run_dir)
     pid = info.get("pid")
     if info.get("status") not in ("preparing", "running") or info.get("host") != socket.gethostname() \
             or not isinstance(pid, int) or pid == os.getpid():
@@ -208,18 +221,24 @@ def _checkpoint(run_dir, model, state, rig, history, scenario, session) -> None:
 
 
 def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None, stop_at: float | None = None,
-                 reuse_bed: bool = False) -> dict:
+                 reuse_bed: bool = False, overwrite: bool = False) -> dict:
     """Prepare (or load) the bed, run the test, write the run directory; returns the summary.
 
     stop_at : stop after the step that reaches this simulated time (s), write the checkpoint and
         raise :class:`RunStopped` (``resume_run`` continues); SIGINT and SIGTERM do the same.
     reuse_bed : load the run directory's ``bed.h5`` if it exists (checked against the scenario)
         instead of preparing the bed again.
+    overwrite : start again in a directory that holds an unfinished run (stopped, killed or
+        running); without it that is an :class:`InputError` pointing to ``rutlab resume``, so
+        that hours of work are not lost by a repeated command.  A finished or failed run is
+        always overwritten (a finished one is computed again bit for bit).
     """
     t_wall = time.perf_counter()
     scenario = absolute_bed_file(scenario, scenario_dir)
     check = preflight(scenario)          # before any work or file: bad input loses nothing
     run_dir = Path(run_dir)
+    if not overwrite and not reuse_bed:
+        _check_not_unfinished(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     for sub in ("plots", "vtk"):
         (run_dir / sub).mkdir(exist_ok=True)
