@@ -195,10 +195,11 @@ def test_spheres_without_rolling_resistance_are_weaker_than_clumps():
     Specimens: mu = 0.5 (the 6.3 protocol), frictionless consolidation (dense), the scenario's
     gravel (E 1 GPa), 100 kPa, I = 2.5e-4, 6 % axial strain (past the peak); spheres D0 = 6 d
     (72 spheres, about 3.6 d consolidated), 4-sphere cylinders D0 = 8 d (63 clumps, about 3 d),
-    three packings each.  Measured when written: spheres 27.8 and 29.2 deg (seeds 0, 1), cylinder
-    42.0 deg (seed 0).  Specimens this small (3-4 particles across, rigid frictionless walls) are
-    not the published set-ups, so the 22-28 deg range is not asserted: the sphere angles sit at
-    or just above its top.  Asserted: every sphere specimen lower than every cylinder specimen,
+    three packings each.  Measured when written (seeds 0, 1, 2): spheres 27.8, 29.2, 25.3 deg,
+    cylinders 42.0, 43.0, 40.9 deg.  Specimens this small (3-3.6 particles across, rigid
+    frictionless walls) are not the published set-ups, so the 22-28 deg range is not asserted:
+    one sphere specimen is above it.  (On D0 = 8 d sphere specimens, 5.6 d across, the series gives
+    27.9 deg, docs/calibration.md.)  Asserted: every sphere specimen lower than every cylinder specimen,
     the gap larger than three times the larger seed standard deviation, sigma_3 held within 5 %
     at the peak and I below the quasi-static bound 1e-3.
     """

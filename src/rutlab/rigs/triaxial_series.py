@@ -14,8 +14,9 @@ there is no membrane stiffness to correct for, and it is the PFC / Yade practice
 **Material.** :func:`gravel_test` takes the contact material of the scenario's ``[gravel]``
 block (``rutlab.rigs.scenario.GravelSection`` defaults: E 1 GPa, nu 0.3, rho 2600 kg/m^3,
 e 0.3), so a calibrated friction is valid for the scenario it is pasted into.  The rig's own
-default (the seed paper's softened E = 50 MPa) is too soft for clumps: cube members (r = 0.45
-r_eq) overlap by more than the 0.2-radius health bound at 50-100 kPa.
+default (the seed paper's softened E = 50 MPa) is too soft for clumps: cube members (r = 0.54
+r_eq) overlapped by more than the 0.2-radius health bound in a shear at 50 kPa (measured,
+docs/calibration.md).
 
 **Quasi-static check.** The inertial number (GDR MiDi 2004; verification.md 6.3)
     I = eps_dot d sqrt(rho / p)
@@ -25,8 +26,9 @@ definition; an upper bound, since p >= sigma_3 in compression) and ``inertial_nu
 p = (sigma_1 + 2 sigma_3) / 3 at the peak.  :data:`SERIES_INERTIAL_NUMBER` = 2.5e-4 is the
 series default: at 1e-3 the rig's servo (its move per interval is capped at 5 % of the target
 force over the wall's contact stiffness) cannot follow the lateral expansion of a specimen of
-these stiff particles and sigma_3 runs away (measured: 4x the target at 12 % strain, spheres,
-D0 = 8 d, 100 kPa, docs/calibration.md); at 2.5e-4 it is held within about 5 %.
+these stiff particles and sigma_3 runs away (measured, spheres, D0 = 8 d, 100 kPa: sigma_3
+averaged 4.1x the target over 12 % strain and ended at 9.7x; docs/calibration.md); at 2.5e-4
+it is held within about 5 %.
 The second check is the issue's: halving the strain rate must not change the angles by more than
 the scatter of the packings (docs/calibration.md).
 
@@ -322,7 +324,7 @@ def write_series(result: dict, out_dir: str | os.PathLike) -> list[Path]:
     ``out_dir`` (created if missing); every file is written atomically.  Returns the paths."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise InputError("--out", str(out), "a directory")
+        raise InputError("triaxial_series.out_dir", str(out), "a directory")
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "triaxial.csv", out / "curves.csv", out / "envelope.csv", out / "summary.json"]
     write_csv_atomic(paths[0], TEST_COLUMNS, [[r[k] for k in TEST_COLUMNS] for r in result["tests"]])
