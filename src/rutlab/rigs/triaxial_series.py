@@ -28,7 +28,7 @@ series default: at 1e-3 the rig's servo (its move per interval is capped at 5 % 
 force over the wall's contact stiffness) cannot follow the lateral expansion of a specimen of
 these stiff particles and sigma_3 runs away (measured, spheres, D0 = 8 d, 100 kPa: sigma_3
 averaged 4.1x the target over 12 % strain and ended at 9.7x; docs/calibration.md); at 2.5e-4
-it is held within about 5 %.
+it is held within about 7 % at the peak.
 The second check is the issue's: halving the strain rate must not change the angles by more than
 the scatter of the packings (docs/calibration.md).
 
