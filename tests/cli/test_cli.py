@@ -1,8 +1,11 @@
 """The command line is a thin layer over the API: JSON output, clear errors, exit codes."""
 
+import csv
 import json
 import subprocess
 import sys
+
+import pytest
 
 
 def _rutlab(*args):
@@ -41,13 +44,22 @@ def test_bench_coupled_prints_one_json_object():
     assert out["terrain_force_z_N"] > 0                  # the bed pushes the tire up
 
 
-def test_repose_prints_mean_and_scatter_over_seeds():
+def test_repose_prints_mean_and_scatter_over_seeds_and_writes_its_files(tmp_path):
     r = _rutlab("repose", "--diameter-ratio", "5", "--seeds", "0,1", "--max-time", "0.2", "--lift-speed", "0.5",
-                "--json")
+                "--friction", "0.4", "--out", str(tmp_path / "aor"), "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["shape"] == "sphere" and len(out["angles_deg"]) == 2 and len(out["runs"]) == 2
     assert out["angle_deg_std"] >= 0.0 and all(run["particles"] > 50 for run in out["runs"])
+    assert out["friction"] == 0.4 and out["young_Pa"] == 1e9       # the scenario's gravel, friction replaced
+    assert r.stderr.count("rutlab repose: ") == 2                    # one line per seed
+    rows = list(csv.DictReader(open(tmp_path / "aor" / "repose.csv")))
+    assert [float(row["angle_deg"]) for row in rows] == pytest.approx(out["angles_deg"], nan_ok=True)
+    prof = list(csv.DictReader(open(tmp_path / "aor" / "profiles.csv")))
+    assert {row["seed"] for row in prof} == {"0", "1"} and all(float(row["z_m"]) > 0 for row in prof)
+    assert json.loads((tmp_path / "aor" / "summary.json").read_text())["angle_deg_mean"] == pytest.approx(
+        out["angle_deg_mean"], nan_ok=True)
+    assert (tmp_path / "aor" / "profile.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_repose_bad_input_exits_2():

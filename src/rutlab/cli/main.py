@@ -6,7 +6,7 @@
     rutlab bench coupled [--elements N] [--steps S] [--threads T] [--length L] [--width W]
                          [--layers K] [--press-depth D] [--json]
     rutlab repose [--shape S] [--seeds 0,1,2] [--diameter-ratio R] [--lift-speed V]
-                  [--friction MU] [--rolling-friction MUR] [--max-time T] [--json]
+                  [--friction MU] [--rolling-friction MUR] [--max-time T] [--out DIR] [--json]
     rutlab triaxial [--shape S] [--confinements 25e3,50e3,100e3] [--seeds 0,1,2] [--friction MU]
                     [--rolling-friction MUR] [--strain-rate R | --inertial-number I] [--out DIR] [--json]
     rutlab calibrate --target-peak-angle DEG[,DEG,DEG] [--target-repose-angle DEG] [--shape S]
@@ -56,10 +56,18 @@ def _bench_coupled(args) -> dict:
                        args.press_depth)
 
 
+def _repose_report(i: int, n: int, run: dict) -> None:
+    state = "" if run["settled"] and run["rested"] else " (not at rest at max_time)"
+    print(f"rutlab repose: {i}/{n} seed {run['seed']}: {run['angle_deg']:.2f} deg over {run['fit_bins']} bins, "
+          f"heap {1e3 * run['heap_height_m']:.0f} mm, {run['particles']} particles, {run['wall_s']:.0f} s{state}",
+          file=sys.stderr)
+
+
 def _repose(args) -> dict:
     from dataclasses import replace
 
     from rutlab.rigs.repose import ReposeTest, run_seeds
+    from rutlab.rigs.repose_output import write_repose
 
     try:
         seeds = [int(v) for v in args.seeds.split(",")]
@@ -67,8 +75,15 @@ def _repose(args) -> dict:
         raise InputError("--seeds", args.seeds, "comma-separated integers >= 0, e.g. 0,1,2") from None
     test = ReposeTest(shape=args.shape, diameter_ratio=args.diameter_ratio, lift_speed=args.lift_speed,
                       max_time=args.max_time)
-    mat = replace(test.material, friction=args.friction, rolling_friction=args.rolling_friction)
-    result = run_seeds(replace(test, material=mat), seeds)
+    mat = test.material
+    if args.friction is not None:
+        mat = replace(mat, friction=args.friction)
+    if args.rolling_friction is not None:
+        mat = replace(mat, rolling_friction=args.rolling_friction)
+    result = run_seeds(replace(test, material=mat), seeds, report=_repose_report)
+    out = Path(args.out) if args.out else Path("runs") / f"repose-{args.shape}"
+    write_repose(result, out)
+    result["out"] = str(out)
     if not args.profiles:
         for r in result["runs"]:
             r.pop("profile_r_m")
@@ -343,10 +358,12 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--seeds", default="0,1,2", help="comma-separated random seeds")
     r.add_argument("--diameter-ratio", type=float, default=20.0, help="cylinder diameter / particle diameter")
     r.add_argument("--lift-speed", type=float, default=0.05, help="m/s")
-    r.add_argument("--friction", type=float, default=0.5, help="particle friction coefficient")
-    r.add_argument("--rolling-friction", type=float, default=0.0, help="particle EPSD2 rolling friction")
+    r.add_argument("--friction", type=float, default=None, help="particle friction (default: the scenario's, 0.8)")
+    r.add_argument("--rolling-friction", type=float, default=None,
+                   help="particle EPSD2 rolling friction (default: the scenario's, 0)")
     r.add_argument("--max-time", type=float, default=3.0, help="limit of each phase, s")
-    r.add_argument("--profiles", action="store_true", help="include the surface profiles")
+    r.add_argument("--out", default=None, help="output directory (default: runs/repose-<shape>)")
+    r.add_argument("--profiles", action="store_true", help="include the surface profiles in the printed result")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=_repose)
     for name, help_text in (("triaxial", "triaxial series and Mohr-Coulomb envelope (rigs/triaxial_series.py)"),

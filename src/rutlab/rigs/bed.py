@@ -86,12 +86,6 @@ def signature(scenario) -> dict:
             "seed": scenario.run.seed}
 
 
-def gravel_material(scenario) -> Material:
-    g = scenario.gravel
-    return Material("gravel", young=g.young, poisson=g.poisson, density=g.density, friction=g.friction,
-                    restitution=g.restitution, rolling_friction=g.rolling_friction)
-
-
 def distribution(scenario) -> SizeDistribution:
     g = scenario.gravel
     return SizeDistribution([SizeClass(f, shape, g.radius_min, g.radius_max) for shape, f in g.fractions().items()])
@@ -103,7 +97,7 @@ def _builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 1e-
     ``overlap_tolerance``: the initial overlaps allowed (a settled bed has contact overlaps);
     ``friction``: particle friction to use instead of the gravel's (deposition)."""
     b_ = scenario.bin
-    mat = gravel_material(scenario)
+    mat = scenario.gravel.material()
     if friction is not None:
         mat = replace(mat, friction=friction)
     b = ModelBuilder(gravity=(0.0, 0.0, -GRAVITY), overlap_tolerance=overlap_tolerance,

@@ -35,6 +35,7 @@ from rutlab.dem.model import ModelBuilder
 from rutlab.dem.quaternion import random_unit
 from rutlab.dem.simulation import run as dem_run
 from rutlab.dem.size_distribution import SizeClass, SizeDistribution, paper_default
+from rutlab.rigs.scenario import GravelSection
 
 SHAPES = ("sphere", "cylinder", "cone", "cube", "mix")
 
@@ -45,7 +46,9 @@ class ReposeTest:
 
     shape: sphere | cylinder | cone | cube | mix (the paper's equal-number mix of cylinder, cone
     and cube) ["sphere"]; radius_min, radius_max: equivalent radius range [5 mm, 7 mm];
-    material: the particles' contact material [E 50 MPa, nu 0.3, rho 2600, mu 0.5, e 0.5];
+    material: the particles' contact material [the scenario's gravel, ``GravelSection``: E 1 GPa,
+    nu 0.3, rho 2600 kg/m^3, mu 0.8, e 0.3, no rolling resistance; the triaxial series uses the
+    same, so that a calibration fits one material to both tests];
     diameter_ratio: D / d [20]; height_ratio: fill height / D [1]; lift_speed [0.05 m/s];
     base_friction [0.8], base_rolling_friction [0.5]; rest_energy: settling criterion, mean
     kinetic energy per particle / (m g d) [1e-4]; max_time: limit per phase [3 s];
@@ -55,8 +58,7 @@ class ReposeTest:
     shape: str = "sphere"
     radius_min: float = 5e-3
     radius_max: float = 7e-3
-    material: Material = field(default_factory=lambda: Material("grain", young=50e6, poisson=0.3, density=2600.0,
-                                                                friction=0.5, restitution=0.5))
+    material: Material = field(default_factory=lambda: GravelSection().material("grain"))
     diameter_ratio: float = 20.0
     height_ratio: float = 1.0
     lift_speed: float = 0.05
@@ -122,9 +124,10 @@ def surface_profile(sphere_position, sphere_radius, bin_width: float, r_max: flo
     return (np.arange(nbin) + 0.5) * bin_width, height
 
 
-def fit_angle(centres, heights, lo: float = 0.2, hi: float = 0.8) -> tuple[float, float, int]:
-    """Angle (deg) of the least-squares line through the profile between lo and hi of the heap
-    height, the heap height (m) and the number of bins used."""
+def fit_line(centres, heights, lo: float = 0.2, hi: float = 0.8) -> tuple[float, float, np.ndarray]:
+    """Least-squares line z = intercept + slope r through the profile bins outside the summit
+    whose height is between lo and hi of the heap height: (slope, intercept (m), the bins used as
+    a boolean mask); slope and intercept are NaN with fewer than 3 bins."""
     ok = np.isfinite(heights)
     if not np.any(ok):
         raise InputError("repose profile", "empty", "a heap with particles")
@@ -132,9 +135,16 @@ def fit_angle(centres, heights, lo: float = 0.2, hi: float = 0.8) -> tuple[float
     peak = int(np.nanargmax(heights))
     sel = ok & (heights >= lo * h0) & (heights <= hi * h0) & (np.arange(heights.size) >= peak)
     if np.count_nonzero(sel) < 3:
-        return math.nan, h0, int(np.count_nonzero(sel))
-    slope, _ = np.polyfit(centres[sel], heights[sel], 1)
-    return math.degrees(math.atan(-slope)), h0, int(np.count_nonzero(sel))
+        return math.nan, math.nan, sel
+    slope, intercept = np.polyfit(centres[sel], heights[sel], 1)
+    return float(slope), float(intercept), sel
+
+
+def fit_angle(centres, heights, lo: float = 0.2, hi: float = 0.8) -> tuple[float, float, int]:
+    """Angle (deg) of the line of :func:`fit_line`, atan(-slope), the heap height (m) and the
+    number of bins used."""
+    slope, _, sel = fit_line(centres, heights, lo, hi)
+    return math.degrees(math.atan(-slope)), float(np.nanmax(heights)), int(np.count_nonzero(sel))
 
 
 def run_test(test: ReposeTest, progress=None) -> dict:
@@ -191,9 +201,13 @@ def run_test(test: ReposeTest, progress=None) -> dict:
 
     rested = settle(test.max_time + fill_height / test.lift_speed, clear)
     centres, heights = surface_profile(state.sphere_position, model.sphere_radius, d, 6.0 * radius_c)
-    angle, h0, bins = fit_angle(centres, heights)
+    slope, intercept, sel = fit_line(centres, heights)
+    bins = int(np.count_nonzero(sel))
     return {
-        "shape": test.shape, "seed": test.seed, "angle_deg": angle, "heap_height_m": h0, "fit_bins": bins,
+        "shape": test.shape, "seed": test.seed, "angle_deg": math.degrees(math.atan(-slope)),
+        "heap_height_m": float(np.nanmax(heights)), "fit_bins": bins,
+        "fit_intercept_m": intercept, "fit_r_min_m": float(centres[sel].min()) if bins else math.nan,
+        "fit_r_max_m": float(centres[sel].max()) if bins else math.nan,
         "particles": model.body_count, "spheres": model.sphere_count, "cylinder_radius_m": radius_c,
         "fill_height_m": fill_height, "settled": settled, "rested": rested, "dt": dt,
         "simulated_s": state.time, "steps": state.step_count, "wall_s": time.perf_counter() - t_wall,
@@ -201,10 +215,18 @@ def run_test(test: ReposeTest, progress=None) -> dict:
     }
 
 
-def run_seeds(test: ReposeTest, seeds=(0, 1, 2), progress=None) -> dict:
-    """The test over several seeds: per-seed results, mean and sample standard deviation."""
-    runs = [run_test(replace(test, seed=int(s)), progress) for s in seeds]
+def run_seeds(test: ReposeTest, seeds=(0, 1, 2), progress=None, report=None) -> dict:
+    """The test over several seeds: per-seed results, mean and sample standard deviation.
+    ``progress(state)`` is passed to :func:`run_test`; ``report(i, n, run)`` is called after each
+    seed."""
+    runs = []
+    for s in seeds:
+        runs.append(run_test(replace(test, seed=int(s)), progress))
+        if report is not None:
+            report(len(runs), len(seeds), runs[-1])
     angles = np.array([r["angle_deg"] for r in runs])
-    return {"shape": test.shape, "angle_deg_mean": float(np.mean(angles)),
+    return {"shape": test.shape, "friction": test.material.friction,
+            "rolling_friction": test.material.rolling_friction, "young_Pa": test.material.young,
+            "diameter_ratio": test.diameter_ratio, "angle_deg_mean": float(np.mean(angles)),
             "angle_deg_std": float(np.std(angles, ddof=1)) if len(runs) > 1 else 0.0,
             "angles_deg": angles.tolist(), "runs": runs}

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from rutlab.contact.materials import Material
 from rutlab.core.config import load_toml, validate
 from rutlab.core.errors import InputError
 
@@ -82,6 +83,11 @@ class GravelSection(_Section):
         raw = {"cylinder": self.cylinder, "cone": self.cone, "cube": self.cube, "sphere": self.sphere}
         total = sum(raw.values())
         return {k: v / total for k, v in raw.items() if v > 0.0}
+
+    def material(self, name: str = "gravel") -> Material:
+        """The particles' contact material (Hertz-Mindlin constants, friction, restitution)."""
+        return Material(name, young=self.young, poisson=self.poisson, density=self.density, friction=self.friction,
+                        restitution=self.restitution, rolling_friction=self.rolling_friction)
 
 
 class BinSection(_Section):

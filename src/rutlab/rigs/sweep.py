@@ -60,7 +60,7 @@ from rutlab.core.config import differences
 from rutlab.core.errors import InputError, NumericalError
 from rutlab.core.output import write_csv_atomic
 from rutlab.core.threads import set_threads
-from rutlab.rigs.bed import prepare_bed, save_bed, signature
+from rutlab.rigs.bed import BedCheckpoints, prepare_bed, save_bed, signature
 from rutlab.rigs.preflight import preflight
 from rutlab.rigs.scenario import Scenario, absolute_bed_file, load_scenario, scenario_from_dict
 from rutlab.rigs.soil_bin import RESUMABLE_KEYS, resume_run, run_scenario
@@ -235,11 +235,16 @@ def _check_existing(c: Combination) -> None:
 
 
 def _prepare_bed_task(path: str, scenario: Scenario) -> str:
-    """Worker task: prepare and save the shared bed unless it is there already."""
+    """Worker task: prepare and save the shared bed unless it is there already.  The preparation
+    checkpoints to ``bed-<digest>-checkpoint.h5`` every ``run.checkpoint_interval``, so that a
+    task retried after its worker died, or the next run of the sweep, continues it."""
     with _NUMBA_LOCK:
-        if not Path(path).is_file():
+        bed = Path(path)
+        if not bed.is_file():
             set_threads(scenario.run.threads)
-            save_bed(path, prepare_bed(scenario))
+            ckpt = bed.with_name(f"{bed.stem}-checkpoint.h5")
+            save_bed(bed, prepare_bed(scenario, checkpoints=BedCheckpoints(ckpt, scenario.run.checkpoint_interval)))
+            ckpt.unlink(missing_ok=True)
     return path
 
 

@@ -105,9 +105,8 @@ def gravel_material(friction: float | None = None, rolling_friction: float | Non
     """The scenario's gravel contact material (``GravelSection`` defaults), friction and rolling
     friction replaced when given."""
     g = GravelSection()
-    return Material("grain", young=g.young, poisson=g.poisson, density=g.density,
-                    friction=g.friction if friction is None else friction, restitution=g.restitution,
-                    rolling_friction=g.rolling_friction if rolling_friction is None else rolling_friction)
+    return replace(g.material("grain"), friction=g.friction if friction is None else friction,
+                   rolling_friction=g.rolling_friction if rolling_friction is None else rolling_friction)
 
 
 def gravel_test(shape: str = "mix", friction: float | None = None, rolling_friction: float | None = None,
