@@ -150,8 +150,7 @@ def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt
         mi = smat[i]
         for k in range(start[i], start[i + 1]):
             w = col[k]
-            active, gap, nx, ny, nz = wall_gap(w, kind, wpoint, waxis, wrad, wext, xs[i, 0], xs[i, 1], xs[i, 2],
-                                               0.0)
+            active, gap, nx, ny, nz = wall_gap(w, kind, wpoint, waxis, wrad, wext, xs[i, 0], xs[i, 1], xs[i, 2])
             delta = ri - gap
             if not active or delta <= 0.0 or gap <= -ri:
                 _separate(k, hist, roll, force, rolling)
@@ -162,7 +161,7 @@ def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt
             wix = wb[bi, 0]
             wiy = wb[bi, 1]
             wiz = wb[bi, 2]
-            svx, svy, svz = surface_velocity(w, kind, wv, wrv, nx, ny, nz)
+            svx, svy, svz = surface_velocity(w, kind, wpoint, waxis, wv, wrv, xs[i, 0], xs[i, 1], xs[i, 2])
             vx = vb[bi, 0] + wiy * aiz - wiz * aiy - svx
             vy = vb[bi, 1] + wiz * aix - wix * aiz - svy
             vz = vb[bi, 2] + wix * aiy - wiy * aix - svz
@@ -247,7 +246,7 @@ def _sphere_sum(s, xs, rad, pairs, walls, rolling):
             continue
         w = wcol[k]
         # lever arm to the contact point on the wall: (c - x_s) = -g n
-        _, g, nx, ny, nz = wall_gap(w, kind, wpoint, waxis, wrad, wext, x, y, z, 0.0)
+        _, g, nx, ny, nz = wall_gap(w, kind, wpoint, waxis, wrad, wext, x, y, z)
         fx += gx
         fy += gy
         fz += gz

@@ -241,7 +241,7 @@ def _scan(bodies, spheres, pairs, walls, gravity, h_top, e_base, out):
                         oj = j
             for k in range(wstart[i], wstart[i + 1]):
                 w = wcol[k]
-                active, gap, _, _, _ = wall_gap(w, wkind, wpoint, wnormal, wradius, wextent, xi, yi, zi, 0.0)
+                active, gap, _, _, _ = wall_gap(w, wkind, wpoint, wnormal, wradius, wextent, xi, yi, zi)
                 if not active:
                     continue
                 o = (ri - gap) / ri
@@ -503,7 +503,7 @@ def _wall_overlap(ctx, res, bound) -> NumericalError:
     b = int(m.sphere_body[s])
     r = float(m.sphere_radius[s])
     x = st.sphere_position[s]
-    _, gap, nx, ny, nz = wall_gap(w, *st.wall_geometry(m), x[0], x[1], x[2], 0.0)
+    _, gap, nx, ny, nz = wall_gap(w, *st.wall_geometry(m), x[0], x[1], x[2])
     point = x - gap * np.array([nx, ny, nz])
     wall = m.walls[w]
     vrel = float(np.linalg.norm(st.body_velocity[b] - st.wall_velocity[w]))

@@ -179,7 +179,7 @@ def _walls(position, radius, skin, geometry, row_count, out_w, start, fill):
         k = 0
         for w in range(nw):
             active, gap, _, _, _ = wall_gap(w, kind, point, axis, wrad, extent, position[i, 0], position[i, 1],
-                                            position[i, 2], skin)
+                                            position[i, 2])
             if active and gap < radius[i] + skin and gap > -radius[i]:
                 if fill:
                     out_w[start[i] + k] = w

@@ -196,6 +196,14 @@ class State:
                 b = int(model.sphere_body[k])
                 raise InputError(f"particle[{b}]", f"sphere {k} penetrates wall {wall.name!r} by {over[k]:.3g} radius",
                                  f"particles inside the walls (overlap up to overlap_tolerance = {tol:g} radius)")
+            if model.wall_kind[w] != walls.PLANE:
+                side = walls.radial_side(*geometry, w, x)
+                wrong = np.flatnonzero(side == (1 if model.wall_kind[w] == walls.CYLINDER_INSIDE else -1))
+                if wrong.size:
+                    b = int(model.sphere_body[wrong[0]])
+                    where = "inside" if model.wall_kind[w] == walls.CYLINDER_INSIDE else "outside"
+                    raise InputError(f"particle[{b}]", f"sphere {int(wrong[0])} on the wrong side of cylinder "
+                                     f"{wall.name!r}", f"particles {where} it, as it was declared, within its extent")
 
     # ------------------------------------------------------------------------------------
     def body_kinetic_energy(self, model) -> np.ndarray:

@@ -1,20 +1,30 @@
-"""Wall geometry: planes and finite cylinders (inside or outside), as one scalar function.
+"""Wall geometry: planes and finite open cylinders (thin tubes), as one scalar function.
 
-Every wall kind answers the same question for a sphere centre x: the signed gap g of x from the
-wall surface and the unit normal n pointing from the wall into the domain, so that the overlap
-of a sphere of radius r is delta = r - g and its contact point is c = x - g n (on the surface).
-The contact law treats the wall as locally flat (R* = r, the usual ``wall/gran`` convention of
-LIGGGHTS and LAMMPS); a cylinder's curvature enters only through the geometry.
+Every wall kind answers the same question for a sphere centre x: the gap g of x from the
+nearest point of the wall and the unit normal n pointing from that point towards x, so that the
+overlap of a sphere of radius r is delta = r - g and its contact point is c = x - g n (on the
+wall).  The contact law treats the wall as locally flat (R* = r, the usual ``wall/gran``
+convention of LIGGGHTS and LAMMPS); a cylinder's curvature enters only through the geometry.
 
-PLANE             point p, unit normal n (into the domain):       g = (x - p).n
-CYLINDER_INSIDE   axis point p, unit axis a, radius R, particles inside:
-                  s = (x - p).a, rho = x - p - s a,               g = R - |rho|,  n = -rho/|rho|
-CYLINDER_OUTSIDE  the same, particles outside:                    g = |rho| - R,  n = +rho/|rho|
+PLANE      point p, unit normal n (into the domain):     g = (x - p).n  (a half-space: a
+           centre behind the plane has g < 0 and is pushed back out)
+CYLINDER   axis point p, unit axis a, radius R, extent [s0, s1] of the axial coordinate
+           s = (x - p).a; rho = x - p - s a, e_rho = rho/|rho|.  A thin tube with two faces:
+           s0 <= s <= s1:  g = | |rho| - R |,  n = sign(|rho| - R) e_rho  (the face on the
+                           centre's side);
+           beyond an end s_e (s0 or s1): the nearest point of the tube is on its rim circle,
+                           d = (s - s_e) a + (|rho| - R) e_rho,  g = |d|,  n = d / g.
+           The rim makes the contact continuous where a particle passes the open end of a
+           lifted cylinder: a cut-off at s0 (the wall acting only on centres inside the
+           extent) switches a sphere under the lower edge from no contact to an overlap of up
+           to its whole radius in one step, and such a kick threw a cube clump at 10 m/s in a
+           lifting-cylinder test.  CYLINDER_INSIDE and CYLINDER_OUTSIDE share this geometry;
+           the kind records on which side the particles start (checked when the State is
+           built).
 
-A cylinder acts only while the centre's axial coordinate s lies in its extent [s0, s1] (open
-ends; a lifted cylinder releases the particles below its lower end).  Walls move with a
-velocity (translation) and cylinders also with a radial velocity dR/dt (a servo-controlled
-membrane-like wall); the surface velocity at the contact point is v + dR/dt rho/|rho|.
+Walls move with a velocity (translation) and cylinders also with a radial velocity dR/dt (a
+servo-controlled membrane-like wall); the surface velocity at the contact point is
+v + dR/dt e_rho.
 """
 
 from __future__ import annotations
@@ -31,14 +41,14 @@ KINDS = {"plane": PLANE, "cylinder_inside": CYLINDER_INSIDE, "cylinder_outside":
 
 
 @njit(cache=True, inline="always")
-def wall_gap(w, kind, point, axis, radius, extent, x, y, z, margin):
-    """(active, g, nx, ny, nz) of point (x, y, z) against wall w.
+def wall_gap(w, kind, point, axis, radius, extent, x, y, z):
+    """(active, g, nx, ny, nz) of point (x, y, z) against wall w (module docstring).
 
     The wall geometry arrays (``State.wall_geometry``): kind (nw,), point (nw,3),
     normal_or_axis (nw,3), radius (nw,), extent (nw,2) (passed flat: Numba's parallel loops take
-    no nested tuples).  ``margin`` widens a cylinder's axial extent (the neighbour list uses the
-    skin).  ``active`` is False outside a cylinder's extent (and on its axis, where the normal is
-    undefined).
+    no nested tuples).  ``active`` is False only on a cylinder's axis, where the normal is
+    undefined (such a centre is R away from the tube); a centre on the tube itself (g = 0) gets
+    the normal towards the particles' side of the kind.
     """
     px = x - point[w, 0]
     py = y - point[w, 1]
@@ -49,35 +59,48 @@ def wall_gap(w, kind, point, axis, radius, extent, x, y, z, margin):
     if kind[w] == PLANE:
         return True, px * ax + py * ay + pz * az, ax, ay, az
     s = px * ax + py * ay + pz * az
-    if s < extent[w, 0] - margin or s > extent[w, 1] + margin:
-        return False, math.inf, 0.0, 0.0, 0.0
     rx = px - s * ax
     ry = py - s * ay
     rz = pz - s * az
     rho = math.sqrt(rx * rx + ry * ry + rz * rz)
     if rho == 0.0:
         return False, math.inf, 0.0, 0.0, 0.0
-    if kind[w] == CYLINDER_INSIDE:
-        return True, radius[w] - rho, -rx / rho, -ry / rho, -rz / rho
-    return True, rho - radius[w], rx / rho, ry / rho, rz / rho
+    dr = rho - radius[w]
+    if s < extent[w, 0]:
+        ds = s - extent[w, 0]
+    elif s > extent[w, 1]:
+        ds = s - extent[w, 1]
+    else:
+        ds = 0.0
+    g = math.sqrt(ds * ds + dr * dr)
+    if g == 0.0:
+        # on the tube: the normal points to the particles' side
+        c = -1.0 / rho if kind[w] == CYLINDER_INSIDE else 1.0 / rho
+        return True, 0.0, c * rx, c * ry, c * rz
+    cr = dr / (g * rho)
+    ca = ds / g
+    return True, g, cr * rx + ca * ax, cr * ry + ca * ay, cr * rz + ca * az
 
 
 @njit(cache=True, inline="always")
-def surface_velocity(w, kind, velocity, radial_velocity, nx, ny, nz):
-    """Velocity of wall w's surface at a contact with normal n (translation + radial motion)."""
+def surface_velocity(w, kind, point, axis, velocity, radial_velocity, x, y, z):
+    """Velocity of wall w's surface at the contact of a sphere centred at (x, y, z):
+    translation plus, on a cylinder, the radial motion dR/dt e_rho."""
     vx = velocity[w, 0]
     vy = velocity[w, 1]
     vz = velocity[w, 2]
-    if kind[w] == CYLINDER_INSIDE:
-        # rho/|rho| = -n
-        vx -= radial_velocity[w] * nx
-        vy -= radial_velocity[w] * ny
-        vz -= radial_velocity[w] * nz
-    elif kind[w] == CYLINDER_OUTSIDE:
-        vx += radial_velocity[w] * nx
-        vy += radial_velocity[w] * ny
-        vz += radial_velocity[w] * nz
-    return vx, vy, vz
+    if kind[w] == PLANE or radial_velocity[w] == 0.0:
+        return vx, vy, vz
+    px = x - point[w, 0]
+    py = y - point[w, 1]
+    pz = z - point[w, 2]
+    s = px * axis[w, 0] + py * axis[w, 1] + pz * axis[w, 2]
+    rx = px - s * axis[w, 0]
+    ry = py - s * axis[w, 1]
+    rz = pz - s * axis[w, 2]
+    rho = math.sqrt(rx * rx + ry * ry + rz * rz)
+    c = radial_velocity[w] / rho
+    return vx + c * rx, vy + c * ry, vz + c * rz
 
 
 @njit(cache=True)
@@ -86,6 +109,26 @@ def gaps(kind, point, axis, radius, extent, w, position):
     out = np.empty(position.shape[0])
     for i in range(position.shape[0]):
         active, g, _, _, _ = wall_gap(w, kind, point, axis, radius, extent, position[i, 0], position[i, 1],
-                                      position[i, 2], 0.0)
+                                      position[i, 2])
         out[i] = g if active else math.inf
+    return out
+
+
+@njit(cache=True)
+def radial_side(kind, point, axis, radius, extent, w, position):
+    """Side (n,) of every sphere centre of cylinder w within its extent: -1 inside the tube,
+    +1 outside, 0 on it or beyond the extent (``kind`` unused: the geometry tuple's order)."""
+    out = np.zeros(position.shape[0], np.int64)
+    for i in range(position.shape[0]):
+        px = position[i, 0] - point[w, 0]
+        py = position[i, 1] - point[w, 1]
+        pz = position[i, 2] - point[w, 2]
+        s = px * axis[w, 0] + py * axis[w, 1] + pz * axis[w, 2]
+        if s < extent[w, 0] or s > extent[w, 1]:
+            continue
+        rx = px - s * axis[w, 0]
+        ry = py - s * axis[w, 1]
+        rz = pz - s * axis[w, 2]
+        rho = math.sqrt(rx * rx + ry * ry + rz * rz)
+        out[i] = -1 if rho < radius[w] else (1 if rho > radius[w] else 0)
     return out
