@@ -41,6 +41,20 @@ KINDS = {"plane": PLANE, "cylinder_inside": CYLINDER_INSIDE, "cylinder_outside":
 
 
 @njit(cache=True, inline="always")
+def _radial(w, point, axis, x, y, z):
+    """Axial coordinate s of (x, y, z) along cylinder w's axis, its radial vector (rx, ry, rz)
+    and the length rho of that vector."""
+    px = x - point[w, 0]
+    py = y - point[w, 1]
+    pz = z - point[w, 2]
+    s = px * axis[w, 0] + py * axis[w, 1] + pz * axis[w, 2]
+    rx = px - s * axis[w, 0]
+    ry = py - s * axis[w, 1]
+    rz = pz - s * axis[w, 2]
+    return s, rx, ry, rz, math.sqrt(rx * rx + ry * ry + rz * rz)
+
+
+@njit(cache=True, inline="always")
 def wall_gap(w, kind, point, axis, radius, extent, x, y, z):
     """(active, g, nx, ny, nz) of point (x, y, z) against wall w (module docstring).
 
@@ -50,19 +64,12 @@ def wall_gap(w, kind, point, axis, radius, extent, x, y, z):
     undefined (such a centre is R away from the tube); a centre on the tube itself (g = 0) gets
     the normal towards the particles' side of the kind.
     """
-    px = x - point[w, 0]
-    py = y - point[w, 1]
-    pz = z - point[w, 2]
     ax = axis[w, 0]
     ay = axis[w, 1]
     az = axis[w, 2]
     if kind[w] == PLANE:
-        return True, px * ax + py * ay + pz * az, ax, ay, az
-    s = px * ax + py * ay + pz * az
-    rx = px - s * ax
-    ry = py - s * ay
-    rz = pz - s * az
-    rho = math.sqrt(rx * rx + ry * ry + rz * rz)
+        return True, (x - point[w, 0]) * ax + (y - point[w, 1]) * ay + (z - point[w, 2]) * az, ax, ay, az
+    s, rx, ry, rz, rho = _radial(w, point, axis, x, y, z)
     if rho == 0.0:
         return False, math.inf, 0.0, 0.0, 0.0
     dr = rho - radius[w]
@@ -91,14 +98,7 @@ def surface_velocity(w, kind, point, axis, velocity, radial_velocity, x, y, z):
     vz = velocity[w, 2]
     if kind[w] == PLANE or radial_velocity[w] == 0.0:
         return vx, vy, vz
-    px = x - point[w, 0]
-    py = y - point[w, 1]
-    pz = z - point[w, 2]
-    s = px * axis[w, 0] + py * axis[w, 1] + pz * axis[w, 2]
-    rx = px - s * axis[w, 0]
-    ry = py - s * axis[w, 1]
-    rz = pz - s * axis[w, 2]
-    rho = math.sqrt(rx * rx + ry * ry + rz * rz)
+    _, rx, ry, rz, rho = _radial(w, point, axis, x, y, z)
     c = radial_velocity[w] / rho
     return vx + c * rx, vy + c * ry, vz + c * rz
 
@@ -120,15 +120,8 @@ def radial_side(kind, point, axis, radius, extent, w, position):
     +1 outside, 0 on it or beyond the extent (``kind`` unused: the geometry tuple's order)."""
     out = np.zeros(position.shape[0], np.int64)
     for i in range(position.shape[0]):
-        px = position[i, 0] - point[w, 0]
-        py = position[i, 1] - point[w, 1]
-        pz = position[i, 2] - point[w, 2]
-        s = px * axis[w, 0] + py * axis[w, 1] + pz * axis[w, 2]
+        s, _, _, _, rho = _radial(w, point, axis, position[i, 0], position[i, 1], position[i, 2])
         if s < extent[w, 0] or s > extent[w, 1]:
             continue
-        rx = px - s * axis[w, 0]
-        ry = py - s * axis[w, 1]
-        rz = pz - s * axis[w, 2]
-        rho = math.sqrt(rx * rx + ry * ry + rz * rz)
         out[i] = -1 if rho < radius[w] else (1 if rho > radius[w] else 0)
     return out
