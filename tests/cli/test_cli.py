@@ -2,6 +2,7 @@
 
 import csv
 import json
+import math
 import subprocess
 import sys
 
@@ -50,7 +51,15 @@ def test_repose_prints_mean_and_scatter_over_seeds_and_writes_its_files(tmp_path
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["shape"] == "sphere" and len(out["angles_deg"]) == 2 and len(out["runs"]) == 2
-    assert out["angle_deg_std"] >= 0.0 and all(run["particles"] > 50 for run in out["runs"])
+    assert all(run["particles"] > 50 for run in out["runs"])
+    # a tiny heap may be too low for 3 profile bins on one machine and not on another (a chaotic
+    # outcome): the statistics are over the seeds that gave an angle, never NaN-poisoned
+    fitted = [a for a in out["angles_deg"] if math.isfinite(a)]
+    assert out["seeds_fitted"] == len(fitted)
+    if len(fitted) == 2:
+        assert out["angle_deg_mean"] == pytest.approx(sum(fitted) / 2) and out["angle_deg_std"] >= 0.0
+    elif len(fitted) == 1:
+        assert out["angle_deg_mean"] == fitted[0] and out["angle_deg_std"] == 0.0
     assert out["friction"] == 0.4 and out["young_Pa"] == 1e9       # the scenario's gravel, friction replaced
     assert r.stderr.count("rutlab repose: ") == 2                    # one line per seed
     rows = list(csv.DictReader(open(tmp_path / "aor" / "repose.csv")))

@@ -57,7 +57,9 @@ def test_identical_runs_are_bit_identical():
         model, state = _gravel_bed()
         run(model, state, T_BED, 2e-5)
         out.append(_fingerprint(state))
-    assert state.contact_count >= 10  # precondition: the bed is in contact, so contacts are exercised
+    # precondition: the bed is in contact, so contacts are exercised (clump-clump contacts of the
+    # packed column: 16 +- 7 over seeds 0-5, 9 at the fewest, so only "some" is a safe bound)
+    assert state.contact_count > 0
     assert np.array_equal(out[0], out[1])
 
 
@@ -79,7 +81,7 @@ def test_one_and_two_threads_agree_bit_for_bit():
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
         out.append(_fingerprint(s))
-    assert s.contact_count >= 10
+    assert s.contact_count > 0
     assert np.array_equal(out[0], out[1])
 
 
@@ -93,7 +95,9 @@ def test_history_survives_neighbour_rebuilds():
         run(model, state, T_BED, 2e-5)
         res.append(_fingerprint(state))
         builds.append(state.neighbour_builds)
-    assert builds[0] == 7501 and builds[1] < builds[0] / 50  # every step vs rarely
+    # every step vs rarely: 7501 rebuilds in 7500 steps in each of seeds 0-5 (some sphere of
+    # the settling column moves more than skin / 2 = 5e-8 m in every step)
+    assert builds[0] == 7501 and builds[1] < builds[0] / 50
     scale = np.abs(res[1]).max()
     assert np.abs(res[0] - res[1]).max() < 1e-9 * scale
 
@@ -116,7 +120,7 @@ def test_newtons_third_law_in_a_bed():
     m2, s2 = b.build()
     for _ in range(20):
         step(m2, s2, 2e-5)
-    assert s2.contact_count > 10
+    assert s2.contact_count > 0                  # precondition: the squeezed bed is in contact
     f = s2.body_force.sum(axis=0)
     torque = (np.cross(s2.body_position, s2.body_force) + s2.body_torque).sum(axis=0)
     fscale = np.abs(s2.body_force).max()

@@ -89,24 +89,26 @@ def test_time_step_blow_up_with_the_default_interval_still_blames_the_time_step(
 
 @pytest.mark.parametrize("field, value", [("body_velocity", np.nan), ("body_angular_momentum", np.inf)])
 def test_nan_injected_into_one_clump_names_that_clump(field, value):
-    """A NaN in clump 40 of the packed bed spreads within the step to the forces and velocities
-    of the clumps it touches (clump 8 among them); the clump named is the one non-finite
-    longest (its pose), not the lowest index."""
+    """A NaN in one clump of the packed bed (the highest-numbered clump touching a lower-numbered
+    one, taken from the contact list: which pairs touch is a chaotic outcome of the packing)
+    spreads within the step to the forces and velocities of the clumps it touches; the clump
+    named is the one non-finite longest (its pose), not the lowest index."""
     model, state = _gravel_bed()
     run(model, state, T_BED, 2e-5)
     c = state.contacts(model)
-    touching = {(int(model.sphere_body[i]), int(model.sphere_body[j])) for i, j in zip(c["sphere_i"], c["sphere_j"])}
-    assert (8, 40) in touching
-    getattr(state, field)[40, 1] = value
+    pairs = sorted({tuple(sorted((int(model.sphere_body[i]), int(model.sphere_body[j]))))
+                    for i, j in zip(c["sphere_i"], c["sphere_j"])}, key=lambda p: (p[1], p[0]))
+    neighbour, victim = pairs[-1]                                     # neighbour < victim: not the lowest index
+    getattr(state, field)[victim, 1] = value
     with pytest.raises(NumericalError) as info:
         step(model, state, 2e-5, check_every=1)
     err = info.value
     d = _assert_diagnostic(err, model, state)
-    assert (d["what"], d["index"]) == ("non-finite", 40)
-    assert not np.all(np.isfinite(state.body_velocity[8])) and d["related"]["non_finite_bodies"] >= 2
+    assert (d["what"], d["index"]) == ("non-finite", victim)
+    assert not np.all(np.isfinite(state.body_velocity[neighbour])) and d["related"]["non_finite_bodies"] >= 2
     assert d["quantity"] == d["related"]["fields"][0] and d["quantity"] in ("position", "quaternion")  # pose
-    assert d["related"]["spheres"] == list(range(model.body_sphere_start[40], model.body_sphere_start[41]))
-    assert "within the DEM limit" in err.cause and "clump 40" in err.hint   # not blamed on dt
+    assert d["related"]["spheres"] == list(range(model.body_sphere_start[victim], model.body_sphere_start[victim + 1]))
+    assert "within the DEM limit" in err.cause and f"clump {victim}" in err.hint   # not blamed on dt
 
 
 @pytest.mark.parametrize("speed, dt_factor, cause", [
@@ -149,9 +151,12 @@ def test_healthy_bed_never_triggers():
         worst["energy_ratio"] = max(worst["energy_ratio"], res["energy_ratio"])
 
     run(model, state, T_BED, 2e-5, callback=watch, every=10, check_every=1)
-    assert state.contact_count >= 10 and state.health_record.step == state.step_count
-    assert worst["overlap"] < 0.4 * HealthBounds().overlap            # measured 0.058 (0.7 m/s impacts, E 50 MPa)
-    assert worst["energy_ratio"] < 1.0                                 # measured 0.56: within the balance itself
+    assert state.contact_count > 0 and state.health_record.step == state.step_count
+    # measured over _gravel_bed seeds 0-5 (0.7 m/s impacts, E 50 MPa): worst overlap / radius
+    # 0.064 +- 0.013 (0.045-0.080), so 0.6 x the bound (0.12) is 4 sigma above the mean;
+    # energy ratio 0.536 +- 0.005, within the balance itself
+    assert worst["overlap"] < 0.6 * HealthBounds().overlap
+    assert worst["energy_ratio"] < 1.0
 
 
 def test_check_pass_is_the_same_on_one_and_two_threads():

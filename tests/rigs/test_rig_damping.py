@@ -35,3 +35,25 @@ def test_rim_damper_and_relative_damping():
     assert np.all(f[tied, :2] == 0.0)
     # relative damping after the drive ramp: alpha = tire.damping = 80 1/s
     np.testing.assert_allclose(f[free], -80.0 * fm.node_mass[free, None] * u[free], rtol=1e-12, atol=1e-15)
+
+
+def test_tread_keys_are_the_gravel_tire_pair_values():
+    """``tire.tread_friction`` and ``tire.tread_restitution`` are documented as the gravel-tire
+    pair's own values; with gravel friction 0.5 and restitution 0.6 the pair must still be
+    0.8 / 0.3 (the mixing rule would give sqrt(0.5 x 0.8) = 0.632 and sqrt(0.6 x 0.3) = 0.424)."""
+    from rutlab.dem import ModelBuilder, templates
+    from rutlab.rigs.bed import Bed
+    from rutlab.rigs.tire_test import build_rig
+
+    scenario = Scenario.model_validate({
+        "gravel": {"friction": 0.5, "restitution": 0.6},
+        "tire": {"elements": 500, "tread_friction": 0.8, "tread_restitution": 0.3}})
+    b = ModelBuilder(gravity=(0.0, 0.0, -9.81))
+    b.add_material(scenario.gravel.material())
+    b.add_wall((0.0, 0.0, 0.0), (0, 0, 1), "gravel", name="floor")
+    b.add_particle(templates.sphere(0.01), "gravel", position=(0.05, 0.0, 0.01))
+    dm, ds = b.build()
+    model, _, _ = build_rig(scenario, Bed(dm, ds, {}, {"surface_height_m": 0.02}))
+    k = [m.name for m in dm.materials].index("gravel")
+    assert model.coupling.pair_friction[k] == 0.8
+    assert model.coupling.pair_restitution[k] == 0.3

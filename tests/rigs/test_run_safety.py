@@ -137,7 +137,7 @@ def test_stop_and_resume_is_bit_identical(reference, bed_file, tmp_path):
     assert status["status"] == "stopped" and status["checkpoint_time_s"] == stop.value.time
     assert load_checkpoint(out / "checkpoint.h5")["state"].time == stop.value.time
     summary = resume_run(out)
-    assert summary["segments"] == 2
+    assert summary["run_segments"] == 2
     _same_run(ref, out)
 
 

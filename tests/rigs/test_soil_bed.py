@@ -59,10 +59,14 @@ def test_bed_is_settled_trimmed_and_packed(bed):
     assert rep["settled"]
     # trimmed: every centre at or below the target height (state after the final settle)
     assert bed.state.body_position[:, 2].max() <= 0.10 + 0.01
-    # random loose packing of angular clumps in a small box with walls: 0.45-0.62
-    # (spheres: random loose 0.55-0.60, random close 0.64, Scott & Kilgour 1969; wall effect lowers it)
+    # bulk packing (bed_packing, 2 d clear of the walls) of a poured bed of angular clumps:
+    # spheres pack random loose 0.55-0.60, random close 0.64 (Scott & Kilgour 1969); measured here
+    # over seeds 0-3: 0.567 +- 0.020, so the band 0.40-0.64 is more than 3 sigma on both sides
     assert 0.40 < rep["packing_fraction"] < 0.64
+    # peak surface 0.106-0.115 m over seeds 0-3; the equivalent height (0.092-0.098 m) lies
+    # below it, since the rough top holds less solid than the bulk
     assert 0.08 < rep["surface_height_m"] < 0.13
+    assert 0.08 < rep["equivalent_height_m"] < rep["surface_height_m"]
     assert set(shape_counts(bed.model)) == {"cylinder", "cone", "cube"}
     assert rep["particles"] == bed.model.body_count and rep["spheres"] == bed.model.sphere_count
 
@@ -84,15 +88,31 @@ def test_bed_file_round_trip_and_signature_check(bed, tmp_path):
 @pytest.mark.slow
 def test_plate_compaction_stops_at_the_target_or_the_pressure_cap():
     """The plate stops at the target packing or at the pressure cap (a jammed bed is not
-    crushed, no overlap failure); the bed under the plate at the stop is denser than the loose
-    bed, and the final bed is at least as dense as the loose one."""
-    loose = prepare_bed(_small(bed__height=0.08)).report
-    dense = prepare_bed(_small(bed__height=0.08, bed__compaction_packing=0.62,
-                               bed__compaction_pressure=1.0e4, bed__compaction_speed=0.2)).report
-    assert dense["compaction_stop"] in ("packing", "pressure")
-    if dense["compaction_stop"] == "packing":
-        assert dense["compaction_packing_reached"] >= 0.62
+    crushed, no overlap failure), and the compacted bed (deposited and pressed at friction
+    0.05, the usual recipe for a dense bed) is denser than the loose one (deposited at the
+    gravel's friction 0.8).
+
+    Measured over seeds 0-5 on one machine (granular outcomes differ between machines within
+    this scatter, so the bounds sit at least 3 standard deviations from the means):
+    * solid volume per floor area under the trim height, dense / loose: 1.218 +- 0.030 (the
+      difference is 8.9 standard deviations of its own scatter from zero);
+    * bulk packing (``bed_packing``, 2 d clear of the walls): dense 0.660 +- 0.010, loose
+      0.578 +- 0.032. This 2.6-diameter bed is too small to resolve their difference seed by
+      seed (2.6 sigma), so the dense bed is held to the random-close-packing band instead:
+      >= 0.62 is 4 sigma below its mean;
+    * the stop: by the 3e4 Pa cap in every seed (plate packing 0.575-0.581 < 0.62).
+    A plate at the gravel's friction hardly densifies this bed: with 1e4 Pa at 0.2 m/s the
+    dense/loose solid ratio was 1.045 +- 0.028 (once 1.000), too close to 1 for any bound."""
+    loose = prepare_bed(_small(bed__height=0.08))
+    dense = prepare_bed(_small(bed__height=0.08, bed__compaction_packing=0.62, bed__compaction_pressure=3.0e4,
+                               bed__compaction_speed=0.1, bed__deposition_friction=0.05))
+    rep = dense.report
+    assert rep["compaction_stop"] in ("packing", "pressure")
+    if rep["compaction_stop"] == "packing":
+        assert rep["compaction_packing_reached"] >= 0.62
     else:
-        assert dense["compaction_pressure_reached_Pa"] >= 1.0e4
-    assert dense["compaction_packing_reached"] > loose["packing_fraction"]
-    assert dense["packing_fraction"] >= loose["packing_fraction"] - 0.005
+        assert rep["compaction_pressure_reached_Pa"] >= 3.0e4
+    assert rep["settled"] and dense.state.body_position[:, 2].max() <= 0.08 + 0.01
+    solid = [float(sum(b.model.templates[k].volume for k in b.model.body_template)) for b in (loose, dense)]
+    assert solid[1] > solid[0]
+    assert rep["packing_fraction"] >= 0.62

@@ -79,6 +79,10 @@ def test_run_directory_contract(run):
     # checkpoint: the coupled model and state at the end
     ck = load_checkpoint(out / "checkpoint.h5")
     assert ck["state"].step_count == js["steps"]
+    # the tire surface's segment count and the run's segment count are two keys (one key
+    # "segments" used to be written twice, and the second hid the first)
+    assert js["tire_segments"] == ck["model"].coupling.topology.segment_count > 0
+    assert js["run_segments"] == 1
 
 
 @pytest.mark.slow

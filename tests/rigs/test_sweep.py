@@ -246,7 +246,7 @@ def test_failed_run_is_reported_and_a_stopped_run_resumed(sweep, tmp_path, capsy
     assert _json(out / bad["name"] / "status.json")["status"] == "failed"
     assert (out / bad["name"] / "diagnostic.json").is_file()
     assert rows[good.name]["status"] == "finished" and rows[good.name]["error"] == ""
-    assert _json(good.run_dir / "summary.json")["segments"] == 2, "resumed from the checkpoint, not started again"
+    assert _json(good.run_dir / "summary.json")["run_segments"] == 2, "resumed from the checkpoint, not started again"
     assert (good.run_dir / "history.csv").read_bytes() == (first / "slip=0.3" / "history.csv").read_bytes()
     assert (out / "plots" / "dp_run.overlap_bound.png").read_bytes()[:8] == PNG
     # re-run: the failure is reported again, not retried

@@ -25,8 +25,11 @@ what was measured) every checkpoint interval of simulated time and on SIGINT/SIG
 continues from it when run again: the bed is bit-identical to an uninterrupted preparation.
 
 Reported (``Bed.report``): particle and sphere counts, surface height (the mean over a grid of
-cells of width 2 d, away from the walls, of the highest sphere top in each cell), packing
-fraction (solid volume / bin floor area x surface height), settling times and wall time.
+cells of width 2 d, away from the walls, of the highest sphere top in each cell: where the
+tire is placed and its sinkage counted from), the bulk packing fraction and the equivalent
+height (``rutlab.dem.packing.bed_packing``: the solid fraction of the union of the spheres,
+measured 2 d clear of the walls, d clear of the floor and of the top; the height of a flat bed
+of that fraction holding the same solid), settling times and wall time.
 
 ``save_bed`` / ``load_bed``: an HDF5 checkpoint (``rutlab.core.checkpoint``) of the DEM Model
 and State with a *signature*, the scenario keys the bed was made from (``[gravel]``, ``[bin]``
@@ -48,6 +51,7 @@ from rutlab.core.config import differences
 from rutlab.core.errors import InputError, RunStopped
 from rutlab.dem import timestep
 from rutlab.dem.model import ModelBuilder
+from rutlab.dem.packing import BedPacking, bed_packing
 from rutlab.dem.quaternion import random_unit, to_matrix
 from rutlab.dem.simulation import run as dem_run
 from rutlab.dem.size_distribution import SizeClass, SizeDistribution
@@ -63,6 +67,12 @@ REBUILD_OVERLAP = 0.2
 """Overlap (fraction of the smaller radius) allowed when a settled bed is rebuilt (trimming)."""
 TIME_STEP_FACTOR = 0.8
 """Preparation time step as a fraction of the DEM stable limit."""
+INSERT_ATTEMPTS = 4
+INSERT_GROWTH = 1.25
+"""A random insertion that finds no place is retried in a column this much taller, at most
+``INSERT_ATTEMPTS`` times in all."""
+WALL_MARGIN = 2.0
+"""The bulk packing is measured this many mean diameters clear of the side and end walls."""
 CHARACTERISTIC_SPEED = 2.0
 """Impact speed (m/s) for the Hertz time-step estimate of the tire test's particles."""
 
@@ -135,6 +145,7 @@ def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int 
     pos = np.zeros((n, 3))
     quat = np.zeros((n, 4))
     order = np.argsort([-t.bounding_radius for t in templates], kind="stable")
+    solid_placed = 0.0
     for i in order:
         tpl = templates[i]
         rr = np.asarray(tpl.sphere_radius)
@@ -162,10 +173,12 @@ def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int 
                 grid.setdefault((int(k[0]), int(k[1]), int(k[2])), []).append(len(placed_x))
                 placed_x.append(x)
                 placed_r.append(float(r))
+            solid_placed += tpl.volume
             break
         else:
-            raise InputError("bed.insertion_fraction", None, "a smaller fraction: random insertion found no "
-                             f"free place for particle {i} in {tries} tries")
+            raise InputError("bed.insertion_fraction", f"{solid_placed / np.prod(upper - lower):.3g} reached",
+                             f"a smaller fraction: random insertion found no free place for particle {i} "
+                             f"in {tries} tries")
     return pos, quat
 
 
@@ -203,6 +216,15 @@ def surface_height(model, state, cell: float, margin: float, length: float, widt
     np.maximum.at(h, ix * ny + iy, top[inside])
     h = h[np.isfinite(h)]
     return float(h.mean()) if h.size else 0.0
+
+
+def bulk_packing(model, state, length: float, width: float, diameter: float) -> BedPacking:
+    """Bulk packing fraction and equivalent height of the bed (``rutlab.dem.packing.bed_packing``),
+    measured ``WALL_MARGIN`` diameters clear of the side and end walls (fewer in a bin too
+    small for that, but at least one diameter)."""
+    margin = min(WALL_MARGIN * diameter, max(diameter, 0.25 * min(length, width)))
+    return bed_packing(state.sphere_position, model.sphere_radius, 0.0, (margin, length - margin),
+                       (-0.5 * width + margin, 0.5 * width - margin), diameter)
 
 
 def shape_counts(model) -> dict[str, int]:
@@ -292,12 +314,13 @@ def prepare_bed(scenario, progress=None, checkpoints: BedCheckpoints | None = No
     bn = scenario.bin
     d = 2.0 * 0.5 * (scenario.gravel.radius_min + scenario.gravel.radius_max)
     h = surface_height(model, state, 2.0 * d, 2.0 * d, bn.length, bn.width)
-    packing = float(_volumes(model).sum() / (bn.length * bn.width * h)) if h > 0 else 0.0
+    bulk = bulk_packing(model, state, bn.length, bn.width, d)
     state.time = 0.0
     state.step_count = 0
     report = {
         "particles": model.body_count, "spheres": model.sphere_count, "inserted": info["inserted"],
-        "surface_height_m": h, "packing_fraction": packing, "insertion_column_m": info["column"],
+        "surface_height_m": h, "packing_fraction": bulk.packing_fraction, "equivalent_height_m": bulk.height,
+        "insertion_column_m": info["column"],
         "settled": bool(info["settled"] and info["settled2"]), "settle_time_s": info["t_settle"],
         "compaction_time_s": info.get("t_compact", 0.0), "trim_settle_time_s": info["t_settle2"], "dt_s": prep.dt,
         "wall_s": wall_before + time.perf_counter() - t_wall, **info.get("compaction", {}),
@@ -335,7 +358,16 @@ def _insert(scenario) -> Preparation:
     tpls = dist.particle_templates(sample)
     solid = float(sum(t.volume for t in tpls))
     column = max(solid / (bd.insertion_fraction * bn.length * bn.width), 2.5 * max(t.bounding_radius for t in tpls))
-    pos, quat = insert_random(tpls, (0.0, -0.5 * bn.width, 0.0), (bn.length, 0.5 * bn.width, column), rng)
+    for attempt in range(INSERT_ATTEMPTS):
+        # the walls exclude a layer one particle radius thick, so in a narrow bin the nominal
+        # fraction can be out of reach: a taller column then (reported as insertion_column_m)
+        try:
+            pos, quat = insert_random(tpls, (0.0, -0.5 * bn.width, 0.0), (bn.length, 0.5 * bn.width, column), rng)
+            break
+        except InputError:
+            if attempt == INSERT_ATTEMPTS - 1:
+                raise
+            column *= INSERT_GROWTH
     b, mat = _builder(scenario, column, friction=bd.deposition_friction)
     b.add_particles(tpls, mat.name, pos, quaternion=quat)
     model, state = b.build()

@@ -216,7 +216,8 @@ def run_test(test: ReposeTest, progress=None) -> dict:
 
 
 def run_seeds(test: ReposeTest, seeds=(0, 1, 2), progress=None, report=None) -> dict:
-    """The test over several seeds: per-seed results, mean and sample standard deviation.
+    """The test over several seeds: per-seed results, mean and sample standard deviation of the
+    angles of the seeds whose heap could be fitted (``seeds_fitted`` of them; NaN when none).
     ``progress(state)`` is passed to :func:`run_test`; ``report(i, n, run)`` is called after each
     seed."""
     runs = []
@@ -225,8 +226,10 @@ def run_seeds(test: ReposeTest, seeds=(0, 1, 2), progress=None, report=None) -> 
         if report is not None:
             report(len(runs), len(seeds), runs[-1])
     angles = np.array([r["angle_deg"] for r in runs])
+    fitted = angles[np.isfinite(angles)]          # a heap too low for 3 profile bins has no angle
     return {"shape": test.shape, "friction": test.material.friction,
             "rolling_friction": test.material.rolling_friction, "young_Pa": test.material.young,
-            "diameter_ratio": test.diameter_ratio, "angle_deg_mean": float(np.mean(angles)),
-            "angle_deg_std": float(np.std(angles, ddof=1)) if len(runs) > 1 else 0.0,
-            "angles_deg": angles.tolist(), "runs": runs}
+            "diameter_ratio": test.diameter_ratio,
+            "angle_deg_mean": float(np.mean(fitted)) if fitted.size else math.nan,
+            "angle_deg_std": float(np.std(fitted, ddof=1)) if fitted.size > 1 else 0.0 if fitted.size else math.nan,
+            "seeds_fitted": int(fitted.size), "angles_deg": angles.tolist(), "runs": runs}

@@ -425,11 +425,11 @@ def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
                                if rig.mass_scaling else "no mass scaling")),
         "mass_scaling": rig.mass_scaling,
         "particles": dm.body_count, "spheres": dm.sphere_count, "elements": model.fem.element_count,
-        "nodes": model.fem.node_count, "segments": model.coupling.topology.segment_count,
+        "nodes": model.fem.node_count, "tire_segments": model.coupling.topology.segment_count,
         "surface_height_m": rig.surface_height, "reference_height_m": rig.reference_height,
         "threads": numba.get_num_threads(), "loop_wall_s": session["loop_wall_s"],
         "ms_per_step": 1e3 * session["loop_wall_s"] / max(state.step_count, 1),
         "bed": session["bed"], "wall_s": session["bed"]["setup_wall_s"] + session["loop_wall_s"],
-        "segments": session["segments"], "warnings": session["warnings"], "pid": os.getpid(),
+        "run_segments": session["segments"], "warnings": session["warnings"], "pid": os.getpid(),
     }
     return summary

@@ -120,7 +120,13 @@ def build_rig(scenario, bed):
     dt_fe = stable_time_step(fm, fs)
     tread = Material("tread", young=tire_cfg.tread_young, poisson=tire_cfg.tread_poisson,
                      friction=tire_cfg.tread_friction, restitution=tire_cfg.tread_restitution)
-    probe = CouplingBuilder(dm, fm, surface="outer", material=tread).build(ds, fs)[0]
+    def coupling(**options):
+        # the tread keys are the gravel-tire pair's own values, not mixed with the gravel's
+        return CouplingBuilder(dm, fm, surface="outer", material=tread, **options).set_pair(
+            scenario.gravel.material().name, friction=tire_cfg.tread_friction,
+            restitution=tire_cfg.tread_restitution).build(ds, fs)
+
+    probe = coupling()[0]
     limits = time_step_estimates(probe)
     dt = scenario.run.dt or TIME_STEP_FACTOR * limits["coupled_max_stable"]
     if dt > limits["coupled_max_stable"]:
@@ -128,7 +134,7 @@ def build_rig(scenario, bed):
                          f"DEM {limits['max_stable']:.3g} s, sphere-tire Hertz / 10 "
                          f"{limits['surface_collision'] / 10:.3g} s)")
     substeps = max(1, math.ceil(dt / (FE_SUBSTEP_SAFETY * dt_fe)))
-    model, state = CouplingBuilder(dm, fm, surface="outer", material=tread, fe_substeps=substeps).build(ds, fs)
+    model, state = coupling(fe_substeps=substeps)
     state.fe_applied_force = np.zeros((fm.node_count, 3))
     limits.update({"fe_stable": dt_fe, "fe_substep": dt / substeps})
     # z_ref: the rim height at which the undeformed mesh's lowest point touches the surface
