@@ -283,3 +283,50 @@ def test_bad_input_is_reported_by_field():
         step(model, state, 2 * limit)
     assert err.value.field == "dt"
     assert state.step_count == 0 and state.dem.step_count == 0   # nothing was advanced
+
+
+def test_fe_state_can_start_beside_a_dem_state_that_has_run():
+    """A DEM state advanced to t = 0.01 s couples with an FE state made at that time
+    (``init_state(..., time=t)``); states at different times are refused."""
+    from rutlab.dem import run as dem_run
+
+    dm, ds = one_sphere(0.1, (0.5, 0.5, 0.5), gravity=(0.0, 0.0, -9.81))
+    dem_run(dm, ds, 0.01, 1e-4)
+    fm, _ = fixed_plate()
+    fs = init_state(fm, time=ds.time)
+    assert fs.time == ds.time == pytest.approx(0.01) and fs.energy_time == fs.time
+    model, state = CouplingBuilder(dm, fm, surface="z1", material=Material("rubber", young=3.6e6, poisson=0.45)
+                                   ).build(ds, fs)
+    assert state.time == ds.time
+    with pytest.raises(InputError) as err:
+        CouplingBuilder(dm, fm, surface="z1", material=Material("rubber", young=3.6e6, poisson=0.45)
+                        ).build(ds, init_state(fm))
+    assert err.value.field == "coupled state time"
+    with pytest.raises(InputError) as err:
+        init_state(fm, time=math.nan)
+    assert err.value.field == "fem state time"
+
+
+def test_a_kinematically_driven_rigid_mesh_acts_as_a_rigid_wall():
+    """Nodes tied to a rigid body whose six DOFs are all prescribed have infinite mass in the
+    sphere-segment effective mass (1/m* = 1/m_clump + sum N_I^2 / m_I with 1/m_I = 0), as fully
+    prescribed nodes have: a sphere pressed into such a plate with an approach speed gets the
+    same contact force (normal damping included) as on the fixed plate."""
+    from coupling_helpers import place
+
+    rubber = Material("rubber", young=3.6e6, poisson=0.45, friction=0.5, restitution=0.5)
+    mesh = box_mesh((4, 4, 1), (1.0, 1.0, 0.1), (0.0, 0.0, -0.1))
+    b = FemModelBuilder(mesh, {"all": MooneyRivlin(c10=0.5e6, c01=0.1e6, bulk=50e6, density=1100)})
+    b.add_rigid_body("driven", "z1", mass=1.0, inertia=np.eye(3), center=(0.5, 0.5, 0.0),
+                     velocity={d: 0.0 for d in ("x", "y", "z", "rx", "ry", "rz")})
+    driven = b.build()
+    forces = []
+    for fm, fs in ((driven, init_state(driven)), fixed_plate()):
+        model, state = couple(one_sphere(0.05, (0.4, 0.6, 0.06)), (fm, fs), "z1", material=rubber)
+        place(model, state, (0.4, 0.6, 0.049), velocity=(0.1, 0.0, -0.5), dt=1e-6)
+        forces.append(state.dem.body_force[0].copy())
+        if fm is driven:
+            tied = driven.body_node
+            assert np.all(model.coupling.node_inverse_mass[tied] == 0.0)
+    assert forces[0][2] > 0.0
+    np.testing.assert_allclose(forces[0], forces[1], rtol=1e-12)

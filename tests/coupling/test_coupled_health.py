@@ -47,8 +47,9 @@ def _assert_common(err, state, solver):
     (5.0, 10.0, "x the coupled limit")])
 def test_sphere_driven_through_a_fixed_plate_names_the_sphere_and_the_segment(speed, dt_factor, cause):
     """A 0.1 m gravel sphere (E = 100 MPa) hits the fixed plate (E = 100 MPa).  At 30 m/s the
-    Hertz overlap would be 1.2 R (delta_max = (15 m v^2 / (16 E* sqrt(R)))^(2/5)) whatever the
-    step: the surface is too soft.  At 5 m/s with dt 10 x the coupled limit (t_c / 10 = 0.95 ms
+    elastic Hertz overlap would be 0.49 R (delta_max = (15 m v^2 / (16 E* sqrt(R)))^(2/5), m = 10.9
+    kg, E* = 55 MPa; 0.37 R measured with the damping of e = 0.5) whatever the step, above the
+    0.2 bound: the surface is too soft.  At 5 m/s with dt 10 x the coupled limit (t_c / 10 = 0.95 ms
     at 1 m/s for this heavy, soft sphere) the sphere moves 0.4 R in one step into the plate,
     before the contact can push back: the time step."""
     dem = one_sphere(R, (WHERE[0], WHERE[1], R + 1e-4), velocity=(0.0, 0.0, -speed))
@@ -102,3 +103,25 @@ def test_nan_in_an_fe_node_during_a_coupled_run_names_the_node():
     d = _assert_common(info.value, state.fem, "fem")
     assert (d["what"], d["entity"], d["index"]) == ("non-finite", "node", node)
     assert d["time"] == state.fem.time and d["quantity"] == "velocity v"
+
+
+def test_the_surface_overlap_bound_is_the_couplings_own():
+    """The 30 m/s impact above peaks at an overlap of 0.37 R (measured).
+    ``CouplingHealthBounds(surface_overlap=0.3)`` stops it at 0.3 (not at the DEM's 0.2); with
+    0.6 the impact runs to the rebound; the DEM bound stays 0.2."""
+    from rutlab.coupling.health import CouplingHealthBounds
+    from rutlab.dem.health import HealthBounds
+
+    for bound in (0.3, 0.6):
+        dem = one_sphere(R, (WHERE[0], WHERE[1], R + 1e-4), velocity=(0.0, 0.0, -30.0))
+        model, state = couple(dem, fixed_plate(), "z1", fe_substeps=40)
+        dt = 0.5 * time_step_estimates(model)["coupled_max_stable"]
+        bounds = CouplingHealthBounds(HealthBounds(), surface_overlap=bound)
+        try:
+            for _ in range(400):
+                step(model, state, dt, check_every=1, health=bounds)
+        except NumericalError as err:
+            assert bound == 0.3 and err.what == "overlap" and err.bound == 0.3 < err.value < 0.4
+        else:
+            assert bound == 0.6 and state.dem.body_velocity[0, 2] > 0.0     # rebounded
+        assert bounds.dem.overlap == 0.2

@@ -190,10 +190,17 @@ def test_check_every_zero_switches_the_checks_off_and_bad_settings_are_refused()
         with pytest.raises(InputError) as info:
             step(model, state, 2e-5, check_every=bad)
         assert info.value.field == "check_every"
-    for kwargs, name in (({"overlap": 0.0}, "health.overlap"), ({"energy_factor": 0.5}, "health.energy_factor"),
-                         ({"drive_speed": -1.0}, "health.drive_speed")):
+    for kwargs, name in (({"overlap": 0.0}, "health.overlap"), ({"energy_factor": 0.5}, "health.energy_factor")):
         with pytest.raises(InputError) as info:
             HealthBounds(**kwargs)
+        assert info.value.field == name
+    # the coupled step's own bounds
+    from rutlab.coupling.health import CouplingHealthBounds
+
+    for kwargs, name in (({"drive_speed": -1.0}, "health.drive_speed"), ({"surface_overlap": 1.0}, "health.surface_overlap"),
+                         ({"dem": 0.2}, "health.dem")):
+        with pytest.raises(InputError) as info:
+            CouplingHealthBounds(**kwargs)
         assert info.value.field == name
 
 

@@ -17,7 +17,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rutlab.fem import FemModelBuilder, FemOptions, LinearElastic, MooneyRivlin, init_state, stable_time_step, step
+from rutlab.core.errors import InputError
+from rutlab.fem import (
+    FemModelBuilder,
+    FemOptions,
+    LinearElastic,
+    MooneyRivlin,
+    init_state,
+    stable_time_step,
+    step,
+)
 from rutlab.fem.box import ring_mesh
 
 A, B = 0.10, 0.15
@@ -78,3 +87,46 @@ def test_mooney_rivlin_large_strain_inflation(lam_a, p_kpa, b_ratio):
     area = np.pi / 4 * (rb.mean() ** 2 - ra.mean() ** 2)
     assert area / area0 == pytest.approx(1.0, abs=5e-3)
     assert st.energy_hourglass < 0.05 * st.energy_internal
+
+
+def test_closed_ring_has_no_seam():
+    """``ring_mesh(closed=True)``: the nodes at theta = 2 pi are those at theta = 0 (no duplicate
+    positions), and the free faces (faces of one element only) are exactly the inner, outer and
+    two end surfaces; a full turn without ``closed`` keeps a seam (two y faces)."""
+    from rutlab.fem.mesh import HEX_FACES
+
+    nr, nt = 3, 24
+    for closed in (True, False):
+        mesh = ring_mesh(A, B, 2 * np.pi, nr, nt, 0.008, closed=closed)
+        x = mesh.node_position
+        unique = np.unique(np.round(x / 1e-9).astype(np.int64), axis=0)
+        assert (len(unique) == len(x)) == closed
+        faces = np.sort(mesh.element_nodes[:, HEX_FACES].reshape(-1, 4), axis=1)
+        keys, counts = np.unique(faces, axis=0, return_counts=True)
+        free = {tuple(k) for k in keys[counts == 1]}
+        named = {tuple(sorted(f)) for name in ("x0", "x1", "z0", "z1") for f in mesh.surfaces[name]}
+        if closed:
+            assert len(x) == (nr + 1) * nt * 2 and "y0" not in mesh.surfaces and "y0" not in mesh.node_sets
+            assert free == named
+        else:
+            assert free == named | {tuple(sorted(f)) for name in ("y0", "y1") for f in mesh.surfaces[name]}
+    with pytest.raises(InputError) as err:
+        ring_mesh(A, B, np.pi, nr, nt, 0.008, closed=True)
+    assert err.value.field == "ring_mesh.angle"
+
+
+def test_lame_on_the_closed_ring():
+    """The full closed ring (no symmetry conditions, only u_z = 0) under internal pressure gives
+    the Lame plane-strain displacement of the module docstring within 1 %, axisymmetric."""
+    E, nu, p = 1e7, 0.3, 1e4
+    mesh = ring_mesh(A, B, 2 * np.pi, 4, 48, 0.008, closed=True)
+    b = FemModelBuilder(mesh, {"all": LinearElastic(E, nu, 1000.0)}, options=FemOptions(mass_damping=400.0))
+    b.fix(np.arange(mesh.node_count), "z")
+    b.add_pressure("x0", [(0.0, 0.0), (5e-3, p)])
+    model = b.build()
+    st = _relax(model, 0.04)
+    ra, rb = _radii(model, st)
+    u = lambda r: (1 + nu) / E * p * A**2 / (B**2 - A**2) * ((1 - 2 * nu) * r + B**2 / r)
+    assert (ra - A).mean() == pytest.approx(u(A), rel=1e-2)
+    assert (rb - B).mean() == pytest.approx(u(B), rel=1e-2)
+    assert np.ptp(ra) < 1e-2 * u(A)

@@ -12,7 +12,7 @@ from rutlab.core.errors import InputError
 from rutlab.fem.mesh_io import element_jacobians
 from rutlab.fem.tire import MATERIAL_SETS, TireParameters, generate_tire, outer_segments
 from rutlab.fem.materials import MooneyRivlin, Orthotropic
-from rutlab.fem.tire_materials import DEFAULT_MATERIALS, SOURCES
+from rutlab.fem.tire.materials import DEFAULT_MATERIALS, SOURCES
 
 
 @pytest.fixture(scope="module")

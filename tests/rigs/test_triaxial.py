@@ -14,12 +14,26 @@ import math
 import numpy as np
 import pytest
 
+from rutlab.contact.materials import Material
 from rutlab.core.errors import InputError
 from rutlab.rigs.triaxial import TriaxialTest, run_test
 
 
+def test_one_default_material_for_every_calibration_test():
+    """The single-test API, the series, the CLI and the repose test default to one material:
+    the scenario's gravel (it used to be E = 50 MPa here and 1 GPa elsewhere)."""
+    from rutlab.rigs.repose import ReposeTest
+    from rutlab.rigs.scenario import GravelSection
+    from rutlab.rigs.triaxial_series import gravel_test
+
+    gravel = GravelSection().material("grain")
+    assert TriaxialTest().material == gravel == ReposeTest().material == gravel_test().material
+
+
 def test_servo_consolidates_and_holds_the_confinement():
-    r = run_test(TriaxialTest(diameter_ratio=6.0, axial_strain=0.1, max_time=1.0))
+    # soft grains (E 50 MPa) keep the stable step, and so the test, short
+    soft = Material("grain", young=50e6, poisson=0.3, density=2600.0, friction=0.5, restitution=0.3)
+    r = run_test(TriaxialTest(diameter_ratio=6.0, axial_strain=0.1, max_time=1.0, material=soft))
     assert r["consolidated"]
     q = np.array(r["q_Pa"])
     s3 = np.array(r["sigma3_Pa"])

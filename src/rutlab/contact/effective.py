@@ -7,6 +7,11 @@ Equations (``reference/verification.md`` section 2.1, LIGGGHTS ``createYeff``/``
     R* = R1 R2 / (R1 + R2)       (R* = R1 against a plane)
     m* = m1 m2 / (m1 + m2)       (m* = m1 against a wall or fixed body)
 
+Hertz collision time of an elastic impact at the normal speed v (Johnson, Contact Mechanics,
+1985, eq. 11.24; verification.md section 1, closed form):
+
+    t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5)
+
 A rigid body is given ``E = inf``; its compliance term then drops out.  The seed paper's
 equations (15)-(17) are garbled and are not used.
 """
@@ -21,6 +26,11 @@ from numba import njit
 def shear_modulus(young: float, poisson: float) -> float:
     """G = E / (2 (1 + nu)), Pa."""
     return young / (2.0 * (1.0 + poisson))
+
+
+def hertz_collision_time(m_star: float, r_star: float, e_star: float, speed: float) -> float:
+    """t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5), s (module docstring); m* kg, R* m, E* Pa, v m/s."""
+    return 2.868 * (m_star**2 / (r_star * e_star**2 * speed)) ** 0.2
 
 
 def effective_young(e1: float, nu1: float, e2: float, nu2: float) -> float:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rutlab.contact.effective import effective_shear, effective_young
+from rutlab.contact.effective import effective_shear, effective_young, shear_modulus
 from rutlab.contact.restitution import damping_factor
 from rutlab.core.errors import InputError, require
 
@@ -62,7 +62,7 @@ class Material:
     @property
     def shear(self) -> float:
         """G = E / (2 (1 + nu)), Pa."""
-        return self.young / (2.0 * (1.0 + self.poisson))
+        return shear_modulus(self.young, self.poisson)
 
 
 @dataclass(frozen=True)

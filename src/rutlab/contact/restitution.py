@@ -27,7 +27,6 @@ from __future__ import annotations
 import functools
 import math
 
-import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
@@ -85,7 +84,3 @@ def damping_factor(restitution: float) -> float:
         hi *= 2.0
     return float(brentq(f, lo, hi, xtol=1e-12, rtol=1e-12))
 
-
-def damping_factor_array(restitution: np.ndarray) -> np.ndarray:
-    """Vectorised :func:`damping_factor` over an array of restitution coefficients."""
-    return np.vectorize(lambda e: damping_factor(float(e)), otypes=[float])(restitution)

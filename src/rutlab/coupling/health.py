@@ -5,16 +5,17 @@ every ``check_every`` steps and after the last step of ``run``) raises
 :class:`rutlab.core.errors.NumericalError` when
 
 1. **overlap** ("overlap", solver "coupling"): a sphere-segment contact overlaps by more than
-   ``bounds.surface_overlap`` (default: ``bounds.overlap``, 0.2, as for sphere-sphere contacts,
-   see ``rutlab.dem.health``)
+   ``bounds.surface_overlap`` (default: the DEM bound ``bounds.dem.overlap``, 0.2, as for
+   sphere-sphere contacts, see ``rutlab.dem.health``)
    of the sphere radius, delta / r with delta = ``state.coupling.slots["delta"]``.  Named: the
    sphere, its clump, the segment, its four FE nodes, the feature (facet / edge / node), the
    contact point and normal.  A sphere this deep in the surface has been driven through it by
    a time step too coarse for the sphere-surface collision (``time_step_estimates``), by a
    surface too soft for the load, or it is about to pass through a thin mesh.
 2. the DEM checks of ``rutlab.dem.health`` (non-finite, sphere-sphere / sphere-wall overlap,
-   energy growth), with the fastest FE surface node counted as a drive (a surface moving at v
-   throws particles off at up to 2v).
+   energy growth), with the fastest FE surface node and ``bounds.drive_speed`` (a driver outside
+   both solvers, the rig's actuator) counted as drives (a surface moving at v throws particles
+   off at up to 2v).
 
 The FE solver checks its own state every FE step (non-finite node, inverted element, Courant
 limit: ``rutlab.fem.health``).  The sphere-segment pass is serial over the spheres in the
@@ -23,15 +24,48 @@ contact domain (a few per cent of the DEM spheres), so its cost is small against
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass, field
+
 import numpy as np
 from numba import njit
 
-from rutlab.core.errors import NumericalError
+from rutlab.core.errors import NumericalError, require
 from rutlab.coupling.inside_outside import EDGE, FACET, NODE
+from rutlab.coupling.timestep import time_step_estimates
 from rutlab.dem import health as dem_health
 from rutlab.dem import timestep as dem_timestep
 
 _KIND = {FACET: "facet", EDGE: "edge", NODE: "node"}
+
+
+@dataclass(frozen=True)
+class CouplingHealthBounds:
+    """Bounds of the coupled step's health checks.
+
+    dem : the DEM bounds (``rutlab.dem.health.HealthBounds``: sphere-sphere / sphere-wall overlap,
+        energy factor).
+    surface_overlap : largest sphere-segment overlap relative to the sphere radius (None: the DEM
+        overlap bound); a soft rubber surface is indented further than gravel by gravel.
+    drive_speed : m/s, speed of a driver outside both solvers that moves the particles (a rig's
+        actuator: the rim's forward and circumferential speed); the FE surface nodes are counted
+        by the check itself.
+    """
+
+    dem: dem_health.HealthBounds = field(default_factory=dem_health.HealthBounds)
+    surface_overlap: float | None = None
+    drive_speed: float = 0.0
+
+    def __post_init__(self):
+        require(isinstance(self.dem, dem_health.HealthBounds), "health.dem", self.dem, "a HealthBounds")
+        require(self.surface_overlap is None or (isinstance(self.surface_overlap, (int, float))
+                                                 and 0.0 < self.surface_overlap < 1.0),
+                "health.surface_overlap", self.surface_overlap, "None or a relative overlap in (0, 1)")
+        require(isinstance(self.drive_speed, (int, float)) and math.isfinite(self.drive_speed)
+                and self.drive_speed >= 0.0, "health.drive_speed", self.drive_speed, "a speed >= 0 m/s")
+
+
+DEFAULT_BOUNDS = CouplingHealthBounds()
 
 
 @njit(cache=True)
@@ -61,24 +95,24 @@ def surface_speed(model, state) -> float:
 
 def check(model, state, dt: float, bounds=None, *, update: bool = True) -> None:
     """Sphere-segment overlap, then the DEM checks (see the module docstring)."""
-    bounds = dem_health.DEFAULT_BOUNDS if bounds is None else bounds
+    bounds = DEFAULT_BOUNDS if bounds is None else bounds
     dm, cs = model.dem, state.coupling
     n = cs.slots
     worst, d, k = worst_segment_overlap(cs.domain, n["count"], n["delta"], dm.sphere_radius)
-    bound = bounds.overlap if bounds.surface_overlap is None else bounds.surface_overlap
+    bound = bounds.dem.overlap if bounds.surface_overlap is None else bounds.surface_overlap
     if worst > bound:
         raise _segment_overlap(model, state, dt, worst, d, k, bound)
-    dem_health.check(dm, state.dem, dt, bounds, extra_speed=surface_speed(model, state), update=update)
+    dem_health.check(dm, state.dem, dt, bounds.dem, extra_speed=max(surface_speed(model, state), bounds.drive_speed),
+                     update=update)
 
 
 def record(model, state, bounds=None) -> None:
     """Create the DEM health reference (``state.dem.health_record``) if there is none yet."""
-    dem_health.record(model.dem, state.dem, bounds or dem_health.DEFAULT_BOUNDS, surface_speed(model, state))
+    bounds = DEFAULT_BOUNDS if bounds is None else bounds
+    dem_health.record(model.dem, state.dem, max(surface_speed(model, state), bounds.drive_speed))
 
 
 def _segment_overlap(model, state, dt, value, d, k, bound) -> NumericalError:
-    from rutlab.coupling.simulation import time_step_estimates  # simulation imports this module
-
     dm, cm, cs, ds, fs = model.dem, model.coupling, state.coupling, state.dem, state.fem
     n = cs.slots
     s = int(cs.domain[d])

@@ -40,7 +40,8 @@ class CouplingModel:
 
     pair_e_star, pair_g_star (Pa), pair_damping (b), pair_friction (mu), pair_restitution (e):
     (material_count,) arrays of every DEM material against ``material``.
-    node_inverse_mass (N,) 1/kg, 0 for nodes whose three components are prescribed.
+    node_inverse_mass (N,) 1/kg, 0 for nodes whose three components are prescribed and for the
+    nodes of a rigid body whose six DOFs are all prescribed (kinematically driven: a rigid wall).
     skin (m): Verlet skin of the candidate list; margin (m): widening of the contact domain.
     crease_angle (rad): normals at least this far apart make two full contacts at a concave
     crease (``rutlab.coupling.forces`` rule 2e).
@@ -258,7 +259,12 @@ class CouplingBuilder:
             return out
 
         topo = SurfaceTopology.build(fm.mesh.surfaces[self.surface], fm.node_count)
-        inv = np.where(np.all(fm.node_dof_table >= 0, axis=1), 0.0, 1.0 / fm.node_mass)
+        # kinematically driven nodes act as a rigid wall (infinite mass): nodes with all three
+        # components prescribed, and the nodes tied to a rigid body whose six DOFs all are
+        driven = np.all(fm.node_dof_table >= 0, axis=1)
+        for b in np.flatnonzero(np.all(fm.body_dof_table >= 0, axis=1)):
+            driven[fm.body_node[fm.body_node_ptr[b]:fm.body_node_ptr[b + 1]]] = True
+        inv = np.where(driven, 0.0, 1.0 / fm.node_mass)
         inv.setflags(write=False)
         r_max = float(dm.sphere_radius.max()) if dm.sphere_count else 0.0
         cm = CouplingModel(

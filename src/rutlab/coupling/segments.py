@@ -15,11 +15,6 @@ import numpy as np
 from rutlab.core.errors import InputError
 
 
-def feature_key(kind, ident):
-    """Global feature key of a FACET / EDGE / NODE with its segment / edge / node id."""
-    return 3 * np.asarray(ident, dtype=np.int64) + np.asarray(kind, dtype=np.int64)
-
-
 @dataclass(frozen=True)
 class SurfaceTopology:
     """segment_nodes (f, 4) FE node ids (CCW from outside); segment_edges (f, 4) global edge id

@@ -17,7 +17,7 @@ next step's sub-steps), so linear momentum is exchanged exactly; angular momentu
 fe_substeps = 1 (with sub-steps the nodal forces are held while the nodes move: an O(dt) error
 in the moment, tested).  The time step
 must satisfy the DEM limits (``rutlab.dem.timestep``), the FE Courant limit for dt/k (checked by
-the FE step) and t_c/10 of the stiffest sphere-surface Hertz contact (``time_step_estimates``).
+the FE step) and t_c/10 of the stiffest sphere-surface Hertz contact (``rutlab.coupling.timestep``).
 
 Health checks (``rutlab.coupling.health``): every step a cheap finiteness test of the clumps
 (``rutlab.dem.health.finite_motion``, the full check at once if it fails); every ``check_every`` coupled steps (default
@@ -43,9 +43,11 @@ from rutlab.core.threads import serial_below
 from rutlab.coupling import health as coupling_health
 from rutlab.coupling.forces import (gather, local_search, local_search_serial, segment_contacts,
                                     segment_contacts_serial)
+from rutlab.coupling.timestep import time_step_estimates
 from rutlab.dem import health as dem_health
 from rutlab.dem import simulation as dem_sim
-from rutlab.dem.health import CHECK_EVERY, HealthBounds
+from rutlab.coupling.health import CouplingHealthBounds
+from rutlab.dem.health import CHECK_EVERY
 from rutlab.dem import timestep as dem_timestep
 from rutlab.fem import step as fem_step
 
@@ -92,33 +94,6 @@ def coupling_forces(model, state, dt_history: float) -> None:
     _tic(cs, "gather", t0)
 
 
-def surface_collision_time(mass: float, radius: float, e_star: float, speed: float) -> float:
-    """Hertz collision time (s) of a sphere of radius ``radius`` (m) on a clump of mass ``mass``
-    (kg) hitting a rigid surface at ``speed`` (m/s) with the effective modulus ``e_star`` (Pa):
-    t_c = 2.868 (m^2 / (R E*^2 v))^(1/5) (Johnson, Contact Mechanics, 1985, eq. 11.24 with
-    m* = m, R* = R)."""
-    return 2.868 * (mass * mass / (radius * e_star * e_star * speed)) ** 0.2
-
-
-def time_step_estimates(model) -> dict:
-    """Time-step limits (s): the DEM estimates, the FE stable step (times fe_substeps) and the
-    Hertz collision time of the lightest clump's smallest sphere on the surface (rigid surface,
-    m* = clump mass, R* = r, at the DEM characteristic speed), t_c = 2.868 (m*^2/(R* E*^2 v))^(1/5)."""
-    dm, cm = model.dem, model.coupling
-    est = dem_timestep.estimates(dm)
-    t_c = math.inf
-    if dm.body_count:
-        b = int(np.argmin(dm.body_mass))
-        s0, s1 = dm.body_sphere_start[b], dm.body_sphere_start[b + 1]
-        s = s0 + int(np.argmin(dm.sphere_radius[s0:s1]))
-        e_star = float(cm.pair_e_star[dm.sphere_material[s]])
-        t_c = surface_collision_time(float(dm.body_mass[b]), float(dm.sphere_radius[s]), e_star,
-                                     dm.characteristic_speed)
-    est["surface_collision"] = t_c
-    est["coupled_max_stable"] = min(est["max_stable"], t_c / dem_timestep.COLLISION_STEPS)
-    return est
-
-
 def _check(model, state, dt, allow_unsafe_dt):
     if getattr(state, "_checked_dt", None) == dt:
         return
@@ -137,7 +112,7 @@ def _initial_forces(model, state):
 
 
 def step(model, state, dt: float, *, allow_unsafe_dt: bool = False, check_every: int = CHECK_EVERY,
-         health: HealthBounds | None = None) -> None:
+         health: CouplingHealthBounds | None = None) -> None:
     """Advance the coupled state by dt (s) in place (see the module docstring); health check
     (bounds ``health``) after the step when ``state.step_count`` is a multiple of
     ``check_every``."""
@@ -175,7 +150,7 @@ def _step(model, state, dt, allow_unsafe_dt):
 
 
 def run(model, state, t_end: float, dt: float, callback: Callable | None = None, every: int = 1,
-        *, allow_unsafe_dt: bool = False, check_every: int = CHECK_EVERY, health: HealthBounds | None = None) -> None:
+        *, allow_unsafe_dt: bool = False, check_every: int = CHECK_EVERY, health: CouplingHealthBounds | None = None) -> None:
     """Step until ``state.time`` reaches ``t_end``; ``callback(model, state)`` every ``every``
     steps may return False to stop early.  Health checks as in ``step`` and always after the
     last step."""

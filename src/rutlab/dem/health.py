@@ -32,9 +32,9 @@ hint) when one of these checks fails, in this order:
    e_0: the largest e_b at the reference (the first call, e.g. a projectile's initial speed);
    v_d: the drive speed, the largest of the model's ``characteristic_speed`` (the impact speed
    the time step was chosen for), twice the fastest wall surface (velocity plus a cylinder's
-   radial velocity: a wall moving at v bounces a particle off at up to 2v), twice
-   ``HealthBounds.drive_speed`` and twice the speed passed by the caller (``rutlab.coupling``:
-   the fastest FE surface node), running maximum over the checks;
+   radial velocity: a wall moving at v bounces a particle off at up to 2v) and twice the speed
+   passed by the caller (``rutlab.coupling``: the fastest FE surface node or the rig's drive),
+   running maximum over the checks;
    h_b: the clump's height along -g; h_top: the highest any free clump has been at a check.
    Contacts only dissipate, so with a factor 1 this is the energy balance of one particle that
    fell from the top of the bed and was pushed by the fastest drive (plus what it had at the
@@ -96,33 +96,22 @@ _OUT = 13  # per-block results, see _scan
 
 @dataclass(frozen=True)
 class HealthBounds:
-    """Bounds of the DEM (and sphere-segment) health checks.
+    """Bounds of the DEM health checks (the coupled step and the rigs add their own:
+    ``rutlab.coupling.health.CouplingHealthBounds``).
 
     overlap : largest overlap relative to the smaller radius of a sphere-sphere pair, to the
-        sphere radius for a sphere-wall or sphere-segment contact (default 0.2; see the module
-        docstring).
+        sphere radius for a sphere-wall contact (default 0.2; see the module docstring).
     energy_factor : factor on the kinetic energy per unit mass a clump can have (default 25).
-    drive_speed : m/s, speed of anything outside the DEM that drives the particles (a rig's
-        actuator); walls are taken from the State, the FE surface by ``rutlab.coupling``.
-    surface_overlap : bound of a sphere-segment overlap relative to the sphere radius (None:
-        ``overlap``); a soft rubber surface is indented further than gravel by gravel.
     """
 
     overlap: float = 0.2
     energy_factor: float = 25.0
-    drive_speed: float = 0.0
-    surface_overlap: float | None = None
 
     def __post_init__(self):
         require(isinstance(self.overlap, (int, float)) and self.overlap > 0.0, "health.overlap", self.overlap,
                 "a relative overlap > 0 (fraction of the smaller radius)")
         require(isinstance(self.energy_factor, (int, float)) and self.energy_factor >= 1.0,
                 "health.energy_factor", self.energy_factor, "a factor >= 1")
-        require(isinstance(self.drive_speed, (int, float)) and math.isfinite(self.drive_speed)
-                and self.drive_speed >= 0.0, "health.drive_speed", self.drive_speed, "a speed >= 0 m/s")
-        require(self.surface_overlap is None or (isinstance(self.surface_overlap, (int, float))
-                                                 and 0.0 < self.surface_overlap < 1.0),
-                "health.surface_overlap", self.surface_overlap, "None or a relative overlap in (0, 1)")
 
 
 DEFAULT_BOUNDS = HealthBounds()
@@ -326,15 +315,15 @@ def _specific_energy(model, state) -> np.ndarray:
     return np.where(model.body_free, e, 0.0)
 
 
-def drive_speed(model, state, bounds: HealthBounds, extra: float = 0.0) -> float:
+def drive_speed(model, state, extra: float = 0.0) -> float:
     """v_d (m/s): characteristic speed, 2 x fastest wall surface (|velocity| + |radial velocity|),
-    2 x bounds.drive_speed, 2 x extra."""
+    2 x extra (the fastest driver outside the DEM)."""
     wv = state.wall_velocity.reshape(-1, 3)
     wall = float((np.sqrt((wv * wv).sum(axis=1)) + np.abs(state.wall_radial_velocity)).max()) if wv.shape[0] else 0.0
-    return max(float(model.characteristic_speed), 2.0 * wall, 2.0 * bounds.drive_speed, 2.0 * float(extra))
+    return max(float(model.characteristic_speed), 2.0 * wall, 2.0 * float(extra))
 
 
-def reference(model, state, bounds: HealthBounds = DEFAULT_BOUNDS, extra_speed: float = 0.0) -> HealthRecord:
+def reference(model, state, extra_speed: float = 0.0) -> HealthRecord:
     """The record at the current state (the start of a run): e_0, h_top, v_d^2 / 2."""
     e = _specific_energy(model, state)
     hdir, _ = _height_direction(model)
@@ -342,16 +331,16 @@ def reference(model, state, bounds: HealthBounds = DEFAULT_BOUNDS, extra_speed: 
     free = model.body_free
     e0 = float(np.nanmax(e)) if e.size else 0.0
     top = float(h[free].max()) if np.any(free) else 0.0
-    vd = drive_speed(model, state, bounds, extra_speed)
+    vd = drive_speed(model, state, extra_speed)
     return HealthRecord(e_initial=e0 if math.isfinite(e0) else 0.0, h_top=top if math.isfinite(top) else 0.0,
                         drive_energy=0.5 * vd * vd, step=int(state.step_count))
 
 
-def record(model, state, bounds: HealthBounds = DEFAULT_BOUNDS, extra_speed: float = 0.0) -> HealthRecord:
+def record(model, state, extra_speed: float = 0.0) -> HealthRecord:
     """``state.health_record``, created at the current state if the State has none yet."""
     rec = state.health_record
     if rec is None:
-        rec = reference(model, state, bounds, extra_speed)
+        rec = reference(model, state, extra_speed)
         state.health_record = rec
     return rec
 
@@ -366,8 +355,8 @@ def check(model, state, dt: float, bounds: HealthBounds | None = None, *, extra_
     Returns the scan results (for reports and tests).
     """
     bounds = DEFAULT_BOUNDS if bounds is None else bounds
-    rec = record(model, state, bounds, extra_speed)
-    vd = drive_speed(model, state, bounds, extra_speed)
+    rec = record(model, state, extra_speed)
+    vd = drive_speed(model, state, extra_speed)
     drive_energy = max(rec.drive_energy, 0.5 * vd * vd)
     e_base = rec.e_initial + drive_energy
     _, gnorm = _height_direction(model)
@@ -531,7 +520,8 @@ def _energy(ctx, res, bounds, rec, e_base, gnorm) -> NumericalError:
         f"energy entered clump {b} from outside the contact model (dt {ctx.dt:.3g} s is within the DEM limit "
         f"{ctx.est['max_stable']:.3g} s): a drive faster than the {math.sqrt(2 * (e_base - rec.e_initial)):.3g} m/s "
         "allowed for, a force or velocity set by a script, or a contact law producing energy",
-        "pass the speed of external drivers as health.drive_speed (or characteristic_speed), "
+        "pass the speed of external drivers as extra_speed (coupled runs: CouplingHealthBounds.drive_speed) "
+        "or raise characteristic_speed, "
         "and check what acts on this clump"))
     return NumericalError(
         f"dem energy growth: clump {b} moves at {speed:.3g} m/s, kinetic energy {e:.3g} J/kg is "

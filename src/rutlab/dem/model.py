@@ -31,6 +31,7 @@ import numpy as np
 from rutlab.contact.materials import Material, PairOverride, PairTable
 from rutlab.core.errors import InputError, require
 from rutlab.core.threads import PARALLEL_MIN_ITEMS, serial_below
+from rutlab.dem.state import State
 from rutlab.dem.templates import ClumpTemplate
 from rutlab.dem.walls import CYLINDER_INSIDE, CYLINDER_OUTSIDE, PLANE
 
@@ -288,8 +289,6 @@ class ModelBuilder:
     # -- build ------------------------------------------------------------------------------
     def build(self):
         """Freeze the Model and create the initial State (checked for overlaps and walls)."""
-        from rutlab.dem.state import State  # state imports model types
-
         if not self._materials:
             raise InputError("materials", [], "at least one material")
         grav = _vector("gravity", self.gravity)

@@ -88,7 +88,7 @@ def step(model, state, dt: float, *, allow_unsafe_dt: bool = False, check_every:
     check_every = dem_health.check_every_value(check_every)
     with serial_below(model.sphere_count, model.parallel_threshold):
         if check_every:
-            dem_health.record(model, state, health or dem_health.DEFAULT_BOUNDS)
+            dem_health.record(model, state)
         _step(model, state, dt, allow_unsafe_dt)
         if check_every and state.step_count % check_every == 0:
             dem_health.check(model, state, dt, health)
@@ -155,7 +155,7 @@ def run(model, state, t_end: float, dt: float, callback: Callable | None = None,
     n = int(np.ceil((t_end - state.time) / dt - 1e-9))
     with serial_below(model.sphere_count, model.parallel_threshold):
         if check_every:
-            dem_health.record(model, state, health or dem_health.DEFAULT_BOUNDS)
+            dem_health.record(model, state)
         checked = True
         for k in range(n):
             _step(model, state, dt, allow_unsafe_dt)

@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from rutlab.contact.effective import hertz_collision_time
 from rutlab.core.errors import InputError
 
 RAYLEIGH_FRACTION = 0.3
@@ -52,7 +53,7 @@ def hertz_collision(model) -> float:
     m_star = 0.5 * float(model.body_mass[b])
     r_star = 0.5 * float(model.sphere_radius[s])
     v = model.characteristic_speed
-    return 2.868 * (m_star**2 / (r_star * e_star**2 * v)) ** 0.2
+    return hertz_collision_time(m_star, r_star, e_star, v)
 
 
 def estimates(model) -> dict:

@@ -37,7 +37,6 @@ from numba import njit
 PLANE = 0
 CYLINDER_INSIDE = 1
 CYLINDER_OUTSIDE = 2
-KINDS = {"plane": PLANE, "cylinder_inside": CYLINDER_INSIDE, "cylinder_outside": CYLINDER_OUTSIDE}
 
 
 @njit(cache=True, inline="always")

@@ -43,10 +43,6 @@ HOURGLASS_BASE = np.array(
 )
 """(4, 8) Flanagan-Belytschko hourglass base vectors."""
 
-# local faces (same as mesh.HEX_FACES) for face-area computations
-_FACES = np.array([[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [2, 3, 7, 6], [0, 4, 7, 3], [1, 2, 6, 5]], dtype=np.int64)
-
-
 @njit(cache=True)
 def _shape_derivatives(xi, eta, zeta, nat, dn):
     """dN_I/d(xi, eta, zeta) at a point into dn (8, 3)."""
@@ -132,7 +128,7 @@ def reference_geometry(node_position, element_nodes, nat, hg_base, b0, volume, n
             for a in range(8):
                 gamma[e, al, a] = 0.125 * (hg_base[al, a]
                                            - (hx0 * b0[e, a, 0] + hx1 * b0[e, a, 1] + hx2 * b0[e, a, 2]) / vol)
-        char_length[e] = vol / _max_face_area(X)
+        char_length[e] = vol / max_face_area(X)
 
 
 @njit(cache=True, inline="always")
@@ -147,7 +143,7 @@ def _face_area(x, n0, n1, n2, n3):
 
 
 @njit(cache=True)
-def _max_face_area(x):
+def max_face_area(x):
     """Largest of the six face areas of the (8, 3) coordinates x (m^2)."""
     a = _face_area(x, 0, 3, 2, 1)
     a = max(a, _face_area(x, 4, 5, 6, 7))

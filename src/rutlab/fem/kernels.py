@@ -37,8 +37,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from rutlab.fem.hex8 import _max_face_area
-from rutlab.fem.materials import material_pk1
+from rutlab.fem.hex8 import max_face_area
+from rutlab.fem.materials import LINEAR_ELASTIC, material_pk1
 from rutlab.fem.tables import table_value
 
 ELEMENT_CHUNK = 32
@@ -120,7 +120,7 @@ def element_forces(x, v, geom, mat, visc, out):
             # volumetric strain rate tr(Fdot F^-1) = Fdot : cof / J
             trd = (d00 * k00 + d01 * k01 + d02 * k02 + d10 * k10 + d11 * k11 + d12 * k12
                    + d20 * k20 + d21 * k21 + d22 * k22) / J
-            length = J * volume[e] / _max_face_area(xe)
+            length = J * volume[e] / max_face_area(xe)
             rho0 = density[e]
             cw = np.sqrt(wave_modulus[e] / rho0)
             q = 0.0
@@ -517,7 +517,7 @@ def element_stress(x, geom, mat, sigma, deformation_gradient):
         mid = element_material[e]
         material_pk1(material_kind[mid], material_param[mid], element_frame[e], F, P)
         J = np.linalg.det(F)
-        linear = material_kind[mid] == 0
+        linear = material_kind[mid] == LINEAR_ELASTIC
         for i in range(3):
             for j in range(3):
                 s = 0.0

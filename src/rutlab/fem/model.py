@@ -288,13 +288,65 @@ class FemModelBuilder:
         self._mass_scaling = (float(target_time_step), None if element_sets is None else tuple(element_sets))
         return self
 
-    # build ------------------------------------------------------------------------------
+    # build: named steps, in this order (the table ids follow it) ---------------------------
     def build(self) -> FemModel:
-        mesh = self.mesh
+        """Freeze the model: element materials, fibre frames, checked reference geometry,
+        densities with the optional mass scaling, lumped masses and hourglass stiffness,
+        prescribed DOFs, pressure faces, rigid bodies, then the packed time tables."""
+        mesh, opts = self.mesh, self.options
         ne, nn = mesh.element_count, mesh.node_count
-        opts = self.options
         require(ne > 0, "mesh.element_nodes", ne, "at least one element")
-        # materials and element sets
+        names, element_material = self._element_materials()
+        mats = [self.materials[s] for s in names]
+        material_kind = np.array([m.kind for m in mats], dtype=np.int64)
+        material_param = np.stack([param_row(m) for m in mats]).reshape(len(mats), PARAM_WIDTH)
+        frame = self._fibre_frames()
+        geo = self._reference_geometry()
+        vol = geo["volume"]
+        dens = np.array([m.density for m in mats])[element_material]
+        wave = np.array([m.wave_modulus for m in mats])[element_material]
+        shear = np.array([m.shear_modulus for m in mats])[element_material]
+        dens, scaling = self._scaled_density(names, geo, dens, wave)
+        node_mass = np.zeros(nn)
+        np.add.at(node_mass, mesh.element_nodes.ravel(), (dens[:, None] * geo["node_volume"]).ravel())
+        bb = np.einsum("eai,eai->e", geo["b0"], geo["b0"])
+        hg_k = opts.hourglass_coefficient * 2.0 * shear * bb / vol
+        node_elem_ptr, node_elem_entry = _csr(mesh.element_nodes.ravel(), nn)
+        tp = TablePacker()
+        node_dof_table = self._prescribed_dofs(tp)
+        fc = self._pressure_faces(tp)
+        rb = self._rigid_bodies(tp, node_mass, node_dof_table)
+        offset, ttime, tvalue = tp.pack()
+
+        def ro(a):
+            a = np.ascontiguousarray(a)
+            a.setflags(write=False)
+            return a
+
+        return FemModel(
+            mesh=mesh, options=opts, material_names=names, materials=tuple(mats),
+            node_reference=ro(mesh.node_position.copy()), node_mass=ro(node_mass),
+            element_nodes=ro(mesh.element_nodes.copy()), element_b0=ro(geo["b0"]), element_volume=ro(vol),
+            element_gamma=ro(geo["gamma"]), element_hourglass_stiffness=ro(hg_k),
+            element_material=ro(element_material), material_kind=ro(material_kind),
+            material_param=ro(material_param), element_frame=ro(frame), element_density=ro(dens),
+            element_wave_modulus=ro(wave), node_elem_ptr=ro(node_elem_ptr), node_elem_entry=ro(node_elem_entry),
+            node_dof_table=ro(node_dof_table), face_nodes=ro(fc["face_nodes"]), face_table=ro(fc["face_table"]),
+            face_scale=ro(fc["face_scale"]), node_face_ptr=ro(fc["node_face_ptr"]),
+            node_face_entry=ro(fc["node_face_entry"]),
+            pressure_names=fc["names"], pressure_face_ranges=fc["ranges"],
+            body_names=tuple(s.name for s in self._bodies), body_node_ptr=ro(rb["ptr"]),
+            body_node=ro(rb["node"]), body_r0=ro(rb["r0"]),
+            body_mass=ro(rb["mass"]), body_inertia=ro(rb["inertia"]), body_center=ro(rb["center"]),
+            body_dof_table=ro(rb["dof"]), body_load_table=ro(rb["load"]), node_slot=ro(rb["node_slot"]),
+            table_offset=ro(offset), table_time=ro(ttime), table_value=ro(tvalue), mass_scaling=scaling,
+        )
+
+    def _element_materials(self) -> tuple[tuple, np.ndarray]:
+        """The material names (element sets, in the order given) and each element's material
+        index; every element in exactly one set that has a material."""
+        mesh = self.mesh
+        ne = mesh.element_count
         names = tuple(self.materials)
         for s in names:
             if s not in mesh.element_sets:
@@ -317,22 +369,28 @@ class FemModelBuilder:
         if np.any(element_material < 0):
             e = int(np.flatnonzero(element_material < 0)[0])
             raise InputError("mesh.element_sets", f"element {e}", "every element in an element set with a material")
-        mats = [self.materials[s] for s in names]
-        material_kind = np.array([m.kind for m in mats], dtype=np.int64)
-        material_param = np.stack([param_row(m) for m in mats]).reshape(len(mats), PARAM_WIDTH)
-        # fibre frames
+        return names, element_material
+
+    def _fibre_frames(self) -> np.ndarray:
+        """(E, 3, 3) fibre frames (identity when none were given), checked orthonormal and right-handed."""
+        ne = self.mesh.element_count
         if self.fibre_frame is None:
-            frame = np.broadcast_to(np.eye(3), (ne, 3, 3)).copy()
-        else:
-            frame = np.ascontiguousarray(self.fibre_frame, dtype=np.float64)
-            if frame.shape != (ne, 3, 3):
-                raise InputError("fibre_frame", frame.shape, f"shape ({ne}, 3, 3)")
-            err = np.abs(np.einsum("eij,ekj->eik", frame, frame) - np.eye(3)).max(axis=(1, 2))
-            det = np.linalg.det(frame)
-            bad = np.flatnonzero(~(err < 1e-8) | ~(det > 0.0))
-            if bad.size:
-                raise InputError("fibre_frame", f"element {int(bad[0])}", "orthonormal right-handed rows (a1, a2, a3)")
-        # geometry
+            return np.broadcast_to(np.eye(3), (ne, 3, 3)).copy()
+        frame = np.ascontiguousarray(self.fibre_frame, dtype=np.float64)
+        if frame.shape != (ne, 3, 3):
+            raise InputError("fibre_frame", frame.shape, f"shape ({ne}, 3, 3)")
+        err = np.abs(np.einsum("eij,ekj->eik", frame, frame) - np.eye(3)).max(axis=(1, 2))
+        det = np.linalg.det(frame)
+        bad = np.flatnonzero(~(err < 1e-8) | ~(det > 0.0))
+        if bad.size:
+            raise InputError("fibre_frame", f"element {int(bad[0])}", "orthonormal right-handed rows (a1, a2, a3)")
+        return frame
+
+    def _reference_geometry(self) -> dict:
+        """``compute_reference_geometry`` of the mesh, after checking that every node is used and
+        no element is inverted or degenerate (named by index, volume, Jacobian, edge ratio)."""
+        mesh = self.mesh
+        nn = mesh.node_count
         if len(np.unique(mesh.element_nodes, axis=None)) < nn:
             used = np.zeros(nn, dtype=bool)
             used[mesh.element_nodes.ravel()] = True
@@ -355,47 +413,54 @@ class FemModelBuilder:
                              f"a valid hexahedron (element {e} is inverted or degenerate: volume {vol[e]:.6g} m^3, "
                              f"Jacobian {gj[e, a]:.6g} at Gauss point {a}, shortest/longest edge "
                              f"{elen[e].min() / max(elen[e].max(), 1e-300):.3g}, nodes {en[e].tolist()})")
-        # density, wave modulus, shear modulus per element
-        dens = np.array([m.density for m in mats])[element_material]
-        wave = np.array([m.wave_modulus for m in mats])[element_material]
-        shear = np.array([m.shear_modulus for m in mats])[element_material]
+        return geo
+
+    def _scaled_density(self, names, geo, dens, wave) -> tuple[np.ndarray, dict]:
+        """Element densities after the optional selective mass scaling (``set_mass_scaling``):
+        rho_e (dt_target / dt_e)^2 where the element's stable step dt_e is below the target,
+        and the report of the added mass (total and by set)."""
+        mesh, opts = self.mesh, self.options
+        ne = mesh.element_count
+        vol = geo["volume"]
         mass0 = dens * vol
         scaling = {}
-        if self._mass_scaling is not None:
-            target, sets = self._mass_scaling
-            sel = np.zeros(ne, dtype=bool)
-            if sets is None:
-                sel[:] = True
-            else:
-                for s in sets:
-                    sel[mesh.element_sets[s]] = True
-            dt_e = opts.time_step_safety * geo["char_length"] / np.sqrt(wave / dens)
-            factor = np.where(sel & (dt_e < target), (target / dt_e) ** 2, 1.0)
-            dens = dens * factor
-            added = dens * vol - mass0
-            by_set = {}
-            for mid, s in enumerate(names):
-                idx = mesh.element_sets[s]
-                m0 = float(mass0[idx].sum())
-                by_set[s] = {"added_mass": float(added[idx].sum()),
-                             "added_mass_percent": 100.0 * float(added[idx].sum()) / m0 if m0 > 0 else 0.0,
-                             "elements_scaled": int(np.count_nonzero(factor[idx] > 1.0))}
-            scaling = {"target_time_step": target, "element_sets": list(sets) if sets else "all",
-                       "mass_without_scaling": float(mass0.sum()), "added_mass": float(added.sum()),
-                       "added_mass_percent": 100.0 * float(added.sum()) / float(mass0.sum()),
-                       "by_set": by_set}
-        node_mass = np.zeros(nn)
-        np.add.at(node_mass, mesh.element_nodes.ravel(), (dens[:, None] * geo["node_volume"]).ravel())
-        bb = np.einsum("eai,eai->e", geo["b0"], geo["b0"])
-        hg_k = opts.hourglass_coefficient * 2.0 * shear * bb / vol
-        node_elem_ptr, node_elem_entry = _csr(mesh.element_nodes.ravel(), nn)
-        # tables, prescribed DOFs
-        tp = TablePacker()
-        node_dof_table = np.full((nn, 3), -1, dtype=np.int64)
+        if self._mass_scaling is None:
+            return dens, scaling
+        target, sets = self._mass_scaling
+        sel = np.zeros(ne, dtype=bool)
+        if sets is None:
+            sel[:] = True
+        else:
+            for s in sets:
+                sel[mesh.element_sets[s]] = True
+        dt_e = opts.time_step_safety * geo["char_length"] / np.sqrt(wave / dens)
+        factor = np.where(sel & (dt_e < target), (target / dt_e) ** 2, 1.0)
+        dens = dens * factor
+        added = dens * vol - mass0
+        by_set = {}
+        for mid, s in enumerate(names):
+            idx = mesh.element_sets[s]
+            m0 = float(mass0[idx].sum())
+            by_set[s] = {"added_mass": float(added[idx].sum()),
+                         "added_mass_percent": 100.0 * float(added[idx].sum()) / m0 if m0 > 0 else 0.0,
+                         "elements_scaled": int(np.count_nonzero(factor[idx] > 1.0))}
+        scaling = {"target_time_step": target, "element_sets": list(sets) if sets else "all",
+                   "mass_without_scaling": float(mass0.sum()), "added_mass": float(added.sum()),
+                   "added_mass_percent": 100.0 * float(added.sum()) / float(mass0.sum()),
+                   "by_set": by_set}
+        return dens, scaling
+
+    def _prescribed_dofs(self, tp: TablePacker) -> np.ndarray:
+        """(N, 3) prescribed-velocity table id per node component (-1 free; table 0 is zero)."""
+        node_dof_table = np.full((self.mesh.node_count, 3), -1, dtype=np.int64)
         for nodes, comp, table in self._dof_specs:
             tid = 0 if (np.isscalar(table) and float(table) == 0.0) else tp.add(table, "prescribe_velocity.table")
             node_dof_table[nodes, comp] = tid
-        # pressure
+        return node_dof_table
+
+    def _pressure_faces(self, tp: TablePacker) -> dict:
+        """The pressure faces of every ``add_pressure`` call, concatenated, with their table ids,
+        the node -> face CSR lists, and each load's name and face range."""
         face_list, ftab, fnames, franges = [], [], [], []
         start = 0
         for name, faces, table in self._pressures:
@@ -407,9 +472,17 @@ class FemModelBuilder:
             start += faces.shape[0]
         face_nodes = np.concatenate(face_list) if face_list else np.zeros((0, 4), dtype=np.int64)
         face_table = np.concatenate(ftab) if ftab else np.zeros(0, dtype=np.int64)
-        face_scale = np.ones(face_nodes.shape[0])
-        node_face_ptr, node_face_entry = _csr(face_nodes.ravel(), nn)
-        # rigid bodies
+        node_face_ptr, node_face_entry = _csr(face_nodes.ravel(), self.mesh.node_count)
+        return {"face_nodes": face_nodes, "face_table": face_table, "face_scale": np.ones(face_nodes.shape[0]),
+                "node_face_ptr": node_face_ptr, "node_face_entry": node_face_entry, "names": tuple(fnames),
+                "ranges": tuple(franges)}
+
+    def _rigid_bodies(self, tp: TablePacker, node_mass: np.ndarray, node_dof_table: np.ndarray) -> dict:
+        """Every rigid body's tied nodes (CSR), total mass, centre of mass and inertia (its own
+        plus the tied nodes' lumped masses, parallel-axis theorem), and the table ids of its
+        prescribed-velocity and load DOFs."""
+        mesh = self.mesh
+        nn = mesh.node_count
         node_slot = np.full(nn, -1, dtype=np.int64)
         nb = len(self._bodies)
         body_ptr = np.zeros(nb + 1, dtype=np.int64)
@@ -452,28 +525,7 @@ class FemModelBuilder:
                 body_dof[b, RIGID_DOFS.index(d_name)] = tp.add(table, f"rigid_body[{spec.name}].velocity[{d_name}]")
             for d_name, table in spec.load.items():
                 body_load[b, RIGID_DOFS.index(d_name)] = tp.add(table, f"rigid_body[{spec.name}].load[{d_name}]")
-        offset, ttime, tvalue = tp.pack()
-
-        def ro(a):
-            a = np.ascontiguousarray(a)
-            a.setflags(write=False)
-            return a
-
-        return FemModel(
-            mesh=mesh, options=opts, material_names=names, materials=tuple(mats),
-            node_reference=ro(mesh.node_position.copy()), node_mass=ro(node_mass),
-            element_nodes=ro(mesh.element_nodes.copy()), element_b0=ro(geo["b0"]), element_volume=ro(vol),
-            element_gamma=ro(geo["gamma"]), element_hourglass_stiffness=ro(hg_k),
-            element_material=ro(element_material), material_kind=ro(material_kind),
-            material_param=ro(material_param), element_frame=ro(frame), element_density=ro(dens),
-            element_wave_modulus=ro(wave), node_elem_ptr=ro(node_elem_ptr), node_elem_entry=ro(node_elem_entry),
-            node_dof_table=ro(node_dof_table), face_nodes=ro(face_nodes), face_table=ro(face_table),
-            face_scale=ro(face_scale), node_face_ptr=ro(node_face_ptr), node_face_entry=ro(node_face_entry),
-            pressure_names=tuple(fnames), pressure_face_ranges=tuple(franges),
-            body_names=tuple(s.name for s in self._bodies), body_node_ptr=ro(body_ptr),
-            body_node=ro(np.concatenate(body_nodes) if body_nodes else np.zeros(0, dtype=np.int64)),
-            body_r0=ro(np.concatenate(body_r0) if body_r0 else np.zeros((0, 3))),
-            body_mass=ro(body_mass), body_inertia=ro(body_inertia), body_center=ro(body_center),
-            body_dof_table=ro(body_dof), body_load_table=ro(body_load), node_slot=ro(node_slot),
-            table_offset=ro(offset), table_time=ro(ttime), table_value=ro(tvalue), mass_scaling=scaling,
-        )
+        return {"ptr": body_ptr, "node": np.concatenate(body_nodes) if body_nodes else np.zeros(0, dtype=np.int64),
+                "r0": np.concatenate(body_r0) if body_r0 else np.zeros((0, 3)), "mass": body_mass,
+                "inertia": body_inertia, "center": body_center, "dof": body_dof, "load": body_load,
+                "node_slot": node_slot}

@@ -32,13 +32,14 @@ state is left at t_n (unchanged positions and velocities).
 
 from __future__ import annotations
 
+import math
 import time as _time
 from dataclasses import dataclass, field
 
 import numba
 import numpy as np
 
-from rutlab.core.errors import InputError
+from rutlab.core.errors import InputError, require
 from rutlab.fem import health as H
 from rutlab.fem import kernels as K
 from rutlab.fem.model import FemModel
@@ -125,9 +126,13 @@ class FemState:
 
 
 def init_state(model: FemModel, velocity: np.ndarray | None = None, *,
-               body_velocity: np.ndarray | None = None, body_omega: np.ndarray | None = None) -> FemState:
-    """State at t = 0: nodes at the reference positions, initial velocity (N, 3) m/s (0 if None);
-    rigid bodies at rest or with the given (B, 3) velocities; tied nodes get the rigid velocity."""
+               body_velocity: np.ndarray | None = None, body_omega: np.ndarray | None = None,
+               time: float = 0.0) -> FemState:
+    """State at ``time`` (s, default 0; the tables are read from it on, e.g. to start beside a
+    DEM state that has already run): nodes at the reference positions, initial velocity (N, 3)
+    m/s (0 if None); rigid bodies at rest or with the given (B, 3) velocities; tied nodes get the
+    rigid velocity."""
+    require(isinstance(time, (int, float)) and math.isfinite(time), "fem state time", time, "a finite number, s")
     nn, ne, nf, nb = model.node_count, model.element_count, model.face_count, model.body_count
     v = np.zeros((nn, 3)) if velocity is None else np.array(velocity, dtype=np.float64).reshape(nn, 3)
     bv = np.zeros((nb, 3)) if body_velocity is None else np.array(body_velocity, dtype=np.float64).reshape(nb, 3)
@@ -140,7 +145,7 @@ def init_state(model: FemModel, velocity: np.ndarray | None = None, *,
     nslot = model.body_node.shape[0]
     nblock = (nn + K.NODE_BLOCK - 1) // K.NODE_BLOCK
     return FemState(
-        x=x, v=v, time=0.0, dt_prev=0.0, step_count=0,
+        x=x, v=v, time=float(time), energy_time=float(time), dt_prev=0.0, step_count=0,
         body_position=np.array(model.body_center, dtype=np.float64).reshape(nb, 3),
         body_rotation=np.broadcast_to(np.eye(3), (nb, 3, 3)).copy(), body_velocity=bv, body_omega=bw,
         node_force=np.zeros((nn, 3)), node_pressure_force=np.zeros((nn, 3)), node_reaction=np.zeros((nn, 3)),

@@ -101,7 +101,7 @@ def distribution(scenario) -> SizeDistribution:
     return SizeDistribution([SizeClass(f, shape, g.radius_min, g.radius_max) for shape, f in g.fractions().items()])
 
 
-def _builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 1e-3,
+def bin_builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 1e-3,
              friction: float | None = None) -> tuple[ModelBuilder, Material]:
     """Builder with the gravel and the bin walls (floor z = 0, 0 <= x <= L, |y| <= W/2).
     ``overlap_tolerance``: the initial overlaps allowed (a settled bed has contact overlaps);
@@ -241,7 +241,7 @@ def _volumes(model) -> np.ndarray:
 def _rebuild(scenario, model, state, keep: np.ndarray, friction: float | None = None):
     """A new model and state with the particles ``keep`` only (at their current poses, at rest;
     their contact overlaps are allowed, up to the DEM health bound)."""
-    b, mat = _builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=friction)
+    b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=friction)
     tpl = [model.templates[k] for k in model.body_template[keep]]
     b.add_particles(tpl, mat.name, state.body_position[keep], quaternion=state.body_quaternion[keep])
     return b.build()
@@ -274,10 +274,6 @@ class BedCheckpoints:
     run_dir: object = None
     stop: object = None
     _last: float = field(default=-math.inf, repr=False)
-
-
-PHASES = ("settle", "compact", "compact_press", "compact_lift", "compact_settle", "trim", "trim_settle", "done")
-"""Phases of ``prepare_bed`` in order (compaction only with ``bed.compaction_packing`` > 0)."""
 
 
 def prepare_bed(scenario, progress=None, checkpoints: BedCheckpoints | None = None) -> Bed:
@@ -368,7 +364,7 @@ def _insert(scenario) -> Preparation:
             if attempt == INSERT_ATTEMPTS - 1:
                 raise
             column *= INSERT_GROWTH
-    b, mat = _builder(scenario, column, friction=bd.deposition_friction)
+    b, mat = bin_builder(scenario, column, friction=bd.deposition_friction)
     b.add_particles(tpls, mat.name, pos, quaternion=quat)
     model, state = b.build()
     dt = TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
@@ -392,10 +388,10 @@ def _phase_settle(scenario, prep, progress, tick):
 
 def _phase_compact(scenario, prep, progress, tick):
     """Phase 3a: a new model with a frictionless plate above the bed, moving down."""
-    bn, bd = scenario.bin, scenario.bed
+    bd = scenario.bed
     model, state = prep.model, prep.state
     top = float((state.sphere_position[:, 2] + model.sphere_radius).max())
-    b, mat = _builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=bd.deposition_friction)
+    b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=bd.deposition_friction)
     b.add_material(Material("plate", young=2.0e11, poisson=0.3, density=7850.0, friction=0.0,
                             restitution=mat.restitution))
     plate = b.add_wall((0.0, 0.0, top + 1e-3), (0, 0, -1), "plate", name="plate")

@@ -13,7 +13,7 @@ Errors (:class:`InputError`, exit status 2), on top of the schema's types and ra
 * ``run.dt`` above the coupled stable limit, i.e. min(0.3 x Rayleigh time, Hertz collision time
   / 10) of the smallest particle of each shape at ``gravel.radius_min`` (``rutlab.dem.timestep``),
   and a tenth of the Hertz collision time of that particle's smallest sphere on the tread
-  (``rutlab.coupling.simulation.surface_collision_time``); the rig checks the exact limit of the
+  (``rutlab.coupling.timestep``); the rig checks the exact limit of the
   prepared bed again;
 * a bed whose estimated memory exceeds this machine's memory;
 * a ``bed.file`` that does not exist (give the scenario with ``bed.file`` made absolute, as
@@ -33,9 +33,11 @@ import psutil
 
 from rutlab.contact.effective import effective_young
 from rutlab.core.errors import InputError
-from rutlab.coupling.simulation import surface_collision_time
-from rutlab.dem import timestep
+from rutlab.coupling import timestep as coupling_timestep
 from rutlab.dem.templates import SHAPES
+from rutlab.rigs import tire_test
+from rutlab.rigs.bed import TIME_STEP_FACTOR as BED_FACTOR
+from rutlab.rigs.bed import bin_builder
 
 DEM_SECONDS_PER_SPHERE_STEP = 0.27e-6
 """Measured cost of the DEM phase on the 2-core development machine (s per sphere-step)."""
@@ -59,10 +61,8 @@ STEP_MARGIN = 0.9
 def probe_model(scenario):
     """DEM model of the smallest particle of each shape of the scenario (equivalent radius
     ``gravel.radius_min``), with the bed's materials and characteristic speed."""
-    from rutlab.rigs.bed import _builder
-
     g = scenario.gravel
-    b, _ = _builder(scenario)
+    b, _ = bin_builder(scenario)
     templates = [SHAPES[shape](g.radius_min).scaled(g.radius_min) for shape in g.fractions()]
     spacing = 4.0 * g.radius_min
     pos = np.column_stack([spacing * (1 + np.arange(len(templates))), np.zeros(len(templates)),
@@ -76,15 +76,9 @@ def time_step_limits(scenario) -> dict:
     """Stable time steps (s) of the scenario's smallest particles (module docstring): the DEM
     estimates, ``surface_collision`` (sphere on the tread) and ``coupled_max_stable``."""
     dm = probe_model(scenario)
-    est = timestep.estimates(dm)
     g, t = scenario.gravel, scenario.tire
     e_star = effective_young(g.young, g.poisson, t.tread_young, t.tread_poisson)
-    b = int(np.argmin(dm.body_mass))
-    s0, s1 = dm.body_sphere_start[b], dm.body_sphere_start[b + 1]
-    r = float(dm.sphere_radius[s0:s1].min())
-    est["surface_collision"] = surface_collision_time(float(dm.body_mass[b]), r, e_star, dm.characteristic_speed)
-    est["coupled_max_stable"] = min(est["max_stable"], est["surface_collision"] / timestep.COLLISION_STEPS)
-    return est
+    return coupling_timestep.estimates(dm, np.full(len(dm.materials), e_star))
 
 
 def estimate(scenario, limits: dict | None = None) -> dict:
@@ -93,8 +87,6 @@ def estimate(scenario, limits: dict | None = None) -> dict:
     from the mass-scaling step, times the measured costs per sphere-step and element-step on a
     2-core machine; a 16-core workstation is taken as 8x faster (ideal scaling of the Numba
     kernels, an optimistic bound); memory at :data:`BYTES_PER_SPHERE`."""
-    from rutlab.rigs import tire_test
-    from rutlab.rigs.bed import TIME_STEP_FACTOR as BED_FACTOR
 
     limits = limits or time_step_limits(scenario)
     g, b = scenario.gravel, scenario.bin

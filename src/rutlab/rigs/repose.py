@@ -98,7 +98,7 @@ def shape_distribution(shape: str, radius_min: float, radius_max: float) -> Size
     return SizeDistribution([SizeClass(1.0, shape, radius_min, radius_max)])
 
 
-def _lattice(n: int, spacing: float, column_radius: float, z0: float) -> np.ndarray:
+def column_lattice(n: int, spacing: float, column_radius: float, z0: float) -> np.ndarray:
     """n points of a square lattice (pitch ``spacing``) inside a disc, layer after layer upwards."""
     k = int(column_radius // spacing)
     g = np.arange(-k, k + 1) * spacing
@@ -161,7 +161,7 @@ def run_test(test: ReposeTest, progress=None) -> dict:
     sample = dist.sample(n, rng)
     tpls = dist.particle_templates(sample)
     bound = max(t.bounding_radius for t in tpls)
-    pos = _lattice(n, 2.05 * bound, radius_c - 1.05 * bound, 1.05 * bound)
+    pos = column_lattice(n, 2.05 * bound, radius_c - 1.05 * bound, 1.05 * bound)
     pos[:, :2] += rng.uniform(-0.02, 0.02, (n, 2)) * bound
     quat = random_unit(n, rng) if test.shape != "sphere" else np.tile([1.0, 0, 0, 0], (n, 1))
     column = float(pos[:, 2].max()) + 2.0 * bound

@@ -53,6 +53,7 @@ from rutlab.core.output import write_csv_atomic, write_json_atomic, write_text_a
 from rutlab.core.vtk import PvdSeries, write_hex_vtu, write_spheres_vtp
 from rutlab.coupling import health as coupling_health
 from rutlab.coupling import step
+from rutlab.coupling.health import CouplingHealthBounds
 from rutlab.dem.health import HealthBounds
 from rutlab.fem import element_stress
 from rutlab.rigs import tire_test
@@ -335,8 +336,8 @@ def _run_test(scenario, run_dir, model, state, rig, history, series, session, pr
     ckpt_every = max(1, int(round(scenario.run.checkpoint_interval / dt)))
     n_steps = int(math.ceil(scenario.end_time / dt - 1e-9))
     drive = scenario.test.velocity + scenario.spin * scenario.tire.outer_radius
-    bounds = HealthBounds(overlap=scenario.run.overlap_bound, surface_overlap=scenario.tire.overlap_bound,
-                          drive_speed=drive)
+    bounds = CouplingHealthBounds(HealthBounds(overlap=scenario.run.overlap_bound),
+                                  surface_overlap=scenario.tire.overlap_bound, drive_speed=drive)
     progress.start_test(state.time)
     _write_status(run_dir, "running", state, checkpoint_time_s=session["checkpoint_time_s"])
     t_seg = t_row = time.perf_counter()

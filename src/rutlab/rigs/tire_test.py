@@ -46,7 +46,7 @@ import numpy as np
 from rutlab.contact.materials import Material
 from rutlab.core.errors import InputError
 from rutlab.coupling import CouplingBuilder
-from rutlab.coupling.simulation import time_step_estimates
+from rutlab.coupling.timestep import time_step_estimates
 from rutlab.fem import FemOptions, init_state, stable_time_step
 from rutlab.fem.damping import relative_damping_force
 from rutlab.fem.tire import TireParameters, build_tire_model, generate_tire

@@ -53,7 +53,8 @@ from rutlab.dem.model import ModelBuilder
 from rutlab.dem.quaternion import random_unit
 from rutlab.dem.simulation import step as dem_step
 from rutlab.dem.size_distribution import SizeDistribution
-from rutlab.rigs.repose import SHAPES, _lattice, shape_distribution
+from rutlab.rigs.repose import SHAPES, column_lattice, shape_distribution
+from rutlab.rigs.scenario import GravelSection
 
 FORCE_STEP = 0.05
 """Largest change of a servo wall's force per step, as a fraction of its target force."""
@@ -72,7 +73,8 @@ class TriaxialTest:
     """Parameters (SI units; defaults in brackets).
 
     shape [sphere] and radius_min / radius_max [5 / 7 mm] as in ``rutlab.rigs.repose``;
-    material [E 50 MPa, nu 0.3, rho 2600, mu 0.5, e 0.3]; confinement sigma_3 [50 kPa];
+    material [the scenario's gravel, ``GravelSection``: E 1 GPa, nu 0.3, rho 2600, mu 0.8, e 0.3,
+    the default of the series, the CLI and the repose test too]; confinement sigma_3 [50 kPa];
     diameter_ratio D0/d of the lattice [8]; column_ratio: lattice height / D0 [1.5];
     axial_strain to reach [0.15]; inertial_number I of the shear [1e-3] (or strain_rate, 1/s);
     consolidation_friction [0.0: dense]; servo_gain alpha [0.5]; stress_tolerance of the
@@ -83,8 +85,7 @@ class TriaxialTest:
     shape: str = "sphere"
     radius_min: float = 5e-3
     radius_max: float = 7e-3
-    material: Material = field(default_factory=lambda: Material("grain", young=50e6, poisson=0.3, density=2600.0,
-                                                                friction=0.5, restitution=0.3))
+    material: Material = field(default_factory=lambda: GravelSection().material("grain"))
     confinement: float = 50e3
     diameter_ratio: float = 8.0
     column_ratio: float = 1.5
@@ -212,7 +213,7 @@ def run_test(test: TriaxialTest) -> dict:
     n = per_layer * layers
     sample = dist.sample(n, rng)
     tpls = dist.particle_templates(sample)
-    pos = _lattice(n, spacing, radius0 - 1.05 * bound, 1.05 * bound)
+    pos = column_lattice(n, spacing, radius0 - 1.05 * bound, 1.05 * bound)
     pos[:, :2] += rng.uniform(-0.02, 0.02, (n, 2)) * bound
     quat = random_unit(n, rng) if test.shape != "sphere" else np.tile([1.0, 0, 0, 0], (n, 1))
     column = float(pos[:, 2].max()) + 1.2 * bound

@@ -22,18 +22,19 @@ from typing import Union
 import numpy as np
 from numba import njit
 
+from rutlab.fem.materials.linear_elastic import KIND as LINEAR_ELASTIC
 from rutlab.fem.materials.linear_elastic import LinearElastic, linear_elastic_pk1
+from rutlab.fem.materials.mooney_rivlin import KIND as MOONEY_RIVLIN
 from rutlab.fem.materials.mooney_rivlin import MooneyRivlin, mooney_rivlin_pk1
+from rutlab.fem.materials.orthotropic import KIND as ORTHOTROPIC
 from rutlab.fem.materials.orthotropic import Orthotropic, fibre_frames, orthotropic_pk1
+from rutlab.fem.materials.svk import KIND as SVK
 from rutlab.fem.materials.svk import StVenantKirchhoff, svk_pk1
 
 PARAM_WIDTH = 36
 """Width of a material parameter row (the orthotropic 6 x 6 stiffness is the longest)."""
 
 Material = Union[LinearElastic, StVenantKirchhoff, MooneyRivlin, Orthotropic]
-MATERIAL_CLASSES = {"linear_elastic": LinearElastic, "svk": StVenantKirchhoff,
-                    "mooney_rivlin": MooneyRivlin, "orthotropic": Orthotropic}
-"""Name registry of the material laws."""
 
 
 @njit(cache=True)
@@ -41,11 +42,11 @@ def material_pk1(kind, param, frame, F, P):
     """First Piola stress ``P`` (3, 3) [Pa] in place for ``F`` (3, 3) and material ``kind``
     with parameter row ``param`` (PARAM_WIDTH,), fibre frame ``frame`` (3, 3) (rows).
     Returns the strain energy density W [J/m^3]."""
-    if kind == 2:
+    if kind == MOONEY_RIVLIN:
         return mooney_rivlin_pk1(F, param[0], param[1], param[2], P)
-    elif kind == 3:
+    elif kind == ORTHOTROPIC:
         return orthotropic_pk1(F, param, frame, P)
-    elif kind == 1:
+    elif kind == SVK:
         return svk_pk1(F, param[0], param[1], P)
     else:
         return linear_elastic_pk1(F, param[0], param[1], P)
@@ -60,5 +61,5 @@ def param_row(material: Material) -> np.ndarray:
 
 
 __all__ = ["LinearElastic", "StVenantKirchhoff", "MooneyRivlin", "Orthotropic", "Material",
-           "MATERIAL_CLASSES", "PARAM_WIDTH", "material_pk1", "param_row", "fibre_frames",
+           "LINEAR_ELASTIC", "SVK", "MOONEY_RIVLIN", "ORTHOTROPIC", "PARAM_WIDTH", "material_pk1", "param_row", "fibre_frames",
            "linear_elastic_pk1", "svk_pk1", "mooney_rivlin_pk1", "orthotropic_pk1"]

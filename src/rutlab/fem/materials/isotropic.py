@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rutlab.contact.effective import shear_modulus
 from rutlab.core.errors import require
 
 
@@ -30,7 +31,7 @@ class IsotropicConstants:
 
     @property
     def shear_modulus(self) -> float:
-        return self.youngs / (2.0 * (1.0 + self.poisson))
+        return shear_modulus(self.youngs, self.poisson)
 
     @property
     def wave_modulus(self) -> float:

@@ -53,15 +53,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
+from rutlab.contact.effective import shear_modulus
 from rutlab.core.errors import require
 from rutlab.fem.materials import MooneyRivlin, Orthotropic
-
-
-def wave_speed(material: MooneyRivlin | Orthotropic) -> float:
-    """Small-strain dilatational wave speed sqrt(wave_modulus / density), m/s."""
-    return float(np.sqrt(material.wave_modulus / material.density))
 
 
 def halpin_tsai(matrix_modulus: float, fibre_modulus: float, volume_fraction: float, xi: float) -> float:
@@ -91,7 +85,7 @@ def smeared_cord_layer(
     require(0.0 < volume_fraction < 1.0, "cord.volume_fraction", volume_fraction, "in (0, 1)")
     em = 3.0 * rubber.shear_modulus
     gm = rubber.shear_modulus
-    gc = cord_modulus / (2.0 * (1.0 + cord_poisson))
+    gc = shear_modulus(cord_modulus, cord_poisson)
     e1_mix = volume_fraction * cord_modulus + (1.0 - volume_fraction) * em
     e2 = halpin_tsai(em, cord_modulus, volume_fraction, 2.0)
     g12 = halpin_tsai(gm, gc, volume_fraction, 1.0)
