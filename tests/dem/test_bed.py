@@ -141,11 +141,28 @@ def test_settle_lattice_matches_peers_data(tmp_path):
     assert np.all(radius == 0.006)
 
 
-def test_settle_benchmark_reproduces_peer_bed_height():
-    """peers/README.md section 6: after 2000 steps of the 10,000-sphere settle, LAMMPS,
-    LIGGGHTS and Yade give a mean sphere height of 22.917-22.929 mm.  The 2,000-sphere version
-    (one fifth of the layers) is checked here against rutlab's own physics: it must fall
-    (0.1 mm gap) and come to rest with about 3 contacts per sphere in the bed interior."""
+@pytest.mark.skipif(not (PEERS / "results.csv").is_file(), reason="shared/peers/results.csv not present")
+def test_settle_benchmark_matches_the_peers_bed_height():
+    """peers/README.md section 6 and results.csv: after 2000 steps of the 10,000-sphere settle
+    (FCC lattice start, mean height 23.088 mm), LAMMPS, LIGGGHTS and Yade give a mean sphere
+    height of 22.917-22.929 mm (their damping formulas differ: 12 um apart).  rutlab must land
+    within that spread widened by the spread itself on each side (22.905-22.941 mm)."""
+    import csv
+
+    from rutlab.benchmarks import dem as bench
+
+    rows = [r for r in csv.DictReader(open(PEERS / "results.csv"))
+            if r["problem"] == "settle" and r["n"] == "10000" and r["steps"] == "2000" and r["zmean1"]]
+    peers = {r["code"]: float(r["zmean1"]) for r in rows}
+    assert {"lammps", "liggghts", "yade"} <= set(peers), sorted(peers)
+    lo, hi = min(peers.values()), max(peers.values())
+    r = bench.run("settle", 10000, 1999)          # + the benchmark's warm-up step: 2000 steps
+    assert lo - (hi - lo) <= r["mean_z"] <= hi + (hi - lo), (r["mean_z"], peers)
+
+
+def test_settle_benchmark_single_layer_falls_onto_the_floor():
+    """The 2,000-sphere settle lattice is one layer: it falls from its 0.1 mm gap onto the
+    floor and rests there (mean height = the radius, 6 mm; every sphere on the floor)."""
     from rutlab.benchmarks import dem as bench
 
     r = bench.run("settle", 2000, 1200)

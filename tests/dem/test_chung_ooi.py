@@ -62,9 +62,15 @@ def test1_two_identical_spheres_elastic(name):
     dt = tc_ref / DT_DIVISOR
     res = run_impact(model, state, dt, "pair", record=True)
 
+    # physical tolerance (verification.md Test 1): 0.5 % against the table, t_c within dt
     assert res.overlap_max == pytest.approx(dmax_ref, rel=5e-3)
     assert res.force_max == pytest.approx(fmax_ref, rel=5e-3)
     assert abs(res.duration - tc_ref) <= dt
+    # regression band against the closed form of the code's own E*, m*: achieved (Dec 2026, dt =
+    # t_c / 100) delta_max +0.0049 %, F_max +0.0073 %, t_c -0.0052 %; the band is 4x that
+    assert res.overlap_max == pytest.approx(dmax_cf, rel=2e-4)
+    assert res.force_max == pytest.approx(fmax_cf, rel=3e-4)
+    assert res.duration == pytest.approx(tc_cf, rel=2e-4)
     # F-delta curve on F = K delta^(3/2), K = (4/3) E* sqrt(R*) (e = 1: no damping)
     k = 4.0 / 3.0 * model.pairs.e_star[0, 0] * math.sqrt(R / 2)
     ov = np.array(res.overlaps)
@@ -254,14 +260,16 @@ def test4_oblique_35_degrees(name):
 @pytest.mark.parametrize("theta", sorted(TEST4_REF))
 def test4_oblique_stick_branch_al_oxide(theta):
     """Below theta_c against the digitised Chung & Ooi reference (Al oxide only: the table has
-    no Al alloy reference columns).  Pass when (e_t within 5 % and omega' within 10 %) or the
-    rebound angle is within +/- 1.5 deg, as the verification.md tolerance line reads."""
+    no Al alloy reference columns), every output at the verification.md tolerances: e_t within
+    5 %, omega' within 10 % and the rebound angle within +/- 1.5 deg.  Achieved (Dec 2026):
+    e_t +0.04..+1.75 %, omega' -9.3 % at 5 deg (the digitised 19.3 rad/s is the smallest value
+    of the curve) and -0.4..-4.6 % above, rebound +0.10..+1.03 deg."""
     et_ref, om_ref, reb_ref = TEST4_REF[theta]
     _, _, e_t, omega, rebound = _oblique("al_oxide", theta)
-    ok_rel = abs(e_t / et_ref - 1) <= 0.05 and abs(omega / om_ref - 1) <= 0.10
-    ok_angle = abs(rebound - reb_ref) <= 1.5
-    assert ok_rel or ok_angle, (f"e_t {e_t:.4f} vs {et_ref}; omega' {omega:.2f} vs {om_ref}; "
-                                f"rebound {rebound:.3f} vs {reb_ref} deg")
+    msg = f"e_t {e_t:.4f} vs {et_ref}; omega' {omega:.2f} vs {om_ref}; rebound {rebound:.3f} vs {reb_ref} deg"
+    assert abs(e_t / et_ref - 1) <= 0.05, msg
+    assert abs(omega / om_ref - 1) <= 0.10, msg
+    assert abs(rebound - reb_ref) <= 1.5, msg
 
 
 # ------------------------------------------------------------------------------------------
@@ -292,9 +300,13 @@ def test6_spin_on_rigid_plane_gross_sliding(name, theta):
     v = state.body_velocity[0]
     w = state.body_angular_velocity[0]
     assert omega0 * R > 3.5 * mu * (1 + e) * vn  # gross sliding (chi < 1)
-    msg = f"V't {v[0]:.5f} (expected -0.12), |omega'| {abs(w[1]):.4f} (expected {omega0 - 3.0:.4f})"
-    assert v[0] == pytest.approx(-0.12, rel=0.01), msg  # opposite to the slip (+x)
-    assert abs(w[1]) == pytest.approx(omega0 - 3.0, rel=0.01), msg
+    decrement = omega0 - abs(w[1])
+    msg = f"V't {v[0]:.5f} (expected -0.12), spin decrement {decrement:.5f} rad/s (expected 3.0)"
+    # physical tolerance (verification.md 1): 1 % on V't and on the decrement itself (not on
+    # |omega'| = omega0 - 3, where 1 % would allow 0.2 rad/s of a 3 rad/s decrement at 85 deg);
+    # regression band 0.2 %: achieved V't +0.016 %, decrement -0.013 % (Al alloy), -0.057 % (nylon)
+    assert v[0] == pytest.approx(-0.12, rel=0.002), msg  # opposite to the slip (+x)
+    assert decrement == pytest.approx(3.0, rel=0.002), msg
     assert w[1] < 0.0  # same sense as omega0, reduced
     assert abs(v[1]) < 1e-12 and abs(w[0]) < 1e-12 and abs(w[2]) < 1e-12
 
