@@ -1,4 +1,5 @@
-"""Thread control for Numba kernels.
+"""The kernel policy of every layer: the fast-math flags of the hot Numba kernels and the
+thread control.
 
 Parallel kernels pay a fixed cost per launch (waking the worker threads); on a small problem,
 and much more on a loaded machine, that cost dominates.  ``serial_below(n, threshold)`` runs
@@ -11,6 +12,11 @@ from __future__ import annotations
 import contextlib
 
 import numba
+
+FASTMATH = {"contract", "arcp"}
+"""LLVM fast-math flags of the hot kernels: fused multiply-add and reciprocal multiplication only.
+No 'nnan'/'ninf' (NaN and inf must propagate so blow-ups are detected) and no reassociation;
+the compiled code is fixed, so results stay bit-identical between runs and thread counts."""
 
 PARALLEL_MIN_ITEMS = 2000
 """Default size (spheres, elements) below which kernels run on one thread."""

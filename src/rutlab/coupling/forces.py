@@ -55,7 +55,7 @@ from numba import njit, prange
 
 from rutlab.contact.hertz_mindlin import carry_history, contact_response
 from rutlab.coupling.inside_outside import EDGE, FACET, NO_CONTACT, NODE, closest_point, shape_functions
-from rutlab.dem.forces import FASTMATH
+from rutlab.core.threads import FASTMATH
 
 HANDOVER = 0.5
 """A new contact takes over the history of a previous contact of the same sphere whose contact

@@ -27,12 +27,8 @@ from numba import njit, prange
 
 from rutlab.contact.effective import reduced
 from rutlab.contact.hertz_mindlin import contact_response, epsd2_rolling
+from rutlab.core.threads import FASTMATH
 from rutlab.dem.walls import surface_velocity, wall_gap
-
-FASTMATH = {"contract", "arcp"}
-"""LLVM fast-math flags of the hot kernels: fused multiply-add and reciprocal multiplication only.
-No 'nnan'/'ninf' (NaN and inf must propagate so blow-ups are detected) and no reassociation;
-the compiled code is fixed, so results stay bit-identical between runs and thread counts."""
 
 GATHER_BLOCK = 1024
 """Clumps per block in the wall-reaction reduction (fixed, so results do not depend on threads)."""

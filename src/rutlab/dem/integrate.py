@@ -20,7 +20,7 @@ import math
 
 from numba import njit, prange
 
-from rutlab.dem.forces import FASTMATH
+from rutlab.core.threads import FASTMATH
 from rutlab.dem.quaternion import multiply, normalise, rotate, rotate_inverse
 
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rutlab.core.errors import InputError, require
+from rutlab.core.threads import PARALLEL_MIN_ITEMS
 from rutlab.fem.hex8 import compute_reference_geometry
 from rutlab.fem.materials import PARAM_WIDTH, Material, param_row
 from rutlab.fem.mesh import HexMesh
@@ -59,7 +60,7 @@ class FemOptions:
     mass_damping: float = 0.0
     time_step_safety: float = 0.9
     check_time_step: bool = True
-    parallel_min_elements: int = 2000
+    parallel_min_elements: int = PARALLEL_MIN_ITEMS
 
     def __post_init__(self) -> None:
         require(self.hourglass_coefficient >= 0.0, "fem.hourglass_coefficient", self.hourglass_coefficient, ">= 0")

@@ -36,10 +36,10 @@ import math
 import time as _time
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
 from rutlab.core.errors import InputError, require
+from rutlab.core.threads import serial_below
 from rutlab.fem import health as H
 from rutlab.fem import kernels as K
 from rutlab.fem.model import FemModel
@@ -265,21 +265,9 @@ def step(model: FemModel, state: FemState, dt: float, external_force: np.ndarray
         return _step(model, state, dt, ext, has_ext)
 
 
-class _threads:
-    """Run the kernels on one thread for models below options.parallel_min_elements."""
-
-    def __init__(self, model: FemModel):
-        self.serial = model.element_count < model.options.parallel_min_elements
-
-    def __enter__(self):
-        if self.serial:
-            self.saved = numba.get_num_threads()
-            numba.set_num_threads(1)
-
-    def __exit__(self, *exc):
-        if self.serial:
-            numba.set_num_threads(self.saved)
-        return False
+def _threads(model: FemModel):
+    """Run the kernels on one thread for models below ``options.parallel_min_elements``."""
+    return serial_below(model.element_count, model.options.parallel_min_elements)
 
 
 def _step(model, state, dt, ext, has_ext):
