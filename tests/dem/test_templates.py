@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -56,17 +55,45 @@ def test_axisymmetric_gravel_equivalent_radius_against_exact(builder, count):
     assert t.inertia_principal[2] == pytest.approx(i_tr, rel=2.5e-4)
 
 
+def _monte_carlo_union(centres, radii, n: int, seed: int):
+    """Independent reference: volume and the three central second moments of inertia of the
+    union of spheres by plain Monte Carlo over their bounding box (n uniform points), each with
+    its standard error (binomial / sample variance over sqrt(n))."""
+    rng = np.random.default_rng(seed)
+    lo = (centres - radii[:, None]).min(axis=0)
+    hi = (centres + radii[:, None]).max(axis=0)
+    box = float(np.prod(hi - lo))
+    sums = np.zeros(7)
+    for _ in range(n // 2**20):
+        x = rng.uniform(lo, hi, (2**20, 3))
+        d2 = ((x[:, None, :] - centres[None]) ** 2).sum(axis=2)
+        inside = np.any(d2 <= radii[None] ** 2, axis=1)
+        xi = x[inside]
+        sums += [inside.sum(), *xi.sum(axis=0), *(xi**2).sum(axis=0)]
+    p = sums[0] / n
+    volume = box * p
+    com = sums[1:4] / sums[0]
+    second = box * sums[4:7] / n - volume * com**2            # int (x_a - c_a)^2 dV
+    inertia = np.array([second[1] + second[2], second[0] + second[2], second[0] + second[1]])
+    se_v = box * math.sqrt(p * (1 - p) / n)
+    return volume, se_v, com, inertia
+
+
 @pytest.mark.parametrize("count", [8, 9, 27])
-def test_cube_equivalent_radius_against_fine_grid(count):
-    # reference: the same union at resolution 300 (error there ~1e-5); stated 0.012 % / 0.024 %
+def test_cube_mass_properties_against_an_independent_monte_carlo(count):
+    """The cube clumps against plain Monte Carlo (2^22 points, seed 1) of the same union: an
+    estimator that shares nothing with the voxel routine.  Volume within 4 standard errors (the
+    binomial error, about 0.03 %; over seeds 1-4 the voxel volume lay within -1.6 .. +2.0 of
+    them); principal moments (cubic symmetry: all three equal, about the lattice centre) within
+    0.2 % (over seeds 1-4 the Monte Carlo moments scattered up to 0.086 % about the voxel ones)."""
     t = T.cube(R_EQ, count)
-    fine = union_mass_properties(t.sphere_offset, t.sphere_radius, resolution=300)
-    r_fine = (3.0 * fine.volume / (4.0 * math.pi)) ** (1.0 / 3.0)
-    assert r_fine == pytest.approx(R_EQ, rel=5e-5)
-    np.testing.assert_allclose(t.inertia_principal, fine.principal_moments, rtol=2.5e-4)
-    # cubic symmetry: isotropic inertia, COM at the lattice centre
+    centres, radii = np.asarray(t.sphere_offset), np.asarray(t.sphere_radius)
+    volume, se_v, com, inertia = _monte_carlo_union(centres, radii, 2**22, seed=1)
+    assert abs(t.volume - volume) < 4.0 * se_v
+    assert t.equivalent_radius == pytest.approx(R_EQ, rel=1e-12)
+    np.testing.assert_allclose(com, 0.0, atol=2e-3 * R_EQ)        # principal frame: COM at the origin
+    np.testing.assert_allclose(np.sort(inertia), t.inertia_principal, rtol=2e-3)
     np.testing.assert_allclose(t.inertia_principal, t.inertia_principal[0], rtol=1e-12)
-    np.testing.assert_allclose(fine.centre_of_mass, 0.0, atol=1e-12 * R_EQ)
 
 
 def test_default_constructions_geometry():
@@ -138,14 +165,18 @@ def test_templates_are_immutable():
         t.volume = 1.0  # type: ignore[misc]
 
 
-def test_building_thousands_is_cheap():
-    # the voxel measurement is cached per dimensionless shape: 3000 builds well under a second
-    T.cylinder(R_EQ), T.cone(R_EQ), T.cube(R_EQ)
-    t0 = time.perf_counter()
-    radii = np.linspace(5e-3, 7e-3, 1000)
-    for r in radii:
+def test_building_thousands_measures_each_shape_once(monkeypatch):
+    """The voxel measurement is cached per dimensionless shape: 3000 builds of three shapes at
+    1000 sizes call the union integration at most once per shape (no wall-clock assertion)."""
+    import rutlab.dem.templates as module
+
+    calls = []
+    real = module.union_mass_properties
+    monkeypatch.setattr(module, "union_mass_properties", lambda *a, **k: calls.append(1) or real(*a, **k))
+    module._unit_template.cache_clear()
+    for r in np.linspace(5e-3, 7e-3, 1000):
         T.cylinder(r), T.cone(r), T.cube(r)
-    assert time.perf_counter() - t0 < 5.0
+    assert len(calls) == 3
 
 
 def test_from_spheres_posed_reproduces_input():
