@@ -31,9 +31,14 @@ def test_intermediate_axis_flip_period_and_conservation():
     Expected (verification.md 3.3, Landau-Lifshitz section 37 elliptic solution): period of
     omega(t) T = 41.5092 s, omega_2 flips sign every T/2; at Omega dt = 0.01 over 10 periods
     the world-frame L is constant to 1e-10, |dE|/E < 1e-4, |q| = 1 to 1e-12, period within 0.5 %.
+    The body-frame omega(t) also follows an independent integration of Euler's equations
+    (SciPy DOP853, rtol 1e-12), component by component: the error is the scheme's phase drift,
+    1.3e-4 per period and 1.66e-3 after 10 periods (measured, Dec 2026; second order in dt, see
+    ``test_torque_free_top_converges_at_second_order``); asserted below 2.5e-3.
     """
     dt = 0.01
     model, state = _top((0.01, 1.0, 0.0), dt)
+    samples = []
     inertia = np.array([1.0, 2.0, 3.0])
     l0 = state.body_angular_momentum[0].copy()
     e0 = 0.5 * float(state.body_angular_velocity[0] @ l0)
@@ -51,6 +56,8 @@ def test_intermediate_axis_flip_period_and_conservation():
         max_dl = max(max_dl, float(np.linalg.norm(l_now - l0) / np.linalg.norm(l0)))
         max_de = max(max_de, abs(0.5 * float(state.body_angular_velocity[0] @ l_now) - e0) / e0)
         max_dq = max(max_dq, abs(float(np.linalg.norm(q)) - 1.0))
+        if (k + 1) % 100 == 0:
+            samples.append((state.time, *w_body))
         if w_body[1] * prev < 0.0:
             # linear interpolation of the zero crossing
             t1 = state.time
@@ -61,6 +68,40 @@ def test_intermediate_axis_flip_period_and_conservation():
     assert max_dq < 1e-12
     period = 2.0 * (crossings[-1] - crossings[0]) / (len(crossings) - 1)
     assert period == pytest.approx(41.5092, rel=5e-3)
+    t, w = np.array(samples)[:, 0], np.array(samples)[:, 1:]
+    ref = _euler_reference((0.01, 1.0, 0.0), inertia, t)
+    assert np.abs(w - ref).max() < 2.5e-3
+
+
+def _euler_reference(omega0, inertia, t):
+    """Body-frame omega(t) of a torque-free rigid body from Euler's equations
+    I_1 w1' = (I_2 - I_3) w2 w3 (and cyclic), integrated by SciPy's DOP853 at rtol 1e-12."""
+    from scipy.integrate import solve_ivp
+
+    i1, i2, i3 = inertia
+
+    def euler(_, w):
+        return [(i2 - i3) * w[1] * w[2] / i1, (i3 - i1) * w[2] * w[0] / i2, (i1 - i2) * w[0] * w[1] / i3]
+
+    sol = solve_ivp(euler, (0.0, float(t[-1])), list(omega0), method="DOP853", rtol=1e-12, atol=1e-14, t_eval=t)
+    return sol.y.T
+
+
+def test_torque_free_top_converges_at_second_order():
+    """Halving dt divides the deviation from Euler's equations (the reference above) by 4 over
+    two flip periods: measured ratio 4.00 for every component at dt = 0.01 / 0.005 s."""
+    err = []
+    for dt in (0.01, 0.005):
+        model, state = _top((0.01, 1.0, 0.0), dt)
+        every = int(round(1.0 / dt))
+        samples = []
+        for k in range(int(2 * 41.5092 / dt)):
+            step(model, state, dt, allow_unsafe_dt=True)
+            if (k + 1) % every == 0:
+                samples.append(to_matrix(state.body_quaternion[0]).T @ state.body_angular_velocity[0])
+        t = dt * every * np.arange(1, len(samples) + 1)
+        err.append(np.abs(np.array(samples) - _euler_reference((0.01, 1.0, 0.0), (1.0, 2.0, 3.0), t)).max(axis=0))
+    np.testing.assert_allclose(err[0] / err[1], 4.0, rtol=0.1)
 
 
 @pytest.mark.parametrize("omega0,period", [((1.0, 0.1, 0.0), 10.8557), ((0.0, 0.1, 1.0), 6.2780)])
