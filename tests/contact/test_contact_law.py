@@ -17,12 +17,16 @@ import numpy as np
 import pytest
 
 from rutlab.contact.effective import effective_shear, effective_young, reduced
-from rutlab.contact.hertz_mindlin import DAMPING_SCALE, carry_history, hertz_normal, mindlin_tangential
+from rutlab.contact.hertz_mindlin import carry_history, hertz_normal, mindlin_tangential
 from rutlab.contact.materials import Material, PairTable
+from rutlab.contact.restitution import damping_factor, edem_factor
 from rutlab.dem import ModelBuilder, compute_forces, step, templates
 
 REL = 1e-14
 
+
+DAMPING_SCALE = 2.0 * math.sqrt(5.0 / 6.0)
+"""gamma = 2 sqrt(5/6) b sqrt(S m*), as written in verification.md 2.4 (EDEM/LIGGGHTS createBetaEff)."""
 
 GLASS = Material("glass", young=4.8e10, poisson=0.20, density=2800, friction=10.0, restitution=0.5)
 LIME = Material("limestone", young=2.0e10, poisson=0.25, density=2500, friction=10.0, restitution=0.5)
@@ -323,3 +327,43 @@ def test_newton_third_law_and_torque_balance_two_clumps():
         checked += 1
     assert checked > 20
     assert max_contacts >= 2  # several sphere pairs between the two clumps
+
+
+def _impact_restitution(b: float, clipped: bool) -> float:
+    """Restitution of a damped Hertz impact, integrated here from the law as written in
+    verification.md 2.4: m* delta'' = -K delta^(3/2) - gamma delta', gamma = 2 sqrt(5/6) b
+    sqrt(S_n m*), S_n = 2 E* sqrt(R* delta), K = (4/3) E* sqrt(R*).  Since 2 E* sqrt(R*) =
+    (3/2) K, gamma = sqrt(5) b sqrt(K m*) delta^(1/4); with delta = L u, t = T tau, T^2 = m* /
+    (K L^(1/2)), L = v0 T: u'' = -u^(3/2) - sqrt(5) b u^(1/4) u', u(0) = 0, u'(0) = 1.  The
+    contact ends when the total force reaches zero (clipped) or when u returns to 0 (attraction
+    allowed); e = -u' there."""
+    from scipy.integrate import solve_ivp
+
+    c = DAMPING_SCALE * math.sqrt(1.5) * b          # = sqrt(5) b
+
+    def rhs(_t, y):
+        u = max(y[0], 0.0)
+        return [y[1], -(u**1.5) - c * u**0.25 * y[1]]
+
+    def end(_t, y):
+        u = max(y[0], 0.0)
+        return u**1.5 + c * u**0.25 * y[1] if clipped else y[0]
+
+    end.terminal, end.direction = True, -1.0
+    sol = solve_ivp(rhs, (0.0, 50.0), [1e-9, 1.0], events=end, rtol=1e-11, atol=1e-14, method="DOP853")
+    return float(-sol.y_events[0][0][1])
+
+
+@pytest.mark.parametrize("e, clipped_edem", [(0.1, 0.2527), (0.3, 0.3971), (0.5, 0.5503), (0.7, 0.7182),
+                                             (0.9, 0.9020), (0.98, 0.9801)])
+def test_restitution_table_of_verification_2_4(e, clipped_edem):
+    """verification.md 2.4 table (normal impact integrated to 1e-11): with the EDEM factor
+    b = -ln e / sqrt(ln^2 e + pi^2), the law returns e exactly when the attraction at the end of
+    contact is kept and the tabulated higher value when the force is clipped at zero; rutlab's
+    ``damping_factor`` (the clipped law inverted) returns e itself.  Table values to its 4
+    decimals (5e-5); the other two to 1e-6."""
+    b_edem = -math.log(e) / math.sqrt(math.log(e) ** 2 + math.pi**2)
+    assert edem_factor(e) == pytest.approx(b_edem, rel=1e-15)
+    assert _impact_restitution(b_edem, clipped=False) == pytest.approx(e, abs=1e-6)
+    assert _impact_restitution(b_edem, clipped=True) == pytest.approx(clipped_edem, abs=5e-5)
+    assert _impact_restitution(damping_factor(e), clipped=True) == pytest.approx(e, abs=1e-6)
