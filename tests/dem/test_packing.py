@@ -47,7 +47,19 @@ def test_overlapping_spheres_are_counted_once():
     assert volume == pytest.approx(dimer_exact(1.0)[0], rel=2e-3)
 
 
-def test_a_bed_too_thin_for_a_bulk_layer_is_refused():
-    c = _shifted_columns(1, 6, 0.005)
+def test_a_bed_too_thin_for_a_bulk_layer_is_refused_or_averaged_whole():
+    """One simple-cubic layer (H = 2 r) has no bulk one diameter clear of floor and top; with
+    clearance 0 it is averaged over its whole height: H = 2 r exactly (all the solid lies below
+    the top; the grid of d / 12 spans the layer exactly) and phi = pi / 6, the mean over one
+    lattice period, to the voxel error of this grid-aligned worst case (measured -1.12 %; +0.40 %
+    at d / 24, +0.14 % at d / 48)."""
+    r = 0.005
+    idx = np.arange(16)
+    x, y = (a.ravel() for a in np.meshgrid(idx, idx, indexing="ij"))
+    c = np.column_stack([(2 * x + 1) * r, (2 * y + 1) * r, np.full(x.size, r)])
+    rad = np.full(len(c), r)
     with pytest.raises(ValueError, match="too thin"):
-        bed_packing(c, np.full(len(c), 0.005), 0.0, (0.01, 0.05), (0.01, 0.05), 0.01)
+        bed_packing(c, rad, 0.0, (2 * r, 30 * r), (2 * r, 30 * r), 2 * r)
+    bp = bed_packing(c, rad, 0.0, (2 * r, 30 * r), (2 * r, 30 * r), 2 * r, clearance=0.0)
+    assert bp.height == pytest.approx(2 * r, rel=1e-12)
+    assert bp.packing_fraction == pytest.approx(math.pi / 6, rel=1.5e-2)

@@ -103,12 +103,15 @@ class BedPacking:
 
 
 def bed_packing(sphere_position, sphere_radius, floor: float, x_range, y_range, diameter: float,
-                spacing: float | None = None, max_iterations: int = 50) -> BedPacking:
+                spacing: float | None = None, clearance: float | None = None,
+                max_iterations: int = 50) -> BedPacking:
     """Bulk packing fraction and equivalent height of a bed on the floor z = ``floor`` (module
     docstring).  x_range, y_range: the horizontal extent of the measuring box (m, already clear
-    of the walls); diameter: the mean particle diameter d (m) that sets the bulk layer;
-    spacing: the voxel size (default d / 12)."""
+    of the walls); diameter: the mean particle diameter d (m); spacing: the voxel size (default
+    d / 12); clearance: how far the bulk layer keeps from the floor and the top (default d;
+    0 averages over the whole equivalent height)."""
     spacing = diameter / 12.0 if spacing is None else spacing
+    clearance = diameter if clearance is None else clearance
     top = float((sphere_position[:, 2] + sphere_radius).max())
     z, phi, h = solid_fraction_profile(sphere_position, sphere_radius, (x_range[0], y_range[0], floor),
                                        (x_range[1], y_range[1], top), spacing)
@@ -116,14 +119,14 @@ def bed_packing(sphere_position, sphere_radius, floor: float, x_range, y_range, 
     height = top - floor
     phi_b = 0.0
     for _ in range(max_iterations):
-        bulk = (z - floor >= diameter) & (z - floor <= height - diameter)
+        bulk = (z - floor >= clearance) & (z - floor <= height - clearance)
         if not bulk.any():
             raise ValueError(f"bed too thin for a bulk layer: equivalent height {height:.4g} m, "
-                             f"particle diameter {diameter:.4g} m (need at least 2 d)")
+                             f"clearance {clearance:.4g} m from the floor and the top")
         phi_b = float(phi[bulk].mean())
         new = solid / phi_b
         if abs(new - height) < 0.01 * h:
             height = new
             break
         height = new
-    return BedPacking(phi_b, height, z, phi, floor + diameter, floor + height - diameter)
+    return BedPacking(phi_b, height, z, phi, floor + clearance, floor + height - clearance)

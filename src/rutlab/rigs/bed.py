@@ -221,10 +221,15 @@ def surface_height(model, state, cell: float, margin: float, length: float, widt
 def bulk_packing(model, state, length: float, width: float, diameter: float) -> BedPacking:
     """Bulk packing fraction and equivalent height of the bed (``rutlab.dem.packing.bed_packing``),
     measured ``WALL_MARGIN`` diameters clear of the side and end walls (fewer in a bin too
-    small for that, but at least one diameter)."""
+    small for that, but at least one diameter); a bed less than two diameters deep has no bulk
+    layer, and its packing is the mean over its whole equivalent height."""
     margin = min(WALL_MARGIN * diameter, max(diameter, 0.25 * min(length, width)))
-    return bed_packing(state.sphere_position, model.sphere_radius, 0.0, (margin, length - margin),
-                       (-0.5 * width + margin, 0.5 * width - margin), diameter)
+    box = (state.sphere_position, model.sphere_radius, 0.0, (margin, length - margin),
+           (-0.5 * width + margin, 0.5 * width - margin), diameter)
+    try:
+        return bed_packing(*box)
+    except ValueError:                  # a bed under 2 d deep has no bulk: its whole height
+        return bed_packing(*box, clearance=0.0)
 
 
 def shape_counts(model) -> dict[str, int]:
