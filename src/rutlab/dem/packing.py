@@ -22,7 +22,8 @@ the deficit below it).  phi_b is the mean of phi(z) over the bulk layer ``d <= z
 (one diameter d clear of the floor and of the rough top, whose wall-like layering and surface
 roughness lower the local fraction; verification.md §6.2 asks the measure away from walls).
 The two equations are solved together by fixed-point iteration from the highest sphere top.
-In the horizontal the box keeps ``margin`` clear of the side walls.
+In the horizontal the caller gives the measuring box, already clear of the side walls
+(``rutlab.rigs.bed.bulk_packing``: 2 d).
 
 This replaces "solid volume / (floor area x highest sphere top)", which mixes the bulk with the
 roughness of the top layer and, in a small bin, with one extreme particle: a plate-compacted
