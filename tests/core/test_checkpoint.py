@@ -25,7 +25,7 @@ from rutlab.contact.materials import Material
 from rutlab.core import checkpoint
 from rutlab.core.checkpoint import FORMAT_VERSION, load_checkpoint, save_checkpoint
 from rutlab.core.errors import InputError
-from rutlab.dem import ModelBuilder, step
+from rutlab.dem import ModelBuilder, step, templates
 from rutlab.dem.model import Wall, _Particle
 from rutlab.dem.quaternion import random_unit
 from rutlab.dem.size_distribution import paper_default
@@ -117,6 +117,50 @@ def test_shared_objects_stay_shared(tmp_path):
     back = round_trip(tmp_path, first={"a": a, "rng": rng}, second=[a, rng])
     assert back["first"]["a"] is back["second"][0]
     assert back["first"]["rng"] is back["second"][1]
+
+
+def _particles(n):
+    rng = np.random.default_rng(3)
+    out = [_Particle(k % 3, f"gravel-{k}", rng.normal(size=3), np.array([1.0, 0, 0, -0.0]), np.full(3, np.nan),
+                     rng.normal(size=3), k % 2 == 0) for k in range(n)]
+    out[1].position[0] = -0.0
+    return out
+
+
+def test_lists_of_one_dataclass_are_stored_as_tables_and_round_trip_bit_identically(tmp_path):
+    """A list of N dataclass instances with leaf attributes is one table node, not N x attributes
+    nodes (1,125 clump templates were 6,751 nodes and 3.7 s per run checkpoint), and a long list
+    of scalars of one kind (a history column) one dataset; the values, their types, the ragged
+    arrays, the read-only flags and the sharing come back exactly."""
+    parts = _particles(checkpoint.TABLE_MIN_ITEMS + 3)
+    tpls = tuple(templates.cube(0.004 + 1e-4 * k) if k % 2 else templates.cylinder(0.005 + 1e-4 * k)
+                 for k in range(12))
+    assert len({t.sphere_count for t in tpls}) > 1                # ragged member arrays
+    short = _particles(checkpoint.TABLE_MIN_ITEMS - 1)           # below the table size
+    odd = _particles(checkpoint.TABLE_MIN_ITEMS)
+    odd[3]._scratch = np.ones(2)                                  # one item with an extra attribute
+    floats = [0.1 * k for k in range(9)] + [math.nan, -0.0, math.inf]
+    values = {"floats": floats, "ints": tuple(range(-3, 5)) + (2**63 - 1,), "strs": [f"s{k} ü" for k in range(8)],
+              "bools": [k % 3 == 0 for k in range(8)], "f4": [np.float32(k) for k in range(8)],
+              "huge": [2**64] * 8, "mixed": [1.0] * 7 + [1]}
+    tree = {"particles": parts, "templates": tpls, "short": short, "odd": odd, "values": values,
+            "again": [parts[4], tpls[2].sphere_offset]}          # items and arrays reached twice
+    back = round_trip(tmp_path, **tree)
+    assert_identical(tree, back)
+    assert back["again"][0] is back["particles"][4] and back["again"][1] is back["templates"][2].sphere_offset
+    assert not back["templates"][5].sphere_radius.flags.writeable and back["particles"][0].position.flags.writeable
+    with h5py.File(tmp_path / "checkpoint.h5") as f:
+        assert f["particles"].attrs["type"] == "list_table" and f["templates"].attrs["type"] == "tuple_table"
+        assert f["short"].attrs["type"] == "list" and f["odd"].attrs["type"] == "list"
+        assert f["again/0"].attrs["target"] == "/particles#4"
+        kinds = {f[f"values/{k}"].attrs["key"]: f[f"values/{k}"].attrs["type"] for k in f["values"]}
+        assert kinds == {"floats": "list_values", "ints": "tuple_values", "strs": "list_values",
+                         "bools": "list_values", "f4": "list_values", "huge": "list", "mixed": "list"}
+        nodes = []
+        f["templates"].visit(nodes.append)
+        assert len(nodes) == 14    # name, volume; 3 array groups (data, lengths, readonly)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        back["templates"][0].volume = 1.0
 
 
 def test_file_layout_and_attributes(tmp_path):

@@ -94,7 +94,7 @@ class PairTable:
 
     @property
     def rolling_enabled(self) -> bool:
-        return bool(np.any(self.rolling_friction > 0.0))
+        return bool((self.rolling_friction > 0.0).any())
 
     @staticmethod
     def build(materials: list[Material], overrides: list[PairOverride] = ()) -> "PairTable":

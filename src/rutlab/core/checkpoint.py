@@ -29,7 +29,13 @@ places) is stored once and read back as one object; a reference cycle is refused
 
 Layout (``h5ls -r`` shows it): one HDF5 node per object, named by its keyword (top level) or
 attribute name (dataclasses); items of tuples, lists and dicts are numbered children ``0, 1, ...``,
-a dict item keeps its key in the attribute ``key``.  Every node has an attribute ``type``
+a dict item keeps its key in the attribute ``key``.  A tuple or list of at least
+:data:`TABLE_MIN_ITEMS` instances of one dataclass with leaf attributes (the per-particle clump
+templates of a bed) is one ``tuple_table``/``list_table`` node instead, one dataset per attribute
+(arrays concatenated along their first axis with their ``lengths`` and ``readonly`` flags): a
+checkpoint of N particles is then a few dozen HDF5 nodes, not several per particle.  Likewise a
+tuple or list of at least that many scalars of one kind (the history columns) is one
+``tuple_values``/``list_values`` dataset with the attribute ``kind``.  Every node has an attribute ``type``
 (``dataclass`` with ``class``, ``ndarray``, ``dict``, ..., ``ref`` with ``target``, the HDF5 path
 of an object stored earlier).  The root has ``format``, ``format_version`` and
 ``rutlab_version``.  The first 512 bytes (an HDF5 user block, skipped by HDF5 tools) hold
@@ -59,8 +65,9 @@ import rutlab
 from rutlab.core.errors import InputError
 
 FORMAT = "rutlab-checkpoint"
-FORMAT_VERSION = 1
-"""Version of the file layout; files with a newer version are refused by :func:`load_checkpoint`."""
+FORMAT_VERSION = 2
+"""Version of the file layout; files with a newer version are refused by :func:`load_checkpoint`
+(version 2 added the tables; version 1 files are read as before)."""
 
 COMPRESS_MIN_BYTES = 1 << 16
 """With ``save_checkpoint(..., compress=True)``, arrays of at least this size (bytes) are stored
@@ -71,6 +78,10 @@ _SUPPORTED = ("a rutlab dataclass, numpy array or scalar (bool/int/uint/float/co
 _CLASS_ALLOWED = "a dataclass defined at module level in the rutlab package"
 _BIT_GENERATORS = ("MT19937", "PCG64", "PCG64DXSM", "Philox", "SFC64")
 _NUMERIC_KINDS = "biufc"
+TABLE_MIN_ITEMS = 8
+"""A tuple or list of at least this many instances of one dataclass with leaf attributes is
+stored as one table (one dataset per attribute) instead of one HDF5 node per value."""
+_VALUE_KINDS = ("float", "int", "bool", "str", "numpy_scalar")
 _HEADER_BYTES = 512  # HDF5 user block, ignored by HDF5 tools
 _MAGIC = b"rutlab-checkpoint sha256 "
 
@@ -205,6 +216,10 @@ class _Writer:
             ds.attrs["type"] = "ndarray"
             if not obj.flags.writeable:
                 ds.attrs["readonly"] = True
+        elif kind in (tuple, list) and len(obj) >= TABLE_MIN_ITEMS and _column_kind(obj) in _VALUE_KINDS:
+            _values(group, name, obj, _column_kind(obj), f"{kind.__name__}_values")
+        elif kind in (tuple, list) and (columns := self._table_columns(obj)) is not None:
+            self._write_table(_group(group, name, f"{kind.__name__}_table"), obj, columns)
         elif kind in (tuple, list):
             g = _group(group, name, kind.__name__)
             for k, item in enumerate(obj):
@@ -228,12 +243,100 @@ class _Writer:
         else:
             raise InputError(path, kind, _SUPPORTED)
 
+    def _table_columns(self, items) -> dict[str, str] | None:
+        """{attribute: column kind} if ``items`` can be stored as one table (module docstring),
+        else None: at least TABLE_MIN_ITEMS instances of one rutlab dataclass with the same
+        attributes, each attribute of one leaf kind in every item (float, int, bool, str, NumPy
+        scalars of one dtype, or arrays of one dtype with the same trailing shape), and no item or
+        array reached anywhere else so far or twice in the table."""
+        if len(items) < TABLE_MIN_ITEMS:
+            return None
+        cls = type(items[0])
+        if not (dataclasses.is_dataclass(cls) and hasattr(items[0], "__dict__")) or not cls.__module__.startswith("rutlab"):
+            return None
+        names = tuple(vars(items[0]))
+        seen: set[int] = set()
+        for item in items:
+            if type(item) is not cls or tuple(vars(item)) != names or id(item) in self.memo or id(item) in seen:
+                return None
+            seen.add(id(item))
+        columns = {}
+        for attr in names:
+            values = [vars(item)[attr] for item in items]
+            kind = _column_kind(values)
+            if kind is None:
+                return None
+            if kind == "ndarray":
+                for v in values:
+                    if id(v) in self.memo or id(v) in seen:
+                        return None
+                    seen.add(id(v))
+            columns[attr] = kind
+        return columns
+
+    def _write_table(self, g: h5py.Group, items, columns: dict[str, str]) -> None:
+        cls = type(items[0])
+        g.attrs["class"] = f"{cls.__module__}:{cls.__qualname__}"
+        g.attrs["count"] = len(items)
+        for k, item in enumerate(items):
+            self.memo[id(item)] = (item, f"{g.name}#{k}")
+        for attr, kind in columns.items():
+            values = [vars(item)[attr] for item in items]
+            name = _link_name(attr, f"{g.name}.{attr}")
+            if kind == "ndarray":
+                col = _group(g, name, "ndarray")
+                col.create_dataset("data", data=np.concatenate(values, axis=0))
+                col.create_dataset("lengths", data=np.array([v.shape[0] for v in values], np.int64))
+                col.create_dataset("readonly", data=np.array([not v.flags.writeable for v in values]))
+                for k, v in enumerate(values):
+                    self.memo[id(v)] = (v, f"{col.name}#{k}")
+            else:
+                _values(g, name, values, kind, kind)
+
     def _write_items(self, g: h5py.Group, items: dict, path: str) -> None:
         for k, (key, value) in enumerate(items.items()):
             if type(key) is not str:
                 raise InputError(f"{path}[{key!r}]", key, "a str dict key (dicts must have str keys)")
             self.write(g, str(k), value, f"{path}[{key!r}]")
             g[str(k)].attrs["key"] = key
+
+
+def _column_kind(values: list) -> str | None:
+    """The table column kind of ``values`` (one per item), or None if they are not one leaf kind."""
+    kinds = {type(v) for v in values}
+    if len(kinds) != 1:
+        return None
+    kind = kinds.pop()
+    if kind in (float, bool, str):
+        return kind.__name__
+    if kind is int:
+        return "int" if all(-(2**63) <= v < 2**63 for v in values) else None
+    if issubclass(kind, np.generic):
+        dtypes = {v.dtype for v in values}
+        return "numpy_scalar" if len(dtypes) == 1 and values[0].dtype.kind in _NUMERIC_KINDS else None
+    if kind is np.ndarray:
+        first = values[0]
+        if first.ndim == 0 or first.dtype.kind not in _NUMERIC_KINDS:
+            return None
+        if all(v.dtype == first.dtype and v.shape[1:] == first.shape[1:] for v in values):
+            return "ndarray"
+    return None
+
+
+def _values(group: h5py.Group, name: str, values, kind: str, type_name: str) -> None:
+    """One dataset of scalars of one ``kind`` (a table column, or a long list of numbers)."""
+    data = list(values) if kind == "str" else np.array(values, dtype=np.int64 if kind == "int" else None)
+    ds = group.create_dataset(name, data=data, dtype=h5py.string_dtype() if kind == "str" else None)
+    ds.attrs["type"] = type_name
+    ds.attrs["kind"] = kind
+
+
+def _read_values(ds, kind: str) -> list:
+    if kind == "str":
+        return list(ds.asstr()[...])
+    if kind in ("float", "int", "bool"):
+        return ds[...].tolist()
+    return list(ds[...])
 
 
 def _scalar(group: h5py.Group, name: str, value, type_name: str) -> h5py.Dataset:
@@ -308,6 +411,12 @@ class _Reader:
         if kind in ("tuple", "list"):
             items = [self.read(node, k, f"{path}[{i}]") for i, k in enumerate(node)]
             return tuple(items) if kind == "tuple" else items
+        if kind in ("tuple_values", "list_values"):
+            values = _read_values(node, node.attrs["kind"])
+            return tuple(values) if kind == "tuple_values" else values
+        if kind in ("tuple_table", "list_table"):
+            items = self._read_table(node, path)
+            return tuple(items) if kind == "tuple_table" else items
         if kind in ("dict", "generator"):
             items = {}
             for k in node:
@@ -321,7 +430,40 @@ class _Reader:
                 object.__setattr__(obj, attr, self.read(node, attr, f"{path}.{attr}"))
             return obj
         raise InputError(path, kind, "a node type written by save_checkpoint (none, bool, int, float, str, "
-                                     "numpy_scalar, ndarray, tuple, list, dict, generator, dataclass)")
+                                     "numpy_scalar, ndarray, tuple, list, tuple_values, list_values, tuple_table, "
+                                     "list_table, dict, generator, dataclass)")
+
+    def _read_table(self, node, path: str) -> list:
+        cls = _resolve_class(node.attrs["class"], path)
+        n = int(node.attrs["count"])
+        columns = {}
+        for attr in node:
+            col = node[attr]
+            kind = col.attrs["type"]
+            if kind == "ndarray":
+                data, lengths, readonly = col["data"][...], col["lengths"][...], col["readonly"][...]
+                if lengths.shape != (n,) or readonly.shape != (n,) or int(lengths.sum()) != data.shape[0]:
+                    raise InputError(f"{path}.{attr}", "inconsistent table column", "a file written by save_checkpoint")
+                values = np.split(data, np.cumsum(lengths)[:-1])
+                for k, (v, ro) in enumerate(zip(values, readonly)):
+                    v = values[k] = v.copy()
+                    v.setflags(write=not ro)
+                    self.memo[f"{col.name}#{k}"] = v
+            elif kind in _VALUE_KINDS:
+                values = _read_values(col, kind)
+            else:
+                raise InputError(f"{path}.{attr}", kind, f"a table column of type ndarray or one of {_VALUE_KINDS}")
+            if len(values) != n:
+                raise InputError(f"{path}.{attr}", f"{len(values)} values", f"{n}, one per item")
+            columns[attr] = values
+        items = []
+        for k in range(n):
+            obj = object.__new__(cls)
+            for attr, values in columns.items():
+                object.__setattr__(obj, attr, values[k])
+            self.memo[f"{node.name}#{k}"] = obj
+            items.append(obj)
+        return items
 
 
 def _resolve_class(name: str, path: str) -> type:

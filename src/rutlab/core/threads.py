@@ -32,10 +32,10 @@ def set_threads(threads: int) -> None:
 @contextlib.contextmanager
 def serial_below(n: int, threshold: int = PARALLEL_MIN_ITEMS):
     """Run the enclosed Numba kernels on one thread if ``n < threshold``."""
-    if n >= threshold:
+    prev = 1 if n >= threshold else numba.get_num_threads()
+    if prev == 1:
         yield
         return
-    prev = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
         yield

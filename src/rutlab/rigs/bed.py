@@ -21,7 +21,7 @@ Protocol (``prepare_bed``; keys of the scenario's ``[gravel]``, ``[bin]`` and ``
    gravel's own friction.
 
 A preparation given :class:`BedCheckpoints` saves a :class:`Preparation` (phase, Model, State,
-what was measured) every checkpoint interval of simulated time and on SIGINT/SIGTERM, and
+what was measured) every ``bed.checkpoint_interval`` of simulated time and on SIGINT/SIGTERM, and
 continues from it when run again: the bed is bit-identical to an uninterrupted preparation.
 
 Reported (``Bed.report``): particle and sphere counts, surface height (the mean over a grid of
@@ -92,6 +92,7 @@ def signature(scenario) -> dict:
     """The scenario keys a bed depends on (see the module docstring)."""
     bed = scenario.bed.model_dump()
     bed.pop("file")
+    bed.pop("checkpoint_interval")
     return {"gravel": scenario.gravel.model_dump(), "bin": scenario.bin.model_dump(), "bed": bed,
             "seed": scenario.run.seed}
 

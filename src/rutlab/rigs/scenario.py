@@ -118,6 +118,8 @@ class BedSection(_Section):
     compaction_speed: float = Field(0.1, gt=0.0, le=10.0, description="speed of the compaction plate, m/s")
     file: str = Field("", description="bed file (HDF5) to reuse; empty: prepare the bed and save it as "
                       "bed.h5 in the run directory (a relative path is relative to the scenario file)")
+    checkpoint_interval: float = Field(0.05, gt=0.0, le=1e4, description="bed-checkpoint.h5 interval of simulated "
+                                       "preparation time, s (the bed does not depend on it)")
 
 
 class TireSection(_Section):

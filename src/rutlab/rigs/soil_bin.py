@@ -253,7 +253,7 @@ def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None, stop_at
                 bed, bed_path = load_bed(run_dir / "bed.h5", scenario), str(run_dir / "bed.h5")
             else:
                 bed, bed_path = obtain_bed(scenario, run_dir, progress.bed_update,
-                                           BedCheckpoints(run_dir / BED_CHECKPOINT, scenario.run.checkpoint_interval,
+                                           BedCheckpoints(run_dir / BED_CHECKPOINT, scenario.bed.checkpoint_interval,
                                                           run_dir, stop))
             model, state, rig = tire_test.build_rig(scenario, bed)
             session = {"bed": dict(bed.report, file=bed_path, setup_wall_s=time.perf_counter() - t_wall),

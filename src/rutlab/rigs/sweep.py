@@ -236,14 +236,14 @@ def _check_existing(c: Combination) -> None:
 
 def _prepare_bed_task(path: str, scenario: Scenario) -> str:
     """Worker task: prepare and save the shared bed unless it is there already.  The preparation
-    checkpoints to ``bed-<digest>-checkpoint.h5`` every ``run.checkpoint_interval``, so that a
+    checkpoints to ``bed-<digest>-checkpoint.h5`` every ``bed.checkpoint_interval``, so that a
     task retried after its worker died, or the next run of the sweep, continues it."""
     with _NUMBA_LOCK:
         bed = Path(path)
         if not bed.is_file():
             set_threads(scenario.run.threads)
             ckpt = bed.with_name(f"{bed.stem}-checkpoint.h5")
-            save_bed(bed, prepare_bed(scenario, checkpoints=BedCheckpoints(ckpt, scenario.run.checkpoint_interval)))
+            save_bed(bed, prepare_bed(scenario, checkpoints=BedCheckpoints(ckpt, scenario.bed.checkpoint_interval)))
             ckpt.unlink(missing_ok=True)
     return path
 
