@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from rutlab.contact.effective import effective_shear, effective_young, reduced
-from rutlab.contact.hertz_mindlin import carry_history, hertz_normal, mindlin_tangential
+from rutlab.contact.laws.hertz_mindlin import hertz_normal, mindlin_tangential
+from rutlab.contact.laws.tangential import carry_history
 from rutlab.contact.materials import Material, PairTable
 from rutlab.contact.restitution import damping_factor, edem_factor
 from rutlab.dem import ModelBuilder, compute_forces, step, templates
@@ -367,3 +368,16 @@ def test_restitution_table_of_verification_2_4(e, clipped_edem):
     assert _impact_restitution(b_edem, clipped=False) == pytest.approx(e, abs=1e-6)
     assert _impact_restitution(b_edem, clipped=True) == pytest.approx(clipped_edem, abs=5e-5)
     assert _impact_restitution(damping_factor(e), clipped=True) == pytest.approx(e, abs=1e-6)
+
+
+def test_the_law_registry_names_its_laws():
+    """rutlab.contact.laws: every registered name maps to its kind; an unknown name is one
+    InputError naming the field and the laws there are."""
+    from rutlab.contact.laws import HERTZ_MINDLIN, LAWS, LINEAR_PENALTY, law_kind
+    from rutlab.core.errors import InputError
+
+    assert LAWS == {"hertz_mindlin": HERTZ_MINDLIN, "linear_penalty": LINEAR_PENALTY}
+    assert law_kind("hertz_mindlin") == 0 and law_kind("linear_penalty", "ground.law") == 1
+    with pytest.raises(InputError) as err:
+        law_kind("jkr", "gravel.contact_law")
+    assert err.value.field == "gravel.contact_law" and "hertz_mindlin" in str(err.value)

@@ -7,6 +7,7 @@ bit-identical rows and final state" (DESIGN.md: Checkpoint = State + Model); equ
 byte equality of every array (np.ndarray.tobytes), not a tolerance.
 """
 
+import collections
 import dataclasses
 import hashlib
 import math
@@ -25,6 +26,7 @@ from rutlab.contact.materials import Material
 from rutlab.core import checkpoint
 from rutlab.core.checkpoint import FORMAT_VERSION, load_checkpoint, save_checkpoint
 from rutlab.core.errors import InputError
+from rutlab.coupling.records import Slots, empty_slots
 from rutlab.dem import ModelBuilder, step, templates
 from rutlab.dem.model import Wall, _Particle
 from rutlab.dem.quaternion import random_unit
@@ -161,6 +163,24 @@ def test_lists_of_one_dataclass_are_stored_as_tables_and_round_trip_bit_identica
         assert len(nodes) == 14    # name, volume; 3 array groups (data, lengths, readonly)
     with pytest.raises(dataclasses.FrozenInstanceError):
         back["templates"][0].volume = 1.0
+
+
+def test_kernel_records_round_trip_as_their_class(tmp_path):
+    """NamedTuple records of rutlab (the coupling's contact slots live in the State as one)
+    come back as the same class with the same fields; a foreign NamedTuple is refused."""
+    slots = empty_slots(3, 4)
+    slots.history[1, 2] = [0.5, -0.0, math.nan]
+    back = round_trip(tmp_path, slots=slots, walls=[slots.count])
+    assert type(back["slots"]) is Slots and back["slots"]._fields == Slots._fields
+    assert_identical(tuple(slots), tuple(back["slots"]))
+    assert back["walls"][0] is back["slots"].count
+    with h5py.File(tmp_path / "checkpoint.h5") as f:
+        assert f["slots"].attrs["type"] == "namedtuple"
+        assert f["slots"].attrs["class"] == "rutlab.coupling.records:Slots"
+    Foreign = collections.namedtuple("Foreign", "a b")
+    with pytest.raises(InputError) as err:
+        save_checkpoint(tmp_path / "foreign.h5", x=Foreign(1, 2))
+    assert err.value.field == "x"
 
 
 def test_file_layout_and_attributes(tmp_path):

@@ -90,7 +90,7 @@ def test_coupled_run_resumed_from_a_checkpoint_is_bit_identical(tmp_path):
     # preconditions: both halves exercise contacts with history, list rebuilds, FE deformation
     assert at_checkpoint[2] > 10 and state.coupling.contact_count >= 5 and state.dem.contact_count >= 2
     assert state.dem.neighbour_builds > at_checkpoint[0] and state.coupling.builds > at_checkpoint[1]
-    assert np.count_nonzero(state.coupling.slots["history"]) > 10 and np.count_nonzero(state.dem.pair_rolling) > 0
+    assert np.count_nonzero(state.coupling.slots.history) > 10 and np.count_nonzero(state.dem.pair_rolling) > 0
     assert state.fem.energy_internal > 0.0 and state.step_count == 2 * N
     assert state.dem.health_record.step == 2 * N                               # the health checks ran
     # history rows and final state, bit for bit

@@ -131,15 +131,17 @@ def test_rim_gap_and_normal_are_continuous_past_the_open_end():
     """Beyond an end the nearest point of the tube is its rim circle (rutlab.dem.walls): for a
     centre at (rho, s) with s < s0, g = sqrt((s - s0)^2 + (rho - R)^2) and n = ((s - s0) a +
     (rho - R) e_rho) / g; at s = s0 this is the face's g = |rho - R|, n = -e_rho (inside)."""
+    from rutlab.dem.records import Walls
     from rutlab.dem.walls import CYLINDER_INSIDE, wall_gap
 
-    kind = np.array([CYLINDER_INSIDE])
-    point, axis = np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]])
-    radius, extent = np.array([1.0]), np.array([[0.0, 1.0]])
+    walls = Walls(wall_kind=np.array([CYLINDER_INSIDE]), wall_point=np.zeros((1, 3)),
+                  wall_normal=np.array([[0.0, 0.0, 1.0]]), wall_radius=np.array([1.0]),
+                  wall_extent=np.array([[0.0, 1.0]]), wall_velocity=np.zeros((1, 3)),
+                  wall_radial_velocity=np.zeros(1), wall_material=np.zeros(1, np.int64))
     for s in (-0.3, -0.05, -1e-9, 0.0, 1e-9, 0.4, 1.0, 1.0 + 1e-9, 1.2):
         for rho in (0.8, 0.95, 1.05, 1.3):
             x = rho * np.array([math.cos(0.7), math.sin(0.7), 0.0]) + [0.0, 0.0, s]
-            active, g, nx, ny, nz = wall_gap(0, kind, point, axis, radius, extent, *x)
+            active, g, nx, ny, nz = wall_gap(0, walls, *x)
             ds = s if s < 0.0 else (s - 1.0 if s > 1.0 else 0.0)
             assert active and g == pytest.approx(math.hypot(ds, rho - 1.0), rel=1e-12)
             n_expected = (np.array([math.cos(0.7), math.sin(0.7), 0.0]) * (rho - 1.0) + [0.0, 0.0, ds]) / g

@@ -9,14 +9,10 @@ computed by hand from that law for a flat patch whose tributary areas are known 
 import numpy as np
 import pytest
 
+from rutlab.contact.laws.linear_penalty import penalty_traction
 from rutlab.core.errors import InputError
 from rutlab.fem.mesh import HexMesh
-from rutlab.rigs.ground_contact import (
-    build_ground,
-    ground_forces,
-    ground_state,
-    plane_contact_traction,
-)
+from rutlab.rigs.ground_contact import build_ground, ground_forces, ground_state
 
 
 def plate(nx=2, ny=2, size=0.1, thick=0.02, rotation=None, shift=(0.0, 0.0, 0.0)):
@@ -102,7 +98,7 @@ def test_coulomb_stick_then_slip():
     k, kt, mu, d, dt = 1e9, 5e8, 0.4, 1e-3, 1e-5
     vt = np.array([0.3, 0.0, 0.0])
     # stick: one step, |t| = kt |vt| dt = 1.5e3 Pa < mu k d = 4e5 Pa
-    t = plane_contact_traction(-d, 0.0, *vt, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, k, 0.0, kt, mu, dt)
+    t = penalty_traction(-d, 0.0, *vt, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, k, 0.0, kt, mu, dt)
     np.testing.assert_allclose(t, [k * d, -kt * 0.3 * dt, 0.0, 0.0], rtol=1e-12)
     # slip: after many steps the traction saturates at mu p, opposite to the sliding direction
     mesh = plate(nx=1, ny=1)
@@ -121,7 +117,7 @@ def test_coulomb_stick_then_slip():
 
 def test_traction_stays_in_plane():
     # a tangential velocity with a normal component: the stored traction has no normal part
-    t = plane_contact_traction(-1e-3, 0.2, 0.1, 0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0, 1.0,
+    t = penalty_traction(-1e-3, 0.2, 0.1, 0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0, 1.0,
                                1e9, 0.0, 1e9, 1.0, 1e-5)
     assert t[3] == 0.0
 

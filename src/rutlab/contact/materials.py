@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -76,6 +77,18 @@ class PairOverride:
     rolling_friction: float | None = None
 
 
+class PairCoefficients(NamedTuple):
+    """The pair table as the contact kernels take it (a flat record of arrays named as in
+    :class:`PairTable`): (nm, nm) arrays for particle pairs, or (nm,) rows against one surface
+    material."""
+
+    e_star: np.ndarray
+    g_star: np.ndarray
+    damping: np.ndarray
+    friction: np.ndarray
+    rolling_friction: np.ndarray
+
+
 @dataclass(frozen=True)
 class PairTable:
     """Symmetric (material_count, material_count) arrays of pair properties.
@@ -95,6 +108,13 @@ class PairTable:
     @property
     def rolling_enabled(self) -> bool:
         return bool((self.rolling_friction > 0.0).any())
+
+    def coefficients(self, against: int | None = None) -> PairCoefficients:
+        """The kernel record: all pairs, or the row of every material ``against`` one material."""
+        arrays = (self.e_star, self.g_star, self.damping, self.friction, self.rolling_friction)
+        if against is None:
+            return PairCoefficients(*arrays)
+        return PairCoefficients(*(np.ascontiguousarray(a[:, against]) for a in arrays))
 
     @staticmethod
     def build(materials: list[Material], overrides: list[PairOverride] = ()) -> "PairTable":

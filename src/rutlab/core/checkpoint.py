@@ -9,6 +9,8 @@ Example::
 
 What can be saved: any tree of
 
+* instances of NamedTuple classes defined at module level in the ``rutlab`` package (the
+  kernel records; read back by calling the class with the saved fields);
 * instances of dataclasses defined at module level in the ``rutlab`` package, frozen or not.
   Their ``__dict__`` is saved, so ``init=False`` fields and private attributes set later
   (``State._checked_dt``, ``FemState._acc``) come back too.  Loading looks the class up by
@@ -75,7 +77,7 @@ gzip level 1 + shuffle compressed; smaller ones are not worth a chunked layout."
 
 _SUPPORTED = ("a rutlab dataclass, numpy array or scalar (bool/int/uint/float/complex), None, bool, "
              "int, float, str, tuple, list, dict with str keys or numpy.random.Generator")
-_CLASS_ALLOWED = "a dataclass defined at module level in the rutlab package"
+_CLASS_ALLOWED = "a dataclass or NamedTuple class defined at module level in the rutlab package"
 _BIT_GENERATORS = ("MT19937", "PCG64", "PCG64DXSM", "Philox", "SFC64")
 _NUMERIC_KINDS = "biufc"
 TABLE_MIN_ITEMS = 8
@@ -216,6 +218,11 @@ class _Writer:
             ds.attrs["type"] = "ndarray"
             if not obj.flags.writeable:
                 ds.attrs["readonly"] = True
+        elif isinstance(obj, tuple) and _is_record(kind):
+            g = _group(group, name, "namedtuple")
+            g.attrs["class"] = _class_name(kind, path)
+            for attr, value in zip(kind._fields, obj):
+                self.write(g, _link_name(attr, f"{path}.{attr}"), value, f"{path}.{attr}")
         elif kind in (tuple, list) and len(obj) >= TABLE_MIN_ITEMS and _column_kind(obj) in _VALUE_KINDS:
             _values(group, name, obj, _column_kind(obj), f"{kind.__name__}_values")
         elif kind in (tuple, list) and (columns := self._table_columns(obj)) is not None:
@@ -233,11 +240,8 @@ class _Writer:
                 raise InputError(path, state["bit_generator"], f"a Generator over one of {_BIT_GENERATORS}")
             self._write_items(_group(group, name, "generator"), state, path)
         elif dataclasses.is_dataclass(obj) and not isinstance(obj, type) and hasattr(obj, "__dict__"):
-            cls_name = f"{kind.__module__}:{kind.__qualname__}"
-            if _resolve_class(cls_name, path) is not kind:
-                raise InputError(path, cls_name, _CLASS_ALLOWED)
             g = _group(group, name, "dataclass")
-            g.attrs["class"] = cls_name
+            g.attrs["class"] = _class_name(kind, path)
             for attr, value in vars(obj).items():
                 self.write(g, _link_name(attr, f"{path}.{attr}"), value, f"{path}.{attr}")
         else:
@@ -299,6 +303,19 @@ class _Writer:
                 raise InputError(f"{path}[{key!r}]", key, "a str dict key (dicts must have str keys)")
             self.write(g, str(k), value, f"{path}[{key!r}]")
             g[str(k)].attrs["key"] = key
+
+
+def _is_record(cls: type) -> bool:
+    """A NamedTuple class (a tuple subclass with ``_fields``)."""
+    return issubclass(cls, tuple) and cls is not tuple and isinstance(getattr(cls, "_fields", None), tuple)
+
+
+def _class_name(cls: type, path: str) -> str:
+    """``module:qualname`` of a class that :func:`_resolve_class` finds again, else InputError."""
+    name = f"{cls.__module__}:{cls.__qualname__}"
+    if _resolve_class(name, path) is not cls:
+        raise InputError(path, name, _CLASS_ALLOWED)
+    return name
 
 
 def _column_kind(values: list) -> str | None:
@@ -423,18 +440,23 @@ class _Reader:
                 key = node[k].attrs["key"]
                 items[key] = self.read(node, k, f"{path}[{key!r}]")
             return items if kind == "dict" else _generator(items, path)
+        if kind == "namedtuple":
+            cls = _resolve_class(node.attrs["class"], path, record=True)
+            if list(node) != list(cls._fields):
+                raise InputError(path, list(node), f"the fields {list(cls._fields)} of {cls.__qualname__}")
+            return cls(*(self.read(node, attr, f"{path}.{attr}") for attr in node))
         if kind == "dataclass":
-            cls = _resolve_class(node.attrs["class"], path)
+            cls = _resolve_class(node.attrs["class"], path, record=False)
             obj = object.__new__(cls)
             for attr in node:
                 object.__setattr__(obj, attr, self.read(node, attr, f"{path}.{attr}"))
             return obj
         raise InputError(path, kind, "a node type written by save_checkpoint (none, bool, int, float, str, "
                                      "numpy_scalar, ndarray, tuple, list, tuple_values, list_values, tuple_table, "
-                                     "list_table, dict, generator, dataclass)")
+                                     "list_table, dict, generator, dataclass, namedtuple)")
 
     def _read_table(self, node, path: str) -> list:
-        cls = _resolve_class(node.attrs["class"], path)
+        cls = _resolve_class(node.attrs["class"], path, record=False)
         n = int(node.attrs["count"])
         columns = {}
         for attr in node:
@@ -466,8 +488,9 @@ class _Reader:
         return items
 
 
-def _resolve_class(name: str, path: str) -> type:
-    """The rutlab dataclass named ``module:qualname``; nothing outside the rutlab package."""
+def _resolve_class(name: str, path: str, record: bool | None = None) -> type:
+    """The rutlab dataclass (or, with ``record``, NamedTuple class) named ``module:qualname``;
+    nothing outside the rutlab package.  ``record=None`` accepts either."""
     module, _, qualname = str(name).partition(":")
     if module != "rutlab" and not module.startswith("rutlab."):
         raise InputError(path, name, _CLASS_ALLOWED)
@@ -477,7 +500,9 @@ def _resolve_class(name: str, path: str) -> type:
             cls = getattr(cls, part)
     except (ImportError, AttributeError):
         raise InputError(path, name, _CLASS_ALLOWED) from None
-    if not (isinstance(cls, type) and dataclasses.is_dataclass(cls)):
+    is_record = isinstance(cls, type) and _is_record(cls)
+    is_dataclass = isinstance(cls, type) and dataclasses.is_dataclass(cls)
+    if not (is_record if record else is_dataclass if record is False else is_record or is_dataclass):
         raise InputError(path, name, _CLASS_ALLOWED)
     return cls
 

@@ -32,7 +32,7 @@ writing only its own rows; serial twins for small lists, so no thread-count swit
    slid from one segment, edge or node to the next) takes over the history of the nearest
    previous contact of the sphere within ``HANDOVER`` r of its contact point, carried to the new
    tangent plane.  A genuinely new contact starts at zero.
-4. Forces: ``rutlab.contact.hertz_mindlin.contact_response`` (the same law as sphere-sphere
+4. Forces: ``rutlab.contact.laws.hertz_mindlin.contact_response`` (the same law as sphere-sphere
    and sphere-wall), R* = r (the segment is locally flat), E*, G*, damping factor b and friction
    mu of the sphere's material against the surface material.  Effective mass
    1/m* = 1/m_clump + sum_I N_I^2 / m_I: the apparent mass of the lumped FE nodes at the
@@ -53,7 +53,8 @@ import types
 
 from numba import njit, prange
 
-from rutlab.contact.hertz_mindlin import carry_history, contact_response
+from rutlab.contact.laws.hertz_mindlin import contact_response
+from rutlab.contact.laws.tangential import carry_history
 from rutlab.coupling.inside_outside import EDGE, FACET, NO_CONTACT, NODE, closest_point, shape_functions
 from rutlab.core.threads import FASTMATH
 
@@ -138,15 +139,25 @@ def _local_search(x, seg_nodes, p, r, j, geom, k):
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def local_search(position, radius, node_position, surface, cand):
+def local_search(spheres, fe, surface, cand):
     """Step 1 for every candidate (sphere, segment) pair: kind, feature key and geometry.
 
-    cand = (domain, start, segment, kind, key, geom) as in ``segment_contacts``; writes kind,
-    key and geom.  A separate tight pass (it is most of the work: one closest-point search per
-    candidate, most of them rejected early).
+    Records ``Spheres`` (``rutlab.dem.records``), ``FeNodes``, ``Surface`` and ``Candidates``
+    (``rutlab.coupling.records``); writes the candidates' kind, key and geom.  A separate tight
+    pass (it is most of the work: one closest-point search per candidate, most of them rejected
+    early).
     """
-    seg_nodes, seg_edges = surface
-    domain, start, cseg, ckind, ckey, geom = cand
+    position = spheres.sphere_position
+    radius = spheres.sphere_radius
+    node_position = fe.x
+    seg_nodes = surface.segment_nodes
+    seg_edges = surface.segment_edges
+    domain = cand.domain
+    start = cand.cand_start
+    cseg = cand.cand_segment
+    ckind = cand.cand_kind
+    ckey = cand.cand_key
+    geom = cand.cand_geom
     for s in prange(domain.shape[0]):
         i = domain[s]
         p = position[i]
@@ -185,20 +196,46 @@ def _any_overlap(ckind, a0, a1):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt, cos_crease):
+def _sphere_contacts(s, spheres, bodies, fe, surface, pairs, cand, old, new, dt, cos_crease):
     """Steps 2-4 for domain sphere s, called only for spheres with an overlapping candidate.
 
     A separate (not inlined) function: with this body inside the ``prange`` loop, Numba's parfor
     pass mistook the per-sphere counters for reductions (the contacts were lost).
     """
-    _, rad, sbody, smat = spheres
-    xb, vb, wb, mb = bodies
-    _, vn, inv_mass = fe
-    seg_nodes, seg_edges = surface
-    e_tab, g_tab, d_tab, mu_tab = table
-    domain, start, cseg, ckind, ckey, geom = cand
-    ocount, okey, ohist, opoint = old
-    ncount, nkey, nhist, npoint, nseg, nuv, nnormal, ndelta, nforce = new
+    rad = spheres.sphere_radius
+    sbody = spheres.sphere_body
+    smat = spheres.sphere_material
+    xb = bodies.body_position
+    vb = bodies.body_velocity
+    wb = bodies.body_angular_velocity
+    mb = bodies.body_mass
+    vn = fe.v
+    inv_mass = fe.node_inverse_mass
+    seg_nodes = surface.segment_nodes
+    seg_edges = surface.segment_edges
+    pair_e_star = pairs.pair_e_star
+    pair_g_star = pairs.pair_g_star
+    pair_damping = pairs.pair_damping
+    pair_friction = pairs.pair_friction
+    domain = cand.domain
+    start = cand.cand_start
+    cseg = cand.cand_segment
+    ckind = cand.cand_kind
+    ckey = cand.cand_key
+    geom = cand.cand_geom
+    ocount = old.count
+    okey = old.key
+    ohist = old.history
+    opoint = old.point
+    ncount = new.count
+    nkey = new.key
+    nhist = new.history
+    npoint = new.point
+    nseg = new.segment
+    nuv = new.uv
+    nnormal = new.normal
+    ndelta = new.delta
+    nforce = new.force
     cap = nkey.shape[1]
     i = domain[s]
     r = rad[i]
@@ -331,8 +368,8 @@ def _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt,
                         + w2 * w2 * inv_mass[n2] + w3 * w3 * inv_mass[n3])
             spin_n = wb[b, 0] * nx + wb[b, 1] * ny + wb[b, 2] * nz
             fx, fy, fz, hx, hy, hz, fn, _ = contact_response(
-                delta, nx, ny, nz, vx, vy, vz, spin_n, hx, hy, hz, e_tab[mat], g_tab[mat], r,
-                1.0 / inv_star, d_tab[mat], mu_tab[mat], dt)
+                delta, nx, ny, nz, vx, vy, vz, spin_n, hx, hy, hz, pair_e_star[mat], pair_g_star[mat], r,
+                1.0 / inv_star, pair_damping[mat], pair_friction[mat], dt)
             wk = geom[k, 9]
             fx *= wk
             fy *= wk
@@ -358,29 +395,23 @@ def _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt,
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def segment_contacts(spheres, bodies, fe, surface, table, cand, old, new, dt, cos_crease):
+def segment_contacts(spheres, bodies, fe, surface, pairs, cand, old, new, dt, cos_crease):
     """Steps 2-4 (de-duplication, history, forces) of every domain sphere, from the candidate
     kinds, keys and geometry that ``local_search`` wrote (see the module docstring).
 
-    spheres = (position (ns,3), radius (ns,), body (ns,), material (ns,))
-    bodies  = (position (nb,3), velocity (nb,3), angular_velocity (nb,3), mass (nb,))
-    fe      = (node position (N,3), node velocity (N,3), node inverse mass (N,) 1/kg)
-    surface = (segment_nodes (f,4), segment_edges (f,4))
-    table   = (e_star, g_star, damping, friction), each (material_count,) against the surface
-    cand    = (domain (nd,), start (nd+1,), segment (nc,), kind (nc,) scratch, key (nc,) scratch,
-               geom (nc, GEOM) scratch)
-    old     = (count (nd,), key (nd,K), history (nd,K,3), point (nd,K,3)) of the previous step
-    new     = (count (nd,), key, history, point, segment (nd,K), uv (nd,K,2), normal (nd,K,3),
-               delta (nd,K), force (nd,K,3)); count[s] > K means the slots overflowed
-    dt      : history increment (s); 0 evaluates without advancing the history.
+    Records: spheres ``Spheres``, bodies ``Bodies`` (``rutlab.dem.records``); fe ``FeNodes``,
+    surface ``Surface``, pairs ``SurfacePairs``, cand ``Candidates``, old and new ``Slots``
+    (``rutlab.coupling.records``): the previous step's slots are read (count, key, history,
+    point), this step's written (new.count[s] > K means the slots overflowed).
+    dt : history increment (s); 0 evaluates without advancing the history.
     cos_crease : cosine of the crease angle of rule 2e.
     """
-    start = cand[1]
-    ckind = cand[3]
-    ncount = new[0]
+    start = cand.cand_start
+    ckind = cand.cand_kind
+    ncount = new.count
     for s in prange(start.shape[0] - 1):
         if _any_overlap(ckind, start[s], start[s + 1]):
-            _sphere_contacts(s, spheres, bodies, fe, surface, table, cand, old, new, dt, cos_crease)
+            _sphere_contacts(s, spheres, bodies, fe, surface, pairs, cand, old, new, dt, cos_crease)
         else:
             ncount[s] = 0  # no overlapping candidate (most domain spheres)
 
@@ -394,11 +425,15 @@ the thread count (which is costly with the TBB threading layer)."""
 def gather(domain, sphere_body, body_position, seg_nodes, slots, body_force, body_torque, node_force, total):
     """Add the contact forces to the clumps (force, torque about the COM) and -N_I F to the nodes.
 
-    slots = (count (nd,), segment (nd,K), uv (nd,K,2), point (nd,K,3), force (nd,K,3)).
+    slots: this step's ``Slots`` (count, segment, uv, point, force are read).
     ``node_force`` (N,3) is overwritten on the touched nodes only after being zeroed by the
     caller; ``total`` (3,) receives the total force of the spheres on the surface.
     """
-    count, segment, uv, point, force = slots
+    count = slots.count
+    segment = slots.segment
+    uv = slots.uv
+    point = slots.point
+    force = slots.force
     for d in range(3):
         total[d] = 0.0
     for s in range(domain.shape[0]):
@@ -434,11 +469,17 @@ def gather(domain, sphere_body, body_position, seg_nodes, slots, body_force, bod
 def inherit_slots(old_domain, new_index, old_slots, new_slots):
     """Carry the contact slots of the spheres that stay in the domain across a list rebuild.
 
-    new_index (ns,) maps a sphere to its new domain row (-1 if it left the domain);
-    slots = (count (nd,), key (nd,K), history (nd,K,3), point (nd,K,3)).
+    new_index (ns,) maps a sphere to its new domain row (-1 if it left the domain); old_slots and
+    new_slots are ``Slots`` records (count, key, history and point are carried).
     """
-    ocount, okey, ohist, opoint = old_slots
-    ncount, nkey, nhist, npoint = new_slots
+    ocount = old_slots.count
+    okey = old_slots.key
+    ohist = old_slots.history
+    opoint = old_slots.point
+    ncount = new_slots.count
+    nkey = new_slots.key
+    nhist = new_slots.history
+    npoint = new_slots.point
     for s in range(old_domain.shape[0]):
         t = new_index[old_domain[s]]
         if t < 0:

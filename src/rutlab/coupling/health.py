@@ -7,7 +7,7 @@ every ``check_every`` steps and after the last step of ``run``) raises
 1. **overlap** ("overlap", solver "coupling"): a sphere-segment contact overlaps by more than
    ``bounds.surface_overlap`` (default: the DEM bound ``bounds.dem.overlap``, 0.2, as for
    sphere-sphere contacts, see ``rutlab.dem.health``)
-   of the sphere radius, delta / r with delta = ``state.coupling.slots["delta"]``.  Named: the
+   of the sphere radius, delta / r with delta = ``state.coupling.slots.delta``.  Named: the
    sphere, its clump, the segment, its four FE nodes, the feature (facet / edge / node), the
    contact point and normal.  A sphere this deep in the surface has been driven through it by
    a time step too coarse for the sphere-surface collision (``time_step_estimates``), by a
@@ -98,7 +98,7 @@ def check(model, state, dt: float, bounds=None, *, update: bool = True) -> None:
     bounds = DEFAULT_BOUNDS if bounds is None else bounds
     dm, cs = model.dem, state.coupling
     n = cs.slots
-    worst, d, k = worst_segment_overlap(cs.domain, n["count"], n["delta"], dm.sphere_radius)
+    worst, d, k = worst_segment_overlap(cs.domain, n.count, n.delta, dm.sphere_radius)
     bound = bounds.dem.overlap if bounds.surface_overlap is None else bounds.surface_overlap
     if worst > bound:
         raise _segment_overlap(model, state, dt, worst, d, k, bound)
@@ -117,11 +117,11 @@ def _segment_overlap(model, state, dt, value, d, k, bound) -> NumericalError:
     n = cs.slots
     s = int(cs.domain[d])
     b = int(dm.sphere_body[s])
-    seg = int(n["segment"][d, k])
+    seg = int(n.segment[d, k])
     nodes = cm.topology.segment_nodes[seg]
-    key = int(n["key"][d, k])
-    point, normal = n["point"][d, k].copy(), n["normal"][d, k].copy()
-    uv = n["uv"][d, k]
+    key = int(n.key[d, k])
+    point, normal = n.point[d, k].copy(), n.normal[d, k].copy()
+    uv = n.uv[d, k]
     shape = np.array([(1 - uv[0]) * (1 - uv[1]), uv[0] * (1 - uv[1]), uv[0] * uv[1], (1 - uv[0]) * uv[1]])
     v_surface = shape @ fs.v[nodes]
     v_rel = ds.body_velocity[b] + np.cross(ds.body_angular_velocity[b], point - ds.body_position[b]) - v_surface

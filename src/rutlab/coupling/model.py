@@ -26,6 +26,7 @@ import numpy as np
 from rutlab.contact.materials import Material, PairOverride, PairTable
 from rutlab.core.errors import InputError, require
 from rutlab.coupling.forces import GEOM, inherit_slots
+from rutlab.coupling.records import Candidates, Slots, SurfacePairs, empty_slots
 from rutlab.coupling.search import build_candidates, largest_displacement
 from rutlab.coupling.segments import SurfaceTopology
 from rutlab.core.threads import PARALLEL_MIN_ITEMS
@@ -62,8 +63,9 @@ class CouplingModel:
     parallel_threshold: int
     crease_angle: float = math.radians(45.0)
 
-    def table(self):
-        return (self.pair_e_star, self.pair_g_star, self.pair_damping, self.pair_friction)
+    def pairs(self) -> SurfacePairs:
+        """The kernel record of the pair coefficients."""
+        return SurfacePairs(self.pair_e_star, self.pair_g_star, self.pair_damping, self.pair_friction)
 
 
 @dataclass(frozen=True)
@@ -76,24 +78,15 @@ class CoupledModel:
     fe_substeps: int = 1
 
 
-def _slots(nd: int, cap: int) -> dict:
-    return {
-        "count": np.zeros(nd, np.int64), "key": np.full((nd, cap), -1, np.int64),
-        "history": np.zeros((nd, cap, 3)), "point": np.zeros((nd, cap, 3)),
-        "segment": np.zeros((nd, cap), np.int64), "uv": np.zeros((nd, cap, 2)),
-        "normal": np.zeros((nd, cap, 3)), "delta": np.zeros((nd, cap)), "force": np.zeros((nd, cap, 3)),
-    }
-
-
 @dataclass(eq=False)
 class CouplingState:
     """What changes: candidate lists and contact slots (SI units).
 
     domain (nd,) sphere ids in the contact domain (ascending); cand_start (nd+1,), cand_segment
     (nc,) candidate segments; build_sphere (nd,3), build_node (m,3) positions at the build;
-    slots: dict of (nd, K[, d]) arrays, count (nd,) contacts per domain sphere, key (feature
-    key, ``rutlab.coupling.segments``), history (m), point (contact point, m), segment, uv,
-    normal, delta (overlap, m), force (on the sphere, N); previous: count/key/history/point of
+    slots: :class:`rutlab.coupling.records.Slots` of this step (count (nd,) contacts per domain
+    sphere, key (feature key, ``rutlab.coupling.segments``), history (m), point (contact point,
+    m), segment, uv, normal, delta (overlap, m), force (on the sphere, N)); previous: the slots of
     the previous step; node_force (N,3) contact force on the FE nodes (N), surface_force (3,)
     total force of the spheres on the surface (N); builds, dem_builds (DEM neighbour builds at
     this build), stage_seconds.
@@ -107,8 +100,8 @@ class CouplingState:
     cand_geom: np.ndarray
     build_sphere: np.ndarray
     build_node: np.ndarray
-    slots: dict
-    previous: dict
+    slots: Slots
+    previous: Slots
     node_force: np.ndarray
     surface_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
     builds: int = 0
@@ -117,11 +110,11 @@ class CouplingState:
 
     @property
     def capacity(self) -> int:
-        return int(self.slots["key"].shape[1])
+        return int(self.slots.key.shape[1])
 
     @property
     def contact_count(self) -> int:
-        return int(self.slots["count"].sum())
+        return int(self.slots.count.sum())
 
     def rebuild(self, cm: CouplingModel, dem_model, dem_state, fem_state) -> None:
         """New domain and candidate lists at the current positions; contact history kept."""
@@ -131,8 +124,8 @@ class CouplingState:
         nd, nc, cap = domain.shape[0], seg.shape[0], self.capacity
         new_index = np.full(dem_model.sphere_count, -1, np.int64)
         new_index[domain] = np.arange(nd)
-        fresh = _slots(nd, cap)
-        inherit_slots(self.domain, new_index, _old(self.slots), _old(fresh))
+        fresh = empty_slots(nd, cap)
+        inherit_slots(self.domain, new_index, self.slots, fresh)
         self.domain, self.cand_start, self.cand_segment = domain, start, seg
         self.cand_kind = np.zeros(nc, np.int64)
         self.cand_key = np.zeros(nc, np.int64)
@@ -140,7 +133,7 @@ class CouplingState:
         self.build_sphere = dem_state.sphere_position[domain].copy()
         self.build_node = fem_state.x[topo.node_ids].copy()
         self.slots = fresh
-        self.previous = _slots(nd, cap)
+        self.previous = empty_slots(nd, cap)
         self.builds += 1
         self.dem_builds = dem_state.neighbour_builds
 
@@ -153,35 +146,36 @@ class CouplingState:
 
     def grow(self) -> None:
         """Double the slot capacity (after an overflow), keeping the previous step's contacts."""
-        nd, cap = self.domain.shape[0], min(2 * max(self.capacity, int(self.slots["count"].max())), MAX_SLOTS)
+        nd, cap = self.domain.shape[0], min(2 * max(self.capacity, int(self.slots.count.max())), MAX_SLOTS)
         if cap <= self.capacity:
-            raise InputError("coupling slots", int(self.slots["count"].max()),
+            raise InputError("coupling slots", int(self.slots.count.max()),
                              f"at most {MAX_SLOTS} surface contacts per sphere")
-        bigger = _slots(nd, cap)
+        bigger = empty_slots(nd, cap)
         for name in ("key", "history", "point"):
-            bigger[name][:, :self.capacity] = self.previous[name]
-        bigger["count"][:] = self.previous["count"]
+            getattr(bigger, name)[:, :self.capacity] = getattr(self.previous, name)
+        bigger.count[:] = self.previous.count
         self.previous = bigger
-        self.slots = _slots(nd, cap)
+        self.slots = empty_slots(nd, cap)
 
     def contacts(self) -> dict:
         """Active sphere-segment contacts as flat arrays: sphere, segment, kind (0 facet,
         1 edge, 2 node), feature key, point (k,3), normal (k,3), overlap (k,), force on the
         sphere (k,3)."""
-        count = self.slots["count"]
-        rows = np.repeat(np.arange(self.domain.shape[0]), count)
-        cols = np.concatenate([np.arange(c) for c in count]) if rows.size else np.zeros(0, np.int64)
-        key = self.slots["key"][rows, cols]
+        sl = self.slots
+        rows = np.repeat(np.arange(self.domain.shape[0]), sl.count)
+        cols = np.concatenate([np.arange(c) for c in sl.count]) if rows.size else np.zeros(0, np.int64)
+        key = sl.key[rows, cols]
         return {
-            "sphere": self.domain[rows], "segment": self.slots["segment"][rows, cols],
-            "kind": key % 3, "key": key, "point": self.slots["point"][rows, cols],
-            "normal": self.slots["normal"][rows, cols], "overlap": self.slots["delta"][rows, cols],
-            "force": self.slots["force"][rows, cols],
+            "sphere": self.domain[rows], "segment": sl.segment[rows, cols],
+            "kind": key % 3, "key": key, "point": sl.point[rows, cols],
+            "normal": sl.normal[rows, cols], "overlap": sl.delta[rows, cols],
+            "force": sl.force[rows, cols],
         }
 
-
-def _old(slots: dict):
-    return (slots["count"], slots["key"], slots["history"], slots["point"])
+    def candidates(self) -> Candidates:
+        """The kernel record of the candidate lists."""
+        return Candidates(self.domain, self.cand_start, self.cand_segment, self.cand_kind, self.cand_key,
+                          self.cand_geom)
 
 
 @dataclass(eq=False)
@@ -279,7 +273,7 @@ class CouplingBuilder:
         cs = CouplingState(domain=empty, cand_start=np.zeros(1, np.int64), cand_segment=empty,
                            cand_kind=empty, cand_key=empty, cand_geom=np.zeros((0, GEOM)),
                            build_sphere=np.zeros((0, 3)), build_node=np.zeros((0, 3)),
-                           slots=_slots(0, self.slots), previous=_slots(0, self.slots),
+                           slots=empty_slots(0, self.slots), previous=empty_slots(0, self.slots),
                            node_force=np.zeros((fm.node_count, 3)))
         cs.rebuild(cm, dm, dem_state, fem_state)
         state = CoupledState(dem_state, fem_state, cs, time=float(dem_state.time))

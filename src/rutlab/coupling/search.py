@@ -29,6 +29,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from rutlab.core.cell_grid import cell_grid
+
 
 @njit(cache=True)
 def segment_bounds(x, segment_nodes, centre, radius):
@@ -71,53 +73,18 @@ def select_domain(position, lo, hi):
     return out
 
 
-@njit(cache=True)
-def segment_grid(centre, lo, hi, cell, max_cells):
-    """Counting sort of the segment centres into a grid over [lo, hi] with cells >= ``cell``.
-
-    Returns (cell_size, dims (3,), cell_start (cells + 1,), cell_items (f,)).  The cell size is
-    enlarged until the grid has at most ``max_cells`` cells.
-    """
-    while True:
-        dims = np.empty(3, np.int64)
-        total = 1
-        for d in range(3):
-            dims[d] = int((hi[d] - lo[d]) / cell) + 1
-            total *= dims[d]
-        if total <= max_cells:
-            break
-        cell *= 1.26
-    nf = centre.shape[0]
-    cell_of = np.empty(nf, np.int64)
-    start = np.zeros(total + 1, np.int64)
-    inv = 1.0 / cell
-    for f in range(nf):
-        cx = min(max(int((centre[f, 0] - lo[0]) * inv), 0), dims[0] - 1)
-        cy = min(max(int((centre[f, 1] - lo[1]) * inv), 0), dims[1] - 1)
-        cz = min(max(int((centre[f, 2] - lo[2]) * inv), 0), dims[2] - 1)
-        c = (cz * dims[1] + cy) * dims[0] + cx
-        cell_of[f] = c
-        start[c + 1] += 1
-    for c in range(total):
-        start[c + 1] += start[c]
-    items = np.empty(nf, np.int64)
-    fill = start[:-1].copy()
-    for f in range(nf):
-        c = cell_of[f]
-        items[fill[c]] = f
-        fill[c] += 1
-    return cell, dims, start, items
-
-
 @njit(cache=True, parallel=True)
 def candidate_pairs(position, radius, domain, seg_centre, seg_radius, skin, grid, row_count, out, fill):
     """Count (``fill`` False) or fill the candidate segments of every domain sphere.
 
-    grid = (lo (3,), cell_size, dims (3,), cell_start, cell_items); ``row_count`` (nd + 1,)
-    holds the counts at index s + 1 after counting and the CSR start on filling.
+    grid : the :class:`rutlab.core.cell_grid.CellGrid` of the segment centres; ``row_count``
+    (nd + 1,) holds the counts at index s + 1 after counting and the CSR start on filling.
     """
-    lo, cell, dims, cell_start, cell_items = grid
-    inv = 1.0 / cell
+    lo = grid.lo
+    dims = grid.dims
+    cell_start = grid.cell_start
+    cell_items = grid.cell_items
+    inv = 1.0 / grid.cell
     for s in prange(domain.shape[0]):
         i = domain[s]
         px = position[i, 0]
@@ -176,8 +143,7 @@ def build_candidates(sphere_position, sphere_radius, node_position, topology, sk
         return domain, start, np.zeros(0, np.int64)
     r_max = float(sphere_radius[domain].max())
     cell = r_max + float(rad.max()) + skin
-    size, dims, cell_start, items = segment_grid(centre, lo, hi, cell, 8 * seg.shape[0] + 64)
-    grid = (lo, size, dims, cell_start, items)
+    grid = cell_grid(centre, lo, hi, cell, 8 * seg.shape[0] + 64)
     candidate_pairs(sphere_position, sphere_radius, domain, centre, rad, skin, grid, start,
                     np.zeros(0, np.int64), False)
     np.cumsum(start, out=start)

@@ -47,6 +47,8 @@ from rutlab.coupling.timestep import time_step_estimates
 from rutlab.dem import health as dem_health
 from rutlab.dem import simulation as dem_sim
 from rutlab.coupling.health import CouplingHealthBounds
+from rutlab.coupling.records import FeNodes, Surface
+from rutlab.dem import records as dem_records
 from rutlab.dem.health import CHECK_EVERY
 from rutlab.dem import timestep as dem_timestep
 from rutlab.fem import step as fem_step
@@ -68,29 +70,24 @@ def coupling_forces(model, state, dt_history: float) -> None:
         cs.rebuild(cm, dm, ds, fs)
     t0 = _tic(cs, "search", t0)
     cs.previous, cs.slots = cs.slots, cs.previous
-    spheres = (ds.sphere_position, dm.sphere_radius, dm.sphere_body, dm.sphere_material)
-    bodies = (ds.body_position, ds.body_velocity, ds.body_angular_velocity, dm.body_mass)
-    fe = (fs.x, fs.v, cm.node_inverse_mass)
-    surface = (cm.topology.segment_nodes, cm.topology.segment_edges)
-    cand = (cs.domain, cs.cand_start, cs.cand_segment, cs.cand_kind, cs.cand_key, cs.cand_geom)
+    spheres = dem_records.spheres(dm, ds)
+    bodies = dem_records.bodies(dm, ds)
+    fe = FeNodes(fs.x, fs.v, cm.node_inverse_mass)
+    surface = Surface(cm.topology.segment_nodes, cm.topology.segment_edges)
+    cand = cs.candidates()
     parallel = cs.cand_segment.shape[0] >= cm.parallel_threshold
-    (local_search if parallel else local_search_serial)(ds.sphere_position, dm.sphere_radius, fs.x, surface, cand)
+    (local_search if parallel else local_search_serial)(spheres, fe, surface, cand)
     kernel = segment_contacts if parallel else segment_contacts_serial
     while True:
-        p, n = cs.previous, cs.slots
-        old = (p["count"], p["key"], p["history"], p["point"])
-        new = (n["count"], n["key"], n["history"], n["point"], n["segment"], n["uv"], n["normal"],
-               n["delta"], n["force"])
-        kernel(spheres, bodies, fe, surface, cm.table(), cand, old, new, dt_history, math.cos(cm.crease_angle))
-        if cs.domain.shape[0] == 0 or int(n["count"].max()) <= cs.capacity:
+        kernel(spheres, bodies, fe, surface, cm.pairs(), cand, cs.previous, cs.slots, dt_history,
+               math.cos(cm.crease_angle))
+        if cs.domain.shape[0] == 0 or int(cs.slots.count.max()) <= cs.capacity:
             break
         cs.grow()
     t0 = _tic(cs, "contacts", t0)
     cs.node_force[cm.topology.node_ids] = 0.0
-    n = cs.slots
-    gather(cs.domain, dm.sphere_body, ds.body_position, cm.topology.segment_nodes,
-           (n["count"], n["segment"], n["uv"], n["point"], n["force"]), ds.body_force, ds.body_torque,
-           cs.node_force, cs.surface_force)
+    gather(cs.domain, dm.sphere_body, ds.body_position, cm.topology.segment_nodes, cs.slots, ds.body_force,
+           ds.body_torque, cs.node_force, cs.surface_force)
     _tic(cs, "gather", t0)
 
 

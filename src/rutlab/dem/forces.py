@@ -2,7 +2,7 @@
 
 Stages (each a Numba kernel, all deterministic and independent of the thread count):
 1. ``pair_forces``: for every listed pair (i, j) of spheres of different clumps, the Hertz-Mindlin
-   force on i (``rutlab.contact.hertz_mindlin``) from the relative velocity of the contact point
+   force on i (``rutlab.contact.laws.hertz_mindlin``) from the relative velocity of the contact point
    with lever arms from each *clump's* centre of mass; history updated in place.
 2. ``wall_forces``: the same law for listed sphere-wall contacts (planes and cylinders,
    ``rutlab.dem.walls``; R* = r, m* = clump mass).
@@ -26,7 +26,7 @@ import math
 from numba import njit, prange
 
 from rutlab.contact.effective import reduced
-from rutlab.contact.hertz_mindlin import contact_response, epsd2_rolling
+from rutlab.contact.laws.hertz_mindlin import contact_response, epsd2_rolling
 from rutlab.core.threads import FASTMATH
 from rutlab.dem.walls import surface_velocity, wall_gap
 
@@ -45,19 +45,33 @@ def _separate(k, hist, roll, force, rolling):
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def pair_forces(spheres, bodies, table, start, col, hist, roll, force, dt, rolling):
+def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
     """Hertz-Mindlin forces of all listed sphere pairs.
 
-    spheres = (position (ns,3), radius (ns,), body (ns,) int, material (ns,) int)
-    bodies  = (position (nb,3), velocity (nb,3), angular_velocity (nb,3), mass (nb,))
-    table   = (e_star, g_star, damping, friction, rolling_friction), each (nm, nm)
-    start, col : CSR half list;  hist (p,3) tangential history (m);  roll (p,3) rolling torque
-    on i (N m) when ``rolling``;  force (p,3) output, force on sphere i (N); ``dt`` the history
+    Records (``rutlab.dem.records``, ``rutlab.contact.materials.PairCoefficients``): spheres
+    ``Spheres``, bodies ``Bodies``, pairs the (nm, nm) pair coefficients, contacts
+    ``PairContacts``: its history (p,3) m and rolling torque on i (p,3) N m (when ``rolling``)
+    are advanced, its force (p,3), the force on sphere i (N), written.  ``dt`` is the history
     increment time (0 for an evaluation that must not advance the history).
     """
-    xs, rad, sbody, smat = spheres
-    xb, vb, wb, mb = bodies
-    e_tab, g_tab, d_tab, mu_tab, mur_tab = table
+    xs = spheres.sphere_position
+    rad = spheres.sphere_radius
+    sbody = spheres.sphere_body
+    smat = spheres.sphere_material
+    xb = bodies.body_position
+    vb = bodies.body_velocity
+    wb = bodies.body_angular_velocity
+    mb = bodies.body_mass
+    e_star = pairs.e_star
+    g_star = pairs.g_star
+    damping = pairs.damping
+    friction = pairs.friction
+    rolling_friction = pairs.rolling_friction
+    start = contacts.pair_start
+    col = contacts.pair_col
+    hist = contacts.pair_history
+    roll = contacts.pair_rolling
+    force = contacts.pair_force
     n = xs.shape[0]
     for i in prange(n):
         xi = xs[i, 0]
@@ -110,7 +124,7 @@ def pair_forces(spheres, bodies, table, start, col, hist, roll, force, dt, rolli
             spin_n = nx * (wix + wjx) + ny * (wiy + wjy) + nz * (wiz + wjz)
             fx, fy, fz, hx, hy, hz, fn, a = contact_response(
                 delta, nx, ny, nz, vx, vy, vz, spin_n, hist[k, 0], hist[k, 1], hist[k, 2],
-                e_tab[mi, mj], g_tab[mi, mj], r_star, m_star, d_tab[mi, mj], mu_tab[mi, mj], dt)
+                e_star[mi, mj], g_star[mi, mj], r_star, m_star, damping[mi, mj], friction[mi, mj], dt)
             hist[k, 0] = hx
             hist[k, 1] = hy
             hist[k, 2] = hz
@@ -120,25 +134,39 @@ def pair_forces(spheres, bodies, table, start, col, hist, roll, force, dt, rolli
             if rolling:
                 mx, my, mz = epsd2_rolling(roll[k, 0], roll[k, 1], roll[k, 2], wix - wjx,
                                            wiy - wjy, wiz - wjz, nx, ny, nz, a, fn,
-                                           g_tab[mi, mj], r_star, mur_tab[mi, mj], dt)
+                                           g_star[mi, mj], r_star, rolling_friction[mi, mj], dt)
                 roll[k, 0] = mx
                 roll[k, 1] = my
                 roll[k, 2] = mz
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt, rolling):
+def wall_forces(spheres, bodies, pairs, walls, contacts, dt, rolling):
     """Hertz-Mindlin forces of all listed sphere-wall contacts.
 
-    walls = (kind, point, axis, radius, extent, velocity (nw,3), radial_velocity (nw,),
-    material (nw,) int): the geometry arrays of :func:`rutlab.dem.walls.wall_gap`, then the
-    motion and the material.  ``force`` (p,3) is the force on the
-    sphere.  Other arguments as in :func:`pair_forces`.
+    walls : ``rutlab.dem.records.Walls`` (geometry as in :func:`rutlab.dem.walls.wall_gap`,
+    motion, material); contacts : ``WallContacts`` (its force (p,3) is the force on the sphere).
+    Other arguments as in :func:`pair_forces`.
     """
-    xs, rad, sbody, smat = spheres
-    xb, vb, wb, mb = bodies
-    e_tab, g_tab, d_tab, mu_tab, mur_tab = table
-    kind, wpoint, waxis, wrad, wext, wv, wrv, wm = walls
+    xs = spheres.sphere_position
+    rad = spheres.sphere_radius
+    sbody = spheres.sphere_body
+    smat = spheres.sphere_material
+    xb = bodies.body_position
+    vb = bodies.body_velocity
+    wb = bodies.body_angular_velocity
+    mb = bodies.body_mass
+    e_star = pairs.e_star
+    g_star = pairs.g_star
+    damping = pairs.damping
+    friction = pairs.friction
+    rolling_friction = pairs.rolling_friction
+    wm = walls.wall_material
+    start = contacts.wall_start
+    col = contacts.wall_col
+    hist = contacts.wall_history
+    roll = contacts.wall_rolling
+    force = contacts.wall_force
     n = xs.shape[0]
     for i in prange(n):
         ri = rad[i]
@@ -146,7 +174,7 @@ def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt
         mi = smat[i]
         for k in range(start[i], start[i + 1]):
             w = col[k]
-            active, gap, nx, ny, nz = wall_gap(w, kind, wpoint, waxis, wrad, wext, xs[i, 0], xs[i, 1], xs[i, 2])
+            active, gap, nx, ny, nz = wall_gap(w, walls, xs[i, 0], xs[i, 1], xs[i, 2])
             delta = ri - gap
             if not active or delta <= 0.0 or gap <= -ri:
                 _separate(k, hist, roll, force, rolling)
@@ -157,15 +185,15 @@ def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt
             wix = wb[bi, 0]
             wiy = wb[bi, 1]
             wiz = wb[bi, 2]
-            svx, svy, svz = surface_velocity(w, kind, wpoint, waxis, wv, wrv, xs[i, 0], xs[i, 1], xs[i, 2])
+            svx, svy, svz = surface_velocity(w, walls, xs[i, 0], xs[i, 1], xs[i, 2])
             vx = vb[bi, 0] + wiy * aiz - wiz * aiy - svx
             vy = vb[bi, 1] + wiz * aix - wix * aiz - svy
             vz = vb[bi, 2] + wix * aiy - wiy * aix - svz
             mw = wm[w]
             fx, fy, fz, hx, hy, hz, fn, a = contact_response(
                 delta, nx, ny, nz, vx, vy, vz, nx * wix + ny * wiy + nz * wiz,
-                hist[k, 0], hist[k, 1], hist[k, 2], e_tab[mi, mw], g_tab[mi, mw], ri, mb[bi],
-                d_tab[mi, mw], mu_tab[mi, mw], dt)
+                hist[k, 0], hist[k, 1], hist[k, 2], e_star[mi, mw], g_star[mi, mw], ri, mb[bi],
+                damping[mi, mw], friction[mi, mw], dt)
             hist[k, 0] = hx
             hist[k, 1] = hy
             hist[k, 2] = hz
@@ -174,18 +202,27 @@ def wall_forces(spheres, bodies, table, walls, start, col, hist, roll, force, dt
             force[k, 2] = fz
             if rolling:
                 mx, my, mz = epsd2_rolling(roll[k, 0], roll[k, 1], roll[k, 2], wix, wiy, wiz,
-                                           nx, ny, nz, a, fn, g_tab[mi, mw], ri,
-                                           mur_tab[mi, mw], dt)
+                                           nx, ny, nz, a, fn, g_star[mi, mw], ri,
+                                           rolling_friction[mi, mw], dt)
                 roll[k, 0] = mx
                 roll[k, 1] = my
                 roll[k, 2] = mz
 
 
 @njit(cache=True, inline="always")
-def _sphere_sum(s, xs, rad, pairs, walls, rolling):
+def _sphere_sum(s, xs, rad, pairs, wall_contacts, walls, rolling):
     """Force and torque (about the sphere centre) on sphere s from all its contacts."""
-    start, col, rstart, rk, ri, pforce, proll = pairs
-    wstart, wcol, wforce, wroll, kind, wpoint, waxis, wrad, wext = walls
+    start = pairs.pair_start
+    col = pairs.pair_col
+    rstart = pairs.pair_rstart
+    rk = pairs.pair_rk
+    ri = pairs.pair_ri
+    pforce = pairs.pair_force
+    proll = pairs.pair_rolling
+    wstart = wall_contacts.wall_start
+    wcol = wall_contacts.wall_col
+    wforce = wall_contacts.wall_force
+    wroll = wall_contacts.wall_rolling
     fx = 0.0
     fy = 0.0
     fz = 0.0
@@ -242,7 +279,7 @@ def _sphere_sum(s, xs, rad, pairs, walls, rolling):
             continue
         w = wcol[k]
         # lever arm to the contact point on the wall: (c - x_s) = -g n
-        _, g, nx, ny, nz = wall_gap(w, kind, wpoint, waxis, wrad, wext, x, y, z)
+        _, g, nx, ny, nz = wall_gap(w, walls, x, y, z)
         fx += gx
         fy += gy
         fz += gz
@@ -257,17 +294,25 @@ def _sphere_sum(s, xs, rad, pairs, walls, rolling):
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def gather(xs, rad, body_sphere_start, xb, mb, gravity, pairs, walls, rolling, body_force,
-           body_torque, wall_reaction_blocks):
-    """Clump force (contacts + m g) and torque about the clump centre of mass.
+def gather(spheres, clumps, gravity, pairs, wall_contacts, walls, rolling, wall_reaction_blocks):
+    """Clump force (contacts + m g) and torque about the clump centre of mass, written to
+    ``clumps.body_force`` and ``clumps.body_torque``.
 
-    pairs = (start, col, rstart, rk, ri, force, roll);  walls = (start, col, force, roll, kind,
-    point, axis, radius, extent), the last five the geometry of :func:`rutlab.dem.walls.wall_gap`.
-    ``wall_reaction_blocks`` (nblock, nw, 3) receives, per block of
-    ``GATHER_BLOCK`` clumps, the force the spheres exert on each wall.
+    Records of ``rutlab.dem.records``: spheres ``Spheres``, clumps ``Clumps``, pairs
+    ``PairContacts``, wall_contacts ``WallContacts``, walls ``Walls``.
+    ``wall_reaction_blocks`` (nblock, nw, 3) receives, per block of ``GATHER_BLOCK`` clumps, the
+    force the spheres exert on each wall.
     """
-    wstart, wcol = walls[0], walls[1]
-    wforce = walls[2]
+    xs = spheres.sphere_position
+    rad = spheres.sphere_radius
+    body_sphere_start = clumps.body_sphere_start
+    xb = clumps.body_position
+    mb = clumps.body_mass
+    body_force = clumps.body_force
+    body_torque = clumps.body_torque
+    wstart = wall_contacts.wall_start
+    wcol = wall_contacts.wall_col
+    wforce = wall_contacts.wall_force
     nb = xb.shape[0]
     nblock = wall_reaction_blocks.shape[0]
     nw = wall_reaction_blocks.shape[1]
@@ -284,7 +329,7 @@ def gather(xs, rad, body_sphere_start, xb, mb, gravity, pairs, walls, rolling, b
             ty = 0.0
             tz = 0.0
             for s in range(body_sphere_start[b], body_sphere_start[b + 1]):
-                gx, gy, gz, ux, uy, uz = _sphere_sum(s, xs, rad, pairs, walls, rolling)
+                gx, gy, gz, ux, uy, uz = _sphere_sum(s, xs, rad, pairs, wall_contacts, walls, rolling)
                 fx += gx
                 fy += gy
                 fz += gz

@@ -82,7 +82,7 @@ import numpy as np
 from numba import njit, prange
 
 from rutlab.core.errors import InputError, NumericalError, require
-from rutlab.dem import timestep
+from rutlab.dem import records, timestep
 from rutlab.dem.walls import wall_gap
 
 BLOCK = 512
@@ -141,7 +141,7 @@ def check_every_value(check_every) -> int:
 # kernel
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True, parallel=True)
-def _scan(bodies, spheres, pairs, walls, gravity, h_top, e_base, out):
+def _scan(clumps, spheres, pairs, wall_contacts, walls, gravity, h_top, e_base, out):
     """One pass over fixed blocks of BLOCK clumps; out (nblock, 13) per block:
     0 first clump with a non-finite position or quaternion (-1 none); 1 largest e_b / budget_b,
     2 its clump; 3 highest free clump (along -g, -inf none); 4 deepest overlap / min radius of a
@@ -149,10 +149,22 @@ def _scan(bodies, spheres, pairs, walls, gravity, h_top, e_base, out):
     none), 8 its sphere, 9 its wall; 10 first clump with a non-finite velocity, angular momentum
     or angular velocity (finite pose), 11 first with only a non-finite force or torque, 12 number
     of non-finite clumps.  budget_b = e_base + |g| max(0, h_top - h_b) (J/kg), h = -g.x / |g|."""
-    (x, q, v, angmom, omega, force, torque, mass, free, sphere_start) = bodies
-    xs, rad = spheres
-    pstart, pcol = pairs
-    wstart, wcol, wkind, wpoint, wnormal, wradius, wextent = walls
+    x = clumps.body_position
+    q = clumps.body_quaternion
+    v = clumps.body_velocity
+    angmom = clumps.body_angular_momentum
+    omega = clumps.body_angular_velocity
+    force = clumps.body_force
+    torque = clumps.body_torque
+    mass = clumps.body_mass
+    free = clumps.body_free
+    sphere_start = clumps.body_sphere_start
+    xs = spheres.sphere_position
+    rad = spheres.sphere_radius
+    pstart = pairs.pair_start
+    pcol = pairs.pair_col
+    wstart = wall_contacts.wall_start
+    wcol = wall_contacts.wall_col
     nb = x.shape[0]
     gnorm = np.sqrt(gravity[0] * gravity[0] + gravity[1] * gravity[1] + gravity[2] * gravity[2])
     gx = 0.0
@@ -230,7 +242,7 @@ def _scan(bodies, spheres, pairs, walls, gravity, h_top, e_base, out):
                         oj = j
             for k in range(wstart[i], wstart[i + 1]):
                 w = wcol[k]
-                active, gap, _, _, _ = wall_gap(w, wkind, wpoint, wnormal, wradius, wextent, xi, yi, zi)
+                active, gap, _, _, _ = wall_gap(w, walls, xi, yi, zi)
                 if not active:
                     continue
                 o = (ri - gap) / ri
@@ -269,12 +281,9 @@ def scan(model, state, *, h_top: float = 0.0, e_base: float = 1.0) -> dict:
     nb = model.body_count
     nblock = max(1, (nb + BLOCK - 1) // BLOCK)
     out = np.empty((nblock, _OUT))
-    bodies = (state.body_position, state.body_quaternion, state.body_velocity, state.body_angular_momentum,
-              state.body_angular_velocity, state.body_force, state.body_torque, model.body_mass,
-              model.body_free, model.body_sphere_start)
-    walls = (state.wall_start, state.wall_col, *state.wall_geometry(model))
-    _scan(bodies, (state.sphere_position, model.sphere_radius), (state.pair_start, state.pair_col), walls,
-          np.asarray(model.gravity, dtype=np.float64), float(h_top), float(e_base), out)
+    _scan(records.clumps(model, state), records.spheres(model, state), records.pair_contacts(state),
+          records.wall_contacts(state), records.walls(model, state), np.asarray(model.gravity, dtype=np.float64),
+          float(h_top), float(e_base), out)
     res = {"bad_body": -1, "bad_counts": 0, "energy_ratio": -np.inf, "energy_body": -1, "h_top": -np.inf,
            "overlap": -np.inf, "overlap_i": -1, "overlap_j": -1,
            "wall_overlap": -np.inf, "wall_sphere": -1, "wall": -1}
@@ -492,7 +501,7 @@ def _wall_overlap(ctx, res, bound) -> NumericalError:
     b = int(m.sphere_body[s])
     r = float(m.sphere_radius[s])
     x = st.sphere_position[s]
-    _, gap, nx, ny, nz = wall_gap(w, *st.wall_geometry(m), x[0], x[1], x[2])
+    _, gap, nx, ny, nz = wall_gap(w, records.walls(m, st), x[0], x[1], x[2])
     point = x - gap * np.array([nx, ny, nz])
     wall = m.walls[w]
     vrel = float(np.linalg.norm(st.body_velocity[b] - st.wall_velocity[w]))

@@ -171,27 +171,47 @@ def _place_sphere(s, b, sphere_offset, body_position, body_quaternion, sphere_po
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def kick(bodies, body_free, h):
-    """Half kick of all free bodies: v += h F/m, L += h T.
-
-    bodies = (position, quaternion, velocity, angular_momentum, angular_velocity, force,
-    torque, mass, inertia, isotropic), arrays over the clumps.
-    """
-    x, q, v, lm, w, f, t, m, inertia, iso = bodies
+def kick(clumps, h):
+    """Half kick of all free bodies: v += h F/m, L += h T (``clumps`` a
+    :class:`rutlab.dem.records.Clumps` record)."""
+    x = clumps.body_position
+    q = clumps.body_quaternion
+    v = clumps.body_velocity
+    lm = clumps.body_angular_momentum
+    w = clumps.body_angular_velocity
+    f = clumps.body_force
+    t = clumps.body_torque
+    m = clumps.body_mass
+    inertia = clumps.body_inertia
+    iso = clumps.body_isotropic
+    body_free = clumps.body_free
     for b in prange(x.shape[0]):
         if body_free[b]:
             _kick_body(b, v, lm, w, f, t, m, inertia, iso, q, h)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def kick_drift_place(bodies, body_free, body_sphere_start, spheres, h, dt):
-    """First half kick, drift and rotation of every free body, then its spheres' positions.
-
-    spheres = (offset, position, build_position, displacement2).  One pass over the clumps
+def kick_drift_place(clumps, placement, h, dt):
+    """First half kick, drift and rotation of every free body, then its spheres' positions
+    (records :class:`rutlab.dem.records.Clumps` and ``Placement``).  One pass over the clumps
     (one kernel launch) for stages 1-3 of the step.
     """
-    x, q, v, lm, w, f, t, m, inertia, iso = bodies
-    off, xs, xs0, disp2 = spheres
+    x = clumps.body_position
+    q = clumps.body_quaternion
+    v = clumps.body_velocity
+    lm = clumps.body_angular_momentum
+    w = clumps.body_angular_velocity
+    f = clumps.body_force
+    t = clumps.body_torque
+    m = clumps.body_mass
+    inertia = clumps.body_inertia
+    iso = clumps.body_isotropic
+    body_free = clumps.body_free
+    body_sphere_start = clumps.body_sphere_start
+    off = placement.sphere_offset
+    xs = placement.sphere_position
+    xs0 = placement.sphere_build_position
+    disp2 = placement.sphere_displacement2
     for b in prange(x.shape[0]):
         if body_free[b]:
             _kick_body(b, v, lm, w, f, t, m, inertia, iso, q, h)

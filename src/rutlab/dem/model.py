@@ -114,11 +114,6 @@ class Model:
                 return k
         raise InputError("material", name, f"one of {[m.name for m in self.materials]}")
 
-    def pair_arrays(self):
-        """The pair table as the tuple the kernels take."""
-        p = self.pairs
-        return (p.e_star, p.g_star, p.damping, p.friction, p.rolling_friction)
-
 
 @dataclass
 class _Particle:

@@ -16,59 +16,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from rutlab.core.cell_grid import cell_grid
 from rutlab.dem.walls import wall_gap
 
 
-@njit(cache=True)
-def _grid(position, cell):
-    """Counting sort of spheres into cells of size ``cell``; returns the grid description."""
-    n = position.shape[0]
-    lo = np.empty(3)
-    hi = np.empty(3)
-    for d in range(3):
-        lo[d] = position[0, d]
-        hi[d] = position[0, d]
-    for i in range(n):
-        for d in range(3):
-            v = position[i, d]
-            if v < lo[d]:
-                lo[d] = v
-            if v > hi[d]:
-                hi[d] = v
-    # bound the number of cells (a stray particle must not allocate a huge grid)
-    while True:
-        dims = np.empty(3, np.int64)
-        total = 1
-        for d in range(3):
-            dims[d] = int((hi[d] - lo[d]) / cell) + 1
-            total *= dims[d]
-        if total <= 4 * n + 64:
-            break
-        cell *= 1.26
-    cell_of = np.empty(n, np.int64)
-    count = np.zeros(total + 1, np.int64)
-    inv = 1.0 / cell
-    for i in range(n):
-        cx = min(int((position[i, 0] - lo[0]) * inv), dims[0] - 1)
-        cy = min(int((position[i, 1] - lo[1]) * inv), dims[1] - 1)
-        cz = min(int((position[i, 2] - lo[2]) * inv), dims[2] - 1)
-        c = (cz * dims[1] + cy) * dims[0] + cx
-        cell_of[i] = c
-        count[c + 1] += 1
-    for c in range(total):
-        count[c + 1] += count[c]
-    items = np.empty(n, np.int64)
-    fill = count[:-1].copy()
-    for i in range(n):
-        c = cell_of[i]
-        items[fill[c]] = i
-        fill[c] += 1
-    return cell_of, count, items, dims
-
-
 @njit(cache=True, parallel=True)
-def _pairs(position, radius, body, skin, cell_of, cell_start, cell_items, dims, row_count, out_j, fill):
-    """Count (fill=False) or fill (fill=True) the half list."""
+def _pairs(position, radius, body, skin, grid, row_count, out_j, fill):
+    """Count (fill=False) or fill (fill=True) the half list (``grid`` a
+    :class:`rutlab.core.cell_grid.CellGrid` of the sphere centres)."""
+    cell_of = grid.cell_of
+    cell_start = grid.cell_start
+    cell_items = grid.cell_items
+    dims = grid.dims
     n = position.shape[0]
     nx = dims[0]
     ny = dims[1]
@@ -171,15 +130,13 @@ def _inherit(old_start, old_col, old_hist, new_start, new_col, new_hist):
 
 
 @njit(cache=True, parallel=True)
-def _walls(position, radius, skin, geometry, row_count, out_w, start, fill):
-    kind, point, axis, wrad, extent = geometry
+def _walls(position, radius, skin, walls, row_count, out_w, start, fill):
     n = position.shape[0]
-    nw = kind.shape[0]
+    nw = walls.wall_kind.shape[0]
     for i in prange(n):
         k = 0
         for w in range(nw):
-            active, gap, _, _, _ = wall_gap(w, kind, point, axis, wrad, extent, position[i, 0], position[i, 1],
-                                            position[i, 2])
+            active, gap, _, _, _ = wall_gap(w, walls, position[i, 0], position[i, 1], position[i, 2])
             if active and gap < radius[i] + skin and gap > -radius[i]:
                 if fill:
                     out_w[start[i] + k] = w
@@ -215,28 +172,28 @@ def build_pairs(position, radius, body, skin):
         z = np.zeros(1, np.int64)
         return z, np.zeros(0, np.int32), z.copy(), np.zeros(0, np.int32), np.zeros(0, np.int32)
     cell = 2.0 * float(radius.max()) + skin
-    cell_of, cell_start, cell_items, dims = _grid(position, cell)
+    grid = cell_grid(position, position.min(axis=0), position.max(axis=0), cell, 4 * n + 64)
     row_count = np.zeros(n, np.int64)
     dummy = np.zeros(0, np.int32)
-    _pairs(position, radius, body, skin, cell_of, cell_start, cell_items, dims, row_count, dummy, False)
+    _pairs(position, radius, body, skin, grid, row_count, dummy, False)
     start = _prefix(row_count)
     col = np.empty(start[-1], np.int32)
-    _pairs(position, radius, body, skin, cell_of, cell_start, cell_items, dims, start[:-1].copy(), col, True)
+    _pairs(position, radius, body, skin, grid, start[:-1].copy(), col, True)
     rstart, rk, ri = _reverse(start, col, n)
     return start, col, rstart, rk, ri
 
 
-def build_walls(position, radius, skin, geometry):
-    """Sphere-wall list: (start (n+1,), wall index (p,) int32); geometry as in
-    ``rutlab.dem.walls.wall_gap``."""
+def build_walls(position, radius, skin, walls):
+    """Sphere-wall list: (start (n+1,), wall index (p,) int32); ``walls`` a
+    :class:`rutlab.dem.records.Walls` record."""
     n = position.shape[0]
     row_count = np.zeros(n, np.int64)
     dummy = np.zeros(0, np.int32)
     start0 = np.zeros(n + 1, np.int64)
-    _walls(position, radius, skin, geometry, row_count, dummy, start0, False)
+    _walls(position, radius, skin, walls, row_count, dummy, start0, False)
     start = _prefix(row_count)
     col = np.empty(start[-1], np.int32)
-    _walls(position, radius, skin, geometry, row_count, col, start, True)
+    _walls(position, radius, skin, walls, row_count, col, start, True)
     return start, col
 
 

@@ -28,7 +28,7 @@ from collections.abc import Callable
 import numpy as np
 
 from rutlab.core.threads import serial_below
-from rutlab.dem import forces, timestep
+from rutlab.dem import forces, records, timestep
 from rutlab.dem import health as dem_health
 from rutlab.dem.health import CHECK_EVERY, HealthBounds
 from rutlab.dem.integrate import kick, kick_drift_place
@@ -54,22 +54,18 @@ def stage_forces(model, state, dt_history: float) -> None:
     """Stages 5-6 (contacts, gather) on the caller's thread count; see ``compute_forces``."""
     t0 = time.perf_counter()
     rolling = model.rolling_enabled
-    spheres = (state.sphere_position, model.sphere_radius, model.sphere_body, model.sphere_material)
-    bodies = (state.body_position, state.body_velocity, state.body_angular_velocity, model.body_mass)
-    table = model.pair_arrays()
-    forces.pair_forces(spheres, bodies, table, state.pair_start, state.pair_col, state.pair_history,
-                       state.pair_rolling, state.pair_force, dt_history, rolling)
+    spheres = records.spheres(model, state)
+    bodies = records.bodies(model, state)
+    pairs = model.pairs.coefficients()
+    pair_contacts = records.pair_contacts(state)
+    wall_contacts = records.wall_contacts(state)
+    walls = records.walls(model, state)
+    forces.pair_forces(spheres, bodies, pairs, pair_contacts, dt_history, rolling)
     if model.wall_count:
-        walls = (*state.wall_geometry(model), state.wall_velocity, state.wall_radial_velocity, model.wall_material)
-        forces.wall_forces(spheres, bodies, table, walls, state.wall_start, state.wall_col,
-                           state.wall_history, state.wall_rolling, state.wall_force, dt_history, rolling)
+        forces.wall_forces(spheres, bodies, pairs, walls, wall_contacts, dt_history, rolling)
     t0 = _tic(state, "contacts", t0)
-    pairs = (state.pair_start, state.pair_col, state.pair_rstart, state.pair_rk, state.pair_ri,
-             state.pair_force, state.pair_rolling)
-    wl = (state.wall_start, state.wall_col, state.wall_force, state.wall_rolling, *state.wall_geometry(model))
-    forces.gather(state.sphere_position, model.sphere_radius, model.body_sphere_start,
-                  state.body_position, model.body_mass, model.gravity, pairs, wl, rolling,
-                  state.body_force, state.body_torque, state.wall_reaction_blocks)
+    forces.gather(spheres, records.clumps(model, state), model.gravity, pair_contacts, wall_contacts, walls,
+                  rolling, state.wall_reaction_blocks)
     state.wall_reaction[:] = state.wall_reaction_blocks.sum(axis=0)
     _tic(state, "gather", t0)
     state.forces_current = True
@@ -115,11 +111,10 @@ def stage_drift(model, state, dt: float, allow_unsafe_dt: bool = False) -> None:
         state._checked_dt = dt
     if not state.forces_current:
         stage_forces(model, state, 0.0)
-    bodies = _integration_arrays(model, state)
-    spheres = (model.sphere_offset, state.sphere_position, state.sphere_build_position,
-               state.sphere_displacement2)
+    clumps = records.clumps(model, state)
+    placement = records.placement(model, state)
     t0 = time.perf_counter()
-    kick_drift_place(bodies, model.body_free, model.body_sphere_start, spheres, 0.5 * dt, dt)
+    kick_drift_place(clumps, placement, 0.5 * dt, dt)
     if model.wall_count:
         state.move_walls(dt)
     t0 = _tic(state, "integrate", t0)
@@ -131,16 +126,10 @@ def stage_drift(model, state, dt: float, allow_unsafe_dt: bool = False) -> None:
 def stage_kick(model, state, dt: float) -> None:
     """Stage 7: v += dt/2 F/m, L += dt/2 T with the forces at t + dt; advance the clock."""
     t0 = time.perf_counter()
-    kick(_integration_arrays(model, state), model.body_free, 0.5 * dt)
+    kick(records.clumps(model, state), 0.5 * dt)
     _tic(state, "integrate", t0)
     state.time += dt
     state.step_count += 1
-
-
-def _integration_arrays(model, state):
-    return (state.body_position, state.body_quaternion, state.body_velocity,
-            state.body_angular_momentum, state.body_angular_velocity, state.body_force,
-            state.body_torque, model.body_mass, model.body_inertia, model.body_isotropic)
 
 
 def run(model, state, t_end: float, dt: float, callback: Callable | None = None, every: int = 1,

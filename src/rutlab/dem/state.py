@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rutlab.core.errors import InputError
-from rutlab.dem import forces, neighbours, walls
+from rutlab.dem import forces, neighbours, records, walls
 from rutlab.dem.integrate import place_spheres
 from rutlab.dem.quaternion import to_matrix
 
@@ -119,10 +119,6 @@ class State:
                       self.body_quaternion, self.sphere_position, self.sphere_build_position,
                       self.sphere_displacement2)
 
-    def wall_geometry(self, model):
-        """The wall tuple of the kernels: (kind, point, normal/axis, radius, extent)."""
-        return (model.wall_kind, self.wall_point, self.wall_normal, self.wall_radius, model.wall_extent)
-
     def move_walls(self, dt: float) -> None:
         """Advance the walls by dt: translation with their velocity, cylinder radius with its
         radial velocity."""
@@ -140,7 +136,7 @@ class State:
         self.pair_force = None
         self.wall_force = None
         start, col, rstart, rk, ri = neighbours.build_pairs(x, model.sphere_radius, model.sphere_body, model.skin)
-        wstart, wcol = neighbours.build_walls(x, model.sphere_radius, model.skin, self.wall_geometry(model))
+        wstart, wcol = neighbours.build_walls(x, model.sphere_radius, model.skin, records.walls(model, self))
         width_r = 3 if model.rolling_enabled else 0
         if inherit:
             self.pair_history = neighbours.inherit(self.pair_start, self.pair_col, self.pair_history, start, col)
@@ -187,9 +183,9 @@ class State:
             bi, bj = int(model.sphere_body[i]), int(model.sphere_body[j])
             raise InputError(f"particle[{bi}] and particle[{bj}]", f"overlap {worst:.3g} of the smaller radius",
                              f"initial overlaps up to overlap_tolerance = {tol:g} of the smaller sphere radius")
-        geometry = self.wall_geometry(model)
+        geometry = records.walls(model, self)
         for w, wall in enumerate(model.walls):
-            gap = walls.gaps(*geometry, w, x)
+            gap = walls.gaps(geometry, w, x)
             over = (r - gap) / r
             k = int(np.argmax(over)) if over.size else 0
             if over.size and over[k] > tol:
@@ -197,7 +193,7 @@ class State:
                 raise InputError(f"particle[{b}]", f"sphere {k} penetrates wall {wall.name!r} by {over[k]:.3g} radius",
                                  f"particles inside the walls (overlap up to overlap_tolerance = {tol:g} radius)")
             if model.wall_kind[w] != walls.PLANE:
-                side = walls.radial_side(*geometry, w, x)
+                side = walls.radial_side(geometry, w, x)
                 wrong = np.flatnonzero(side == (1 if model.wall_kind[w] == walls.CYLINDER_INSIDE else -1))
                 if wrong.size:
                     b = int(model.sphere_body[wrong[0]])

@@ -54,15 +54,18 @@ def _radial(w, point, axis, x, y, z):
 
 
 @njit(cache=True, inline="always")
-def wall_gap(w, kind, point, axis, radius, extent, x, y, z):
+def wall_gap(w, walls, x, y, z):
     """(active, g, nx, ny, nz) of point (x, y, z) against wall w (module docstring).
 
-    The wall geometry arrays (``State.wall_geometry``): kind (nw,), point (nw,3),
-    normal_or_axis (nw,3), radius (nw,), extent (nw,2) (passed flat: Numba's parallel loops take
-    no nested tuples).  ``active`` is False only on a cylinder's axis, where the normal is
-    undefined (such a centre is R away from the tube); a centre on the tube itself (g = 0) gets
-    the normal towards the particles' side of the kind.
+    ``walls``: a :class:`rutlab.dem.records.Walls` record (its geometry fields ``wall_kind``,
+    ``wall_point``, ``wall_normal`` (the axis of a cylinder), ``wall_radius``, ``wall_extent``
+    are used).  ``active`` is False only on a cylinder's axis, where the normal is undefined
+    (such a centre is R away from the tube); a centre on the tube itself (g = 0) gets the normal
+    towards the particles' side of the kind.
     """
+    kind = walls.wall_kind
+    point = walls.wall_point
+    axis = walls.wall_normal
     ax = axis[w, 0]
     ay = axis[w, 1]
     az = axis[w, 2]
@@ -71,7 +74,8 @@ def wall_gap(w, kind, point, axis, radius, extent, x, y, z):
     s, rx, ry, rz, rho = _radial(w, point, axis, x, y, z)
     if rho == 0.0:
         return False, math.inf, 0.0, 0.0, 0.0
-    dr = rho - radius[w]
+    dr = rho - walls.wall_radius[w]
+    extent = walls.wall_extent
     if s < extent[w, 0]:
         ds = s - extent[w, 0]
     elif s > extent[w, 1]:
@@ -89,37 +93,42 @@ def wall_gap(w, kind, point, axis, radius, extent, x, y, z):
 
 
 @njit(cache=True, inline="always")
-def surface_velocity(w, kind, point, axis, velocity, radial_velocity, x, y, z):
+def surface_velocity(w, walls, x, y, z):
     """Velocity of wall w's surface at the contact of a sphere centred at (x, y, z):
-    translation plus, on a cylinder, the radial motion dR/dt e_rho."""
+    translation plus, on a cylinder, the radial motion dR/dt e_rho (``walls`` a
+    :class:`rutlab.dem.records.Walls` record)."""
+    velocity = walls.wall_velocity
+    radial_velocity = walls.wall_radial_velocity
     vx = velocity[w, 0]
     vy = velocity[w, 1]
     vz = velocity[w, 2]
-    if kind[w] == PLANE or radial_velocity[w] == 0.0:
+    if walls.wall_kind[w] == PLANE or radial_velocity[w] == 0.0:
         return vx, vy, vz
-    _, rx, ry, rz, rho = _radial(w, point, axis, x, y, z)
+    _, rx, ry, rz, rho = _radial(w, walls.wall_point, walls.wall_normal, x, y, z)
     c = radial_velocity[w] / rho
     return vx + c * rx, vy + c * ry, vz + c * rz
 
 
 @njit(cache=True)
-def gaps(kind, point, axis, radius, extent, w, position):
+def gaps(walls, w, position):
     """Gap (n,) of every sphere centre from wall w (+inf where the wall is not active)."""
     out = np.empty(position.shape[0])
     for i in range(position.shape[0]):
-        active, g, _, _, _ = wall_gap(w, kind, point, axis, radius, extent, position[i, 0], position[i, 1],
-                                      position[i, 2])
+        active, g, _, _, _ = wall_gap(w, walls, position[i, 0], position[i, 1], position[i, 2])
         out[i] = g if active else math.inf
     return out
 
 
 @njit(cache=True)
-def radial_side(kind, point, axis, radius, extent, w, position):
+def radial_side(walls, w, position):
     """Side (n,) of every sphere centre of cylinder w within its extent: -1 inside the tube,
-    +1 outside, 0 on it or beyond the extent (``kind`` unused: the geometry tuple's order)."""
+    +1 outside, 0 on it or beyond the extent."""
     out = np.zeros(position.shape[0], np.int64)
+    extent = walls.wall_extent
+    radius = walls.wall_radius
     for i in range(position.shape[0]):
-        s, _, _, _, rho = _radial(w, point, axis, position[i, 0], position[i, 1], position[i, 2])
+        s, _, _, _, rho = _radial(w, walls.wall_point, walls.wall_normal, position[i, 0], position[i, 1],
+                                  position[i, 2])
         if s < extent[w, 0] or s > extent[w, 1]:
             continue
         out[i] = -1 if rho < radius[w] else (1 if rho > radius[w] else 0)

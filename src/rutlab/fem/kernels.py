@@ -52,19 +52,29 @@ external force, pressure, Rayleigh damping force and prescribed-DOF reactions.""
 def element_forces(x, v, geom, mat, visc, out):
     """Internal + hourglass + bulk-viscosity nodal forces of every element.
 
-    x, v : (N, 3) node positions (m) and velocities (m/s).
-    geom : (element_nodes (E, 8), b0 (E, 8, 3) m^2, volume (E,) m^3, gamma (E, 4, 8),
-            hourglass_stiffness (E,) N/m)
-    mat  : (element_material (E,), material_kind (M,), material_param (M, 36),
-            element_frame (E, 3, 3), element_density (E,) kg/m^3, element_wave_modulus (E,) Pa)
-    visc : (C_quad, C_lin) bulk viscosity coefficients (-)
-    out  : (force (E, 8, 3) N, energy (E,) J, hourglass_energy (E,) J,
-            viscous_power (E,) W, dt (E,) s, jacobian (E,) -)
+    x, v : (N, 3) node positions (m) and velocities (m/s); records (``rutlab.fem.records``):
+    geom ``ElementGeometry``, mat ``ElementMaterials``, visc ``Viscosity``, out ``ElementOutputs``
+    (written).
     """
-    element_nodes, b0, volume, gamma, hg_k = geom
-    element_material, material_kind, material_param, element_frame, density, wave_modulus = mat
-    c_quad, c_lin = visc
-    force, energy, hg_energy, visc_power, dt_out, jac_out = out
+    element_nodes = geom.element_nodes
+    b0 = geom.element_b0
+    volume = geom.element_volume
+    gamma = geom.element_gamma
+    hg_k = geom.element_hourglass_stiffness
+    element_material = mat.element_material
+    material_kind = mat.material_kind
+    material_param = mat.material_param
+    element_frame = mat.element_frame
+    density = mat.element_density
+    wave_modulus = mat.element_wave_modulus
+    c_quad = visc.bulk_viscosity_quadratic
+    c_lin = visc.bulk_viscosity_linear
+    force = out.element_force
+    energy = out.element_internal_energy
+    hg_energy = out.element_hourglass_energy
+    visc_power = out.element_viscous_power
+    dt_out = out.element_time_step
+    jac_out = out.element_jacobian
     ne = element_nodes.shape[0]
     nchunk = (ne + ELEMENT_CHUNK - 1) // ELEMENT_CHUNK
     for c in prange(nchunk):
@@ -169,9 +179,11 @@ def pressure_forces(x, face_nodes, face_table, face_scale, t, tables, face_force
     right-hand normals (x1 - x0) x (x3 - x0) (out of the body): positive p pushes into the body.
 
     x (N, 3) m; face_nodes (F, 4); face_table (F,) table id; face_scale (F,) multiplier;
-    t s; tables = (offset, time, value); face_force (F, 4, 3) N (output).
+    t s; tables the ``Tables`` record; face_force (F, 4, 3) N (output).
     """
-    offset, ttime, tvalue = tables
+    offset = tables.table_offset
+    ttime = tables.table_time
+    tvalue = tables.table_value
     g = 1.0 / np.sqrt(3.0)
     nf = face_nodes.shape[0]
     for f in prange(nf):
@@ -204,19 +216,28 @@ def pressure_forces(x, face_nodes, face_table, face_scale, t, tables, face_force
 
 
 @njit(cache=True, parallel=True)
-def assemble_forces(element_force, node_elem, face_force, node_face, external, has_external,
-                    mass, v, mass_damping, node_force, node_pressure_force):
+def assemble_forces(assembly, loads):
     """Gather the total nodal force (N) of every node in a fixed order (deterministic).
 
-    element_force (E*8, 3) (flattened (E, 8, 3)); node_elem = (ptr (N+1,), entry (k,)) CSR of
-    flattened element-node slots per node, sorted; face_force (F*4, 3); node_face = (ptr, entry);
-    external (N, 3) or unused when has_external is False; mass (N,) kg; v (N, 3) m/s (half step);
-    mass_damping alpha 1/s: Rayleigh damping force -alpha m v.
-    Outputs node_force (N, 3) = internal + hourglass + viscosity + pressure + external + damping,
-    node_pressure_force (N, 3).
+    assembly : ``rutlab.fem.records.Assembly`` (element and face forces flattened, their CSR
+    node incidences sorted, node masses, half-step velocities v; writes node_force = internal +
+    hourglass + viscosity + pressure + external + damping, and node_pressure_force);
+    loads : ``Loads`` (external (N, 3) unless has_external is False; Rayleigh damping force
+    -alpha m v with alpha = mass_damping 1/s).
     """
-    eptr, eent = node_elem
-    fptr, fent = node_face
+    element_force = assembly.element_force
+    eptr = assembly.node_elem_ptr
+    eent = assembly.node_elem_entry
+    face_force = assembly.face_force
+    fptr = assembly.node_face_ptr
+    fent = assembly.node_face_entry
+    mass = assembly.node_mass
+    v = assembly.v
+    node_force = assembly.node_force
+    node_pressure_force = assembly.node_pressure_force
+    external = loads.external
+    has_external = loads.has_external
+    mass_damping = loads.mass_damping
     nn = mass.shape[0]
     for n in prange(nn):
         f0 = 0.0; f1 = 0.0; f2 = 0.0
@@ -238,10 +259,9 @@ def assemble_forces(element_force, node_elem, face_force, node_face, external, h
 
 
 @njit(cache=True, parallel=True)
-def integrate_nodes(x, v, mass, node_force, node_pressure_force, external, has_external, mass_damping,
-                    node_dof_table, tables, node_slot, slot_x, slot_v, t, dt, dt_prev,
-                    node_reaction, block_sums):
-    """Central-difference update of every node (in place) and node energy partial sums.
+def integrate_nodes(nodes, loads, tables, t, dt, dt_prev):
+    """Central-difference update of every node (in place) and node energy partial sums
+    (records ``NodeUpdate``, ``Loads``, ``Tables`` of ``rutlab.fem.records``).
 
         v_{n+1/2} = v_{n-1/2} + dtbar f_n / m,  dtbar = (dt_prev + dt)/2
         x_{n+1}   = x_n + dt v_{n+1/2}
@@ -254,7 +274,23 @@ def integrate_nodes(x, v, mass, node_force, node_pressure_force, external, has_e
     NODE_BLOCK nodes into block_sums (nblock, NODE_ENERGY_TERMS), with the kinetic energy at t_n
     from v_n = v_{n-1/2} + dt_prev/2 a_n (tied nodes excluded: the body carries their energy).
     """
-    offset, ttime, tvalue = tables
+    x = nodes.x
+    v = nodes.v
+    mass = nodes.node_mass
+    node_force = nodes.node_force
+    node_pressure_force = nodes.node_pressure_force
+    node_dof_table = nodes.node_dof_table
+    node_slot = nodes.node_slot
+    slot_x = nodes.slot_x
+    slot_v = nodes.slot_v
+    node_reaction = nodes.node_reaction
+    block_sums = nodes.node_block_sums
+    external = loads.external
+    has_external = loads.has_external
+    mass_damping = loads.mass_damping
+    offset = tables.table_offset
+    ttime = tables.table_time
+    tvalue = tables.table_value
     nn = mass.shape[0]
     nblock = (nn + NODE_BLOCK - 1) // NODE_BLOCK
     dtbar = 0.5 * (dt_prev + dt)
@@ -356,19 +392,20 @@ def _solve3(A, r, out):
 
 
 @njit(cache=True)
-def rigid_body_update(body, node_force, x, tables, t, dt, dt_prev, pose, out, slot_x, slot_v, energy):
+def rigid_body_update(body, state, node_force, x, tables, t, dt, dt_prev):
     """Advance every rigid body one central-difference step; write its tied nodes' new state.
 
-    body : (node_ptr (B+1,), node (k,), r0 (k, 3) m reference offsets from the body reference
-            point (centre of mass of rim + tied nodes), mass (B,) kg, inertia0 (B, 3, 3) kg m^2
-            about that point in the reference orientation, dof_table (B, 6) prescribed-velocity
-            table ids (-1 = free), load_table (B, 6) applied force/moment table ids (-1 = none))
-    pose : (position (B, 3), rotation (B, 3, 3), velocity (B, 3), omega (B, 3)), updated in place;
-           velocity / omega are half-step values (spatial angular velocity, rad/s).
-    out  : (force (B, 3), moment (B, 3)) = sum of the tied nodes' forces and their moment about
+    body : ``rutlab.fem.records.RigidBodies``: node_ptr (B+1,), node (k,), r0 (k, 3) m reference
+            offsets from the body reference point (centre of mass of rim + tied nodes), mass (B,)
+            kg, inertia0 (B, 3, 3) kg m^2 about that point in the reference orientation,
+            dof_table (B, 6) prescribed-velocity table ids (-1 = free), load_table (B, 6) applied
+            force/moment table ids (-1 = none).
+    state : ``BodyState``: position (B, 3), rotation (B, 3, 3), velocity (B, 3), omega (B, 3),
+           updated in place (velocity / omega are half-step values, spatial angular velocity,
+           rad/s); force, moment (B, 3) = sum of the tied nodes' forces and their moment about
            the reference point at t_n (what the FE side applies to the rim, N and N m);
-           (constraint_force (B, 3), constraint_moment (B, 3)) = what the prescribed DOFs
-           require (0 for free DOFs).
+           constraint_force, constraint_moment (B, 3) = what the prescribed DOFs require (0 for
+           free DOFs); slot_x, slot_v the tied nodes' new state; energy (B, 5).
     Translation: M a = F + F_applied.  Rotation (spatial): I w' = M + M_applied - w x I w,
     I = R I0 R^T, free components solved with the prescribed ones' w' known.
     R_{n+1} = exp(dt [w_{n+1/2}]x) R_n; tied node x_{n+1} = c_{n+1} + R_{n+1} r0 exactly,
@@ -376,10 +413,27 @@ def rigid_body_update(body, node_force, x, tables, t, dt, dt_prev, pose, out, sl
     energy (B, 5): kinetic at t_n, constraint work (backward, forward), applied-load work
     (backward, forward), as in :func:`integrate_nodes`.
     """
-    ptr, nodes, r0, mass, inertia0, dof_table, load_table = body
-    position, rotation, velocity, omega = pose
-    force_out, moment_out, cforce_out, cmoment_out = out
-    offset, ttime, tvalue = tables
+    ptr = body.body_node_ptr
+    nodes = body.body_node
+    r0 = body.body_r0
+    mass = body.body_mass
+    inertia0 = body.body_inertia
+    dof_table = body.body_dof_table
+    load_table = body.body_load_table
+    position = state.body_position
+    rotation = state.body_rotation
+    velocity = state.body_velocity
+    omega = state.body_omega
+    force_out = state.body_force
+    moment_out = state.body_moment
+    cforce_out = state.body_constraint_force
+    cmoment_out = state.body_constraint_moment
+    slot_x = state.slot_x
+    slot_v = state.slot_v
+    energy = state.body_energy
+    offset = tables.table_offset
+    ttime = tables.table_time
+    tvalue = tables.table_value
     dtbar = 0.5 * (dt_prev + dt)
     th = t + 0.5 * dt
     R = np.empty((3, 3))
@@ -503,8 +557,13 @@ def element_stress(x, geom, mat, sigma, deformation_gradient):
     """Cauchy stress sigma = P F^T / J (E, 3, 3) Pa and F (E, 3, 3) of every element (no
     viscosity, not in the time step).  For the small-strain linear law (kind 0) sigma = P, the
     linear-theory stress."""
-    element_nodes, b0, volume = geom[0], geom[1], geom[2]
-    element_material, material_kind, material_param, element_frame = mat[0], mat[1], mat[2], mat[3]
+    element_nodes = geom.element_nodes
+    b0 = geom.element_b0
+    volume = geom.element_volume
+    element_material = mat.element_material
+    material_kind = mat.material_kind
+    material_param = mat.material_param
+    element_frame = mat.element_frame
     ne = element_nodes.shape[0]
     for e in prange(ne):
         F = np.zeros((3, 3))

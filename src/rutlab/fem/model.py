@@ -29,6 +29,7 @@ from rutlab.core.threads import PARALLEL_MIN_ITEMS
 from rutlab.fem.hex8 import compute_reference_geometry
 from rutlab.fem.materials import PARAM_WIDTH, Material, param_row
 from rutlab.fem.mesh import HexMesh
+from rutlab.fem.records import ElementGeometry, ElementMaterials, RigidBodies, Tables
 from rutlab.fem.tables import TablePacker
 
 RIGID_DOFS = ("x", "y", "z", "rx", "ry", "rz")
@@ -154,21 +155,21 @@ class FemModel:
             raise InputError("rigid_body", name, f"one of {list(self.body_names)}")
         return self.body_names.index(name)
 
-    # kernel argument groups -------------------------------------------------------------
-    def geom(self):
-        return (self.element_nodes, self.element_b0, self.element_volume, self.element_gamma,
-                self.element_hourglass_stiffness)
+    # kernel records ---------------------------------------------------------------------
+    def geom(self) -> ElementGeometry:
+        return ElementGeometry(self.element_nodes, self.element_b0, self.element_volume, self.element_gamma,
+                               self.element_hourglass_stiffness)
 
-    def mat(self):
-        return (self.element_material, self.material_kind, self.material_param, self.element_frame,
-                self.element_density, self.element_wave_modulus)
+    def mat(self) -> ElementMaterials:
+        return ElementMaterials(self.element_material, self.material_kind, self.material_param, self.element_frame,
+                                self.element_density, self.element_wave_modulus)
 
-    def tables(self):
-        return (self.table_offset, self.table_time, self.table_value)
+    def tables(self) -> Tables:
+        return Tables(self.table_offset, self.table_time, self.table_value)
 
-    def body(self):
-        return (self.body_node_ptr, self.body_node, self.body_r0, self.body_mass, self.body_inertia,
-                self.body_dof_table, self.body_load_table)
+    def body(self) -> RigidBodies:
+        return RigidBodies(self.body_node_ptr, self.body_node, self.body_r0, self.body_mass, self.body_inertia,
+                           self.body_dof_table, self.body_load_table)
 
 
 def _csr(entries_node: np.ndarray, node_count: int) -> tuple[np.ndarray, np.ndarray]:

@@ -43,6 +43,7 @@ from rutlab.core.threads import serial_below
 from rutlab.fem import health as H
 from rutlab.fem import kernels as K
 from rutlab.fem.model import FemModel
+from rutlab.fem.records import Assembly, BodyState, ElementOutputs, Loads, NodeUpdate, Viscosity
 
 STAGES = ("element_forces", "check", "pressure", "assemble", "rigid_bodies", "integrate", "energy")
 
@@ -163,9 +164,9 @@ def stage_element_forces(model: FemModel, state: FemState) -> None:
     """Element internal, hourglass and bulk-viscosity forces at x_n, v_{n-1/2}."""
     o = model.options
     K.element_forces(state.x, state.v, model.geom(), model.mat(),
-                     (o.bulk_viscosity_quadratic, o.bulk_viscosity_linear),
-                     (state.element_force, state.element_internal_energy, state.element_hourglass_energy,
-                      state.element_viscous_power, state.element_time_step, state.element_jacobian))
+                     Viscosity(o.bulk_viscosity_quadratic, o.bulk_viscosity_linear),
+                     ElementOutputs(state.element_force, state.element_internal_energy, state.element_hourglass_energy,
+                                    state.element_viscous_power, state.element_time_step, state.element_jacobian))
 
 
 def stage_check(model: FemModel, state: FemState, dt: float, external: np.ndarray = None,
@@ -197,25 +198,27 @@ _EMPTY = np.zeros((1, 3))
 
 
 def stage_assemble(model: FemModel, state: FemState, external: np.ndarray, has_external: bool) -> None:
-    K.assemble_forces(state.element_force.reshape(-1, 3), (model.node_elem_ptr, model.node_elem_entry),
-                      state.face_force.reshape(-1, 3), (model.node_face_ptr, model.node_face_entry),
-                      external, has_external, model.node_mass, state.v, model.options.mass_damping,
-                      state.node_force, state.node_pressure_force)
+    K.assemble_forces(Assembly(state.element_force.reshape(-1, 3), model.node_elem_ptr, model.node_elem_entry,
+                               state.face_force.reshape(-1, 3), model.node_face_ptr, model.node_face_entry,
+                               model.node_mass, state.v, state.node_force, state.node_pressure_force),
+                      Loads(external, has_external, model.options.mass_damping))
 
 
 def stage_rigid_bodies(model: FemModel, state: FemState, dt: float) -> None:
     if model.body_count:
-        K.rigid_body_update(model.body(), state.node_force, state.x, model.tables(), state.time, dt, state.dt_prev,
-                            (state.body_position, state.body_rotation, state.body_velocity, state.body_omega),
-                            (state.body_force, state.body_moment, state.body_constraint_force,
-                             state.body_constraint_moment), state.slot_x, state.slot_v, state.body_energy)
+        K.rigid_body_update(model.body(), BodyState(state.body_position, state.body_rotation, state.body_velocity,
+                                                    state.body_omega, state.body_force, state.body_moment,
+                                                    state.body_constraint_force, state.body_constraint_moment,
+                                                    state.slot_x, state.slot_v, state.body_energy),
+                            state.node_force, state.x, model.tables(), state.time, dt, state.dt_prev)
 
 
 def stage_integrate(model: FemModel, state: FemState, dt: float, external: np.ndarray, has_external: bool) -> None:
-    K.integrate_nodes(state.x, state.v, model.node_mass, state.node_force, state.node_pressure_force, external,
-                      has_external, model.options.mass_damping, model.node_dof_table, model.tables(),
-                      model.node_slot, state.slot_x, state.slot_v, state.time, dt, state.dt_prev,
-                      state.node_reaction, state.node_block_sums)
+    K.integrate_nodes(NodeUpdate(state.x, state.v, model.node_mass, state.node_force, state.node_pressure_force,
+                                 model.node_dof_table, model.node_slot, state.slot_x, state.slot_v,
+                                 state.node_reaction, state.node_block_sums),
+                      Loads(external, has_external, model.options.mass_damping), model.tables(), state.time, dt,
+                      state.dt_prev)
 
 
 def stage_energy(model: FemModel, state: FemState, dt: float, u: float, h: float, pw: float) -> None:

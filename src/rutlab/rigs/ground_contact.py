@@ -15,6 +15,9 @@ v_t = v_a - (v_a . n) n:
                       t_a = t*  if |t*| <= mu p_a  else  mu p_a t*/|t*|  (Coulomb slip)  [Pa]
     nodal force       f_a = A_a (p_a n + t_a)                                       [N]
 
+(the contact law ``linear_penalty`` of ``rutlab.contact.laws``: its tangential part is the
+Coulomb-capped history spring the Hertz-Mindlin law uses, with history xi = -t / k_t).
+
 k = ``penalty`` [Pa/m], c = ``damping`` [Pa s/m], k_t = ``tangential_penalty`` [Pa/m],
 mu = ``friction``.  The pressure is clipped at zero (no adhesion), so the damping term never
 pulls.  t_a is the per-node tangential traction history (``GroundState.traction``); it is reset
@@ -29,10 +32,12 @@ the result does not depend on scheduling (deterministic).  Forces are returned a
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
+from rutlab.contact.laws.linear_penalty import penalty_traction
 from rutlab.core.errors import InputError, require
 from rutlab.fem.mesh import HexMesh
 
@@ -58,6 +63,35 @@ class GroundModel:
     node_face_ptr: np.ndarray
     node_face: np.ndarray
     node_count: int
+
+    def record(self) -> GroundRecord:
+        return GroundRecord(*(getattr(self, name) for name in GroundRecord._fields))
+
+
+class GroundRecord(NamedTuple):
+    """The kernel record of a :class:`GroundModel` (same field names)."""
+
+    point: np.ndarray
+    normal: np.ndarray
+    penalty: float
+    damping: float
+    friction: float
+    tangential_penalty: float
+    node_index: np.ndarray
+    surface_faces: np.ndarray
+    node_face_ptr: np.ndarray
+    node_face: np.ndarray
+
+
+class GroundOutputs(NamedTuple):
+    """What the kernel writes: traction history (n, 3) Pa, nodal force (N, 3) N, pressure (n,) Pa,
+    contact area (n,) m^2, gap (n,) m."""
+
+    traction: np.ndarray
+    force: np.ndarray
+    pressure: np.ndarray
+    area: np.ndarray
+    gap: np.ndarray
 
 
 @dataclass
@@ -127,40 +161,26 @@ def ground_state(model: GroundModel, offset: float = 0.0, speed: float = 0.0) ->
                        traction=np.zeros((model.node_index.size, 3)))
 
 
-@njit(cache=True)
-def plane_contact_traction(gap, vn, vt0, vt1, vt2, t0, t1, t2, n0, n1, n2, k, c, kt, mu, dt):
-    """Penalty pressure and Coulomb traction of one node (module docstring law).
-
-    Inputs: gap g (m), approach speed vn (m/s), tangential velocity (vt0..2), previous tangential
-    traction (t0..2, Pa), unit normal (n0..2); k, c, kt, mu, dt.  Returns (p, t0, t1, t2).
-    """
-    if gap >= 0.0:
-        return 0.0, 0.0, 0.0, 0.0
-    p = -k * gap - c * vn
-    if p < 0.0:
-        p = 0.0
-    a0 = t0 - kt * vt0 * dt
-    a1 = t1 - kt * vt1 * dt
-    a2 = t2 - kt * vt2 * dt
-    an = a0 * n0 + a1 * n1 + a2 * n2  # keep the traction in the plane
-    a0 -= an * n0
-    a1 -= an * n1
-    a2 -= an * n2
-    mag = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
-    limit = mu * p
-    if mag > limit:
-        scale = limit / mag if mag > 0.0 else 0.0
-        a0 *= scale
-        a1 *= scale
-        a2 *= scale
-    return p, a0, a1, a2
-
-
 @njit(cache=True, parallel=True)
-def ground_contact_kernel(x, v, node_index, faces, face_ptr, face_list, point, normal, offset, speed,
-                          k, c, kt, mu, dt, traction, force, pressure, area, gap_out):
-    """Node-to-plane contact for all candidate nodes (outputs last: traction is updated in
-    place; force rows of candidate nodes, pressure, area, gap overwritten)."""
+def ground_contact_kernel(x, v, ground, offset, speed, dt, out):
+    """Node-to-plane contact for all candidate nodes: ``ground`` the :class:`GroundRecord` of the
+    model, ``out`` the :class:`GroundOutputs` (traction updated in place; force rows of
+    candidate nodes, pressure, area, gap overwritten)."""
+    node_index = ground.node_index
+    faces = ground.surface_faces
+    face_ptr = ground.node_face_ptr
+    face_list = ground.node_face
+    point = ground.point
+    normal = ground.normal
+    k = ground.penalty
+    c = ground.damping
+    kt = ground.tangential_penalty
+    mu = ground.friction
+    traction = out.traction
+    force = out.force
+    pressure = out.pressure
+    area = out.area
+    gap_out = out.gap
     n0 = normal[0]
     n1 = normal[1]
     n2 = normal[2]
@@ -196,7 +216,7 @@ def ground_contact_kernel(x, v, node_index, faces, face_ptr, face_list, point, n
             cn = (d1y * d2z - d1z * d2y) * n0 + (d1z * d2x - d1x * d2z) * n1 + (d1x * d2y - d1y * d2x) * n2
             tributary += 0.125 * abs(cn)  # |n . (d1 x d2)| / 2 / 4
         vdot = v[node, 0] * n0 + v[node, 1] * n1 + v[node, 2] * n2
-        p, t0, t1, t2 = plane_contact_traction(
+        p, t0, t1, t2 = penalty_traction(
             gap, vdot - speed, v[node, 0] - vdot * n0, v[node, 1] - vdot * n1, v[node, 2] - vdot * n2,
             traction[a, 0], traction[a, 1], traction[a, 2], n0, n1, n2, k, c, kt, mu, dt)
         pressure[a] = p
@@ -224,10 +244,8 @@ def ground_forces(model: GroundModel, state: GroundState, node_position: np.ndar
     pressure = np.empty(n)
     area = np.empty(n)
     gap = np.empty(n)
-    ground_contact_kernel(x, v, model.node_index, model.surface_faces, model.node_face_ptr,
-                          model.node_face, model.point, model.normal, float(state.offset),
-                          float(state.speed), model.penalty, model.damping, model.tangential_penalty,
-                          model.friction, float(dt), state.traction, force, pressure, area, gap)
+    ground_contact_kernel(x, v, model.record(), float(state.offset), float(state.speed), float(dt),
+                          GroundOutputs(state.traction, force, pressure, area, gap))
     reaction = force[model.node_index].sum(axis=0)
     return GroundContact(force=force, pressure=pressure, area=area, gap=gap, reaction=reaction,
                          contact_area=float(area.sum()))

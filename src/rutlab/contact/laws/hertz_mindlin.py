@@ -1,7 +1,7 @@
 """Hertz-Mindlin contact law with tangential history, restitution damping and Coulomb friction.
 
-Scalar Numba functions of one contact; loop kernels in ``dem`` (and later ``coupling``) compose
-them.  Sources: ``reference/verification.md`` sections 2.2-2.4, LIGGGHTS ``normal_model_hertz.h``
+Scalar Numba functions of one contact; the loop kernels of ``dem`` (sphere-sphere, sphere-wall)
+and ``coupling`` (sphere-segment) call :func:`contact_response`.  Sources: ``reference/verification.md`` sections 2.2-2.4, LIGGGHTS ``normal_model_hertz.h``
 and ``tangential_model_history.h``, LAMMPS ``gran_sub_mod_tangential.cpp`` (``rotate_rescale_vec``,
 Luding 2008 Gran. Matter 10:235 eq. 17), Yade ``ScGeom::rotate`` (twist of the history).
 
@@ -32,6 +32,8 @@ import math
 
 from numba import njit
 
+from rutlab.contact.laws.tangential import carry_history, coulomb_spring
+
 DAMPING_SCALE = 2.0 * math.sqrt(5.0 / 6.0)
 
 
@@ -51,79 +53,14 @@ def hertz_normal(delta, vn, e_star, r_star, m_star, b):
 
 
 @njit(cache=True, inline="always")
-def carry_history(hx, hy, hz, nx, ny, nz, twist):
-    """Carry a tangential vector to the current tangent plane (project, twist, rescale).
-
-    ``twist`` is the rotation angle about n (rad), (dt/2) n.(w_i + w_j).  The length is kept
-    (rotate-and-rescale, LAMMPS/Luding 2008), so a rigid rotation of the pair keeps |xi|.
-    """
-    old2 = hx * hx + hy * hy + hz * hz
-    if old2 == 0.0:
-        return 0.0, 0.0, 0.0
-    dot = hx * nx + hy * ny + hz * nz
-    px = hx - dot * nx
-    py = hy - dot * ny
-    pz = hz - dot * nz
-    if twist != 0.0:
-        # first-order rotation about n; the rescale below restores the length exactly
-        cx = ny * pz - nz * py
-        cy = nz * px - nx * pz
-        cz = nx * py - ny * px
-        px += twist * cx
-        py += twist * cy
-        pz += twist * cz
-    new2 = px * px + py * py + pz * pz
-    if new2 > 0.0 and (dot != 0.0 or twist != 0.0):
-        s = math.sqrt(old2 / new2)
-        px *= s
-        py *= s
-        pz *= s
-    return px, py, pz
-
-
-@njit(cache=True, inline="always")
 def mindlin_tangential(hx, hy, hz, vtx, vty, vtz, a, fn, g_star, m_star, b, mu, dt):
-    """Tangential force on body i and the updated history (already carried to the plane).
-
-    Coulomb check on the elastic part (LIGGGHTS ``tangential_model_history.h``):
-    F_el = -S_t xi; if |F_el| > mu F_n the contact slides: F_t = mu F_n F_el/|F_el|, the history
-    is reset to the truncated force, xi = -F_t / S_t, and no damping acts.  Otherwise
-    F_t = F_el - gamma_t v_t, scaled down to mu F_n if the damping pushes it past the limit
-    (history unchanged).  Checking the elastic part keeps sliding friction opposed to the slip
-    even when S_t and gamma_t change with the contact radius (they scale as a and sqrt(a)).
+    """Tangential force on body i and the updated history (already carried to the plane):
+    the Coulomb-capped spring :func:`rutlab.contact.laws.tangential.coulomb_spring` with the
+    Mindlin stiffness S_t = 8 G* a and the damping gamma_t = 2 sqrt(5/6) b sqrt(S_t m*).
     Returns (ftx, fty, ftz, hx, hy, hz).
     """
-    hx += vtx * dt
-    hy += vty * dt
-    hz += vtz * dt
     s_t = 8.0 * g_star * a
-    ex = -s_t * hx
-    ey = -s_t * hy
-    ez = -s_t * hz
-    e2 = ex * ex + ey * ey + ez * ez
-    fcrit = mu * fn
-    if e2 > fcrit * fcrit:
-        # gross sliding: truncate the spring, no damping
-        s = fcrit / math.sqrt(e2)
-        ftx = ex * s
-        fty = ey * s
-        ftz = ez * s
-        if s_t > 0.0:
-            hx = -ftx / s_t
-            hy = -fty / s_t
-            hz = -ftz / s_t
-        return ftx, fty, ftz, hx, hy, hz
-    gamma_t = DAMPING_SCALE * b * math.sqrt(s_t * m_star)
-    ftx = ex - gamma_t * vtx
-    fty = ey - gamma_t * vty
-    ftz = ez - gamma_t * vtz
-    ft2 = ftx * ftx + fty * fty + ftz * ftz
-    if ft2 > fcrit * fcrit:
-        s = fcrit / math.sqrt(ft2)
-        ftx *= s
-        fty *= s
-        ftz *= s
-    return ftx, fty, ftz, hx, hy, hz
+    return coulomb_spring(hx, hy, hz, vtx, vty, vtz, s_t, DAMPING_SCALE * b * math.sqrt(s_t * m_star), mu * fn, dt)
 
 
 @njit(cache=True, inline="always")

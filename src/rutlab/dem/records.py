@@ -1,0 +1,136 @@
+"""Named records the DEM kernels take: flat NamedTuples of arrays whose field names are the
+Model and State names (MuJoCo style: ``sphere_radius`` is ``sphere_radius`` from the Model to
+the kernel).  Numba compiles a NamedTuple argument like a tuple (no copy, no boxing per call);
+its parallel loops take no nested tuples, so every record is flat.
+
+Built per call from the Model and State (``spheres(model, state)``, ...): the records hold
+references to the live arrays, never copies, and are not stored (the State is what a checkpoint
+saves).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Spheres(NamedTuple):
+    """Member spheres: centre (ns, 3) m, radius (ns,) m, clump (ns,), material (ns,)."""
+
+    sphere_position: np.ndarray
+    sphere_radius: np.ndarray
+    sphere_body: np.ndarray
+    sphere_material: np.ndarray
+
+
+class Bodies(NamedTuple):
+    """Clump motion seen by the contact kernels: centre of mass (nb, 3) m, velocity (nb, 3) m/s,
+    angular velocity (nb, 3) rad/s, mass (nb,) kg."""
+
+    body_position: np.ndarray
+    body_velocity: np.ndarray
+    body_angular_velocity: np.ndarray
+    body_mass: np.ndarray
+
+
+class Walls(NamedTuple):
+    """Walls: kind (nw,) (``rutlab.dem.walls``), point (nw, 3) m, normal or axis (nw, 3), radius
+    (nw,) m, axial extent (nw, 2) m, velocity (nw, 3) m/s, radial velocity (nw,) m/s, material
+    (nw,)."""
+
+    wall_kind: np.ndarray
+    wall_point: np.ndarray
+    wall_normal: np.ndarray
+    wall_radius: np.ndarray
+    wall_extent: np.ndarray
+    wall_velocity: np.ndarray
+    wall_radial_velocity: np.ndarray
+    wall_material: np.ndarray
+
+
+class PairContacts(NamedTuple):
+    """Sphere-sphere contact list (CSR half list ``pair_start``/``pair_col`` and its reverse
+    index ``pair_rstart``/``pair_rk``/``pair_ri``) with per-contact tangential history (p, 3) m,
+    rolling torque (p, 3) N m and force on the first sphere (p, 3) N."""
+
+    pair_start: np.ndarray
+    pair_col: np.ndarray
+    pair_rstart: np.ndarray
+    pair_rk: np.ndarray
+    pair_ri: np.ndarray
+    pair_history: np.ndarray
+    pair_rolling: np.ndarray
+    pair_force: np.ndarray
+
+
+class WallContacts(NamedTuple):
+    """Sphere-wall contact list (CSR ``wall_start``/``wall_col``) with tangential history, rolling
+    torque and force on the sphere, each (p, 3)."""
+
+    wall_start: np.ndarray
+    wall_col: np.ndarray
+    wall_history: np.ndarray
+    wall_rolling: np.ndarray
+    wall_force: np.ndarray
+
+
+class Clumps(NamedTuple):
+    """What the velocity-Verlet kernels read and write per clump (``rutlab.dem.integrate``):
+    pose, momenta, forces, mass properties, and which clumps move."""
+
+    body_position: np.ndarray
+    body_quaternion: np.ndarray
+    body_velocity: np.ndarray
+    body_angular_momentum: np.ndarray
+    body_angular_velocity: np.ndarray
+    body_force: np.ndarray
+    body_torque: np.ndarray
+    body_mass: np.ndarray
+    body_inertia: np.ndarray
+    body_isotropic: np.ndarray
+    body_free: np.ndarray
+    body_sphere_start: np.ndarray
+
+
+class Placement(NamedTuple):
+    """Member sphere placement: offset in the clump frame (ns, 3) m, centre (ns, 3) m, centre at
+    the last neighbour build (ns, 3) m, squared displacement since then (ns,) m^2."""
+
+    sphere_offset: np.ndarray
+    sphere_position: np.ndarray
+    sphere_build_position: np.ndarray
+    sphere_displacement2: np.ndarray
+
+
+def spheres(model, state) -> Spheres:
+    return Spheres(state.sphere_position, model.sphere_radius, model.sphere_body, model.sphere_material)
+
+
+def bodies(model, state) -> Bodies:
+    return Bodies(state.body_position, state.body_velocity, state.body_angular_velocity, model.body_mass)
+
+
+def walls(model, state) -> Walls:
+    return Walls(model.wall_kind, state.wall_point, state.wall_normal, state.wall_radius, model.wall_extent,
+                 state.wall_velocity, state.wall_radial_velocity, model.wall_material)
+
+
+def pair_contacts(state) -> PairContacts:
+    return PairContacts(state.pair_start, state.pair_col, state.pair_rstart, state.pair_rk, state.pair_ri,
+                        state.pair_history, state.pair_rolling, state.pair_force)
+
+
+def wall_contacts(state) -> WallContacts:
+    return WallContacts(state.wall_start, state.wall_col, state.wall_history, state.wall_rolling, state.wall_force)
+
+
+def clumps(model, state) -> Clumps:
+    return Clumps(state.body_position, state.body_quaternion, state.body_velocity, state.body_angular_momentum,
+                  state.body_angular_velocity, state.body_force, state.body_torque, model.body_mass,
+                  model.body_inertia, model.body_isotropic, model.body_free, model.body_sphere_start)
+
+
+def placement(model, state) -> Placement:
+    return Placement(model.sphere_offset, state.sphere_position, state.sphere_build_position,
+                     state.sphere_displacement2)
