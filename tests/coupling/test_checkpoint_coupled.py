@@ -102,3 +102,20 @@ def test_coupled_run_resumed_from_a_checkpoint_is_bit_identical(tmp_path):
         for key, value in vars(getattr(state, name)).items():
             if isinstance(value, np.ndarray):
                 assert np.array_equal(value, vars(getattr(state2, name))[key]), f"{name}.{key}"
+
+
+def test_slots_saved_as_dicts_by_an_older_version_resume_as_records():
+    """Checkpoints written before the kernel records held the contact slots as dicts of arrays;
+    ``CouplingState.upgrade`` (called by ``rutlab resume``) turns them into ``Slots`` with the
+    same arrays, so a run checkpointed by the older version continues."""
+    from rutlab.coupling.model import CouplingState
+    from rutlab.coupling.records import Slots, empty_slots
+
+    new = empty_slots(2, 3)
+    cs = object.__new__(CouplingState)
+    cs.slots, cs.previous = new._asdict(), dict(empty_slots(2, 3)._asdict())
+    cs.upgrade()
+    assert type(cs.slots) is Slots and type(cs.previous) is Slots
+    assert all(a is b for a, b in zip(cs.slots, new))
+    cs.upgrade()                                                  # idempotent
+    assert type(cs.slots) is Slots

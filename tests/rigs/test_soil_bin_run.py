@@ -117,3 +117,39 @@ def test_steady_state_acceptance(run):
     assert st["sinkage_m"]["mean"] > 0.0 and st["sinkage_m"]["std"] < 0.1 * st["sinkage_m"]["mean"]
     assert abs(st["damper_force_N"]["mean"]) < 0.1 * load
     assert summary["rut_mean_displacement_m"] < 0.0 < summary["berm_mean_displacement_m"]
+
+
+@pytest.mark.slow
+def test_speed_and_slip_from_the_rim_kinematics(run):
+    """Issue 18 §1: forward speed and slip measured from the motion, not read back from the
+    prescribed tables.  The rim angle at the end is taken from the rim's tied (bead) nodes: the
+    angle about y from their reference offsets r0 to their final offsets x - c,
+    theta = atan2(z0 x1 - x0 z1, x0 x1 + z0 z1).  It must equal the spin history integrated in
+    time by the trapezoidal rule, whose error on the two kinks of the linear spin ramp is at most
+    2 (omega / T_ramp) dt_out^2 / 8 (plus omega dt: the spin is a half-step value).  Over the
+    steady window the travel dx of the rim and its rotation dtheta give the forward speed
+    dx / dt = 1 m/s and slip = 1 - dx / (R dtheta) = 0.2 (to round-off).  Measured when written:
+    bead-node angle 0.56604 rad, integrated spin 0.56646 rad (difference 4.2e-4 rad, bound
+    1.5e-3 rad)."""
+    scenario, summary, out = run
+    test = scenario.test
+    rows = list(csv.DictReader((out / "history.csv").open()))
+    t, x, spin = (np.array([float(r[k]) for r in rows]) for k in ("time_s", "rim_x_m", "spin_rad_s"))
+    ck = load_checkpoint(out / "checkpoint.h5")
+    fm, fs = ck["model"].fem, ck["state"].fem
+    b = fm.body_index("rim")
+    nodes = fm.body_node[fm.body_node_ptr[b]:fm.body_node_ptr[b + 1]]
+    r0 = fm.body_r0[fm.body_node_ptr[b]:fm.body_node_ptr[b + 1]]
+    r1 = fs.x[nodes] - fs.body_position[b]
+    theta = np.arctan2(r0[:, 2] * r1[:, 0] - r0[:, 0] * r1[:, 2], r0[:, 0] * r1[:, 0] + r0[:, 2] * r1[:, 2])
+    assert np.ptp(theta) < 1e-9                                   # a rigid rotation of all bead nodes
+    integral = float(np.sum(0.5 * (spin[1:] + spin[:-1]) * np.diff(t)))     # spin = 0 before the first row
+    omega = scenario.spin
+    dt_out = float(np.diff(t).max())
+    bound = 2.0 * omega / (test.drive_end - test.drive_start) * dt_out ** 2 / 8.0 + omega * summary["dt_s"]
+    assert abs(theta.mean() - integral) < bound, (theta.mean(), integral, bound)
+    w = (t >= summary["steady"]["window_s"][0] - 1e-12)
+    dx = x[w][-1] - x[w][0]
+    dtheta = float(np.sum(0.5 * (spin[w][1:] + spin[w][:-1]) * np.diff(t[w])))
+    assert dx / (t[w][-1] - t[w][0]) == pytest.approx(test.velocity, rel=1e-9)
+    assert 1.0 - dx / (scenario.reference_radius * dtheta) == pytest.approx(test.slip, rel=1e-9)

@@ -172,6 +172,14 @@ class CouplingState:
             "force": sl.force[rows, cols],
         }
 
+    def upgrade(self) -> None:
+        """Slots saved as dicts (checkpoints of rutlab before the kernel records) become
+        :class:`Slots`, so that a run checkpointed by the older version resumes."""
+        for name in ("slots", "previous"):
+            value = getattr(self, name)
+            if isinstance(value, dict):
+                setattr(self, name, Slots(**value))
+
     def candidates(self) -> Candidates:
         """The kernel record of the candidate lists."""
         return Candidates(self.domain, self.cand_start, self.cand_segment, self.cand_kind, self.cand_key,

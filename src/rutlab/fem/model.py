@@ -83,7 +83,7 @@ class FemModel:
     element_wave_modulus (E,) Pa, node_elem_ptr / node_elem_entry: node -> element-slot CSR,
     node_dof_table (N, 3): prescribed-velocity table id per component (-1 free),
     face_nodes (F, 4), face_table (F,), face_scale (F,), node_face_ptr / node_face_entry,
-    body_*: rigid bodies (see :func:`rutlab.fem.kernels.rigid_body_update`), node_slot (N,)
+    body_*: rigid bodies (see :func:`rutlab.fem.rigid_bodies.rigid_body_update`), node_slot (N,)
     index of a tied node in body_node (-1 if not tied), table_offset / table_time / table_value.
     """
 

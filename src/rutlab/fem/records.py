@@ -62,7 +62,7 @@ class Tables(NamedTuple):
 
 
 class RigidBodies(NamedTuple):
-    """Rigid bodies (``rutlab.fem.kernels.rigid_body_update``): body_node_ptr (B+1,), body_node
+    """Rigid bodies (``rutlab.fem.rigid_bodies.rigid_body_update``): body_node_ptr (B+1,), body_node
     (k,) tied nodes, body_r0 (k, 3) m offsets from the reference point, body_mass (B,) kg,
     body_inertia (B, 3, 3) kg m^2, body_dof_table (B, 6) and body_load_table (B, 6) table ids."""
 

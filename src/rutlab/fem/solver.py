@@ -44,6 +44,7 @@ from rutlab.fem import health as H
 from rutlab.fem import kernels as K
 from rutlab.fem.model import FemModel
 from rutlab.fem.records import Assembly, BodyState, ElementOutputs, Loads, NodeUpdate, Viscosity
+from rutlab.fem.rigid_bodies import rigid_body_update
 
 STAGES = ("element_forces", "check", "pressure", "assemble", "rigid_bodies", "integrate", "energy")
 
@@ -206,7 +207,7 @@ def stage_assemble(model: FemModel, state: FemState, external: np.ndarray, has_e
 
 def stage_rigid_bodies(model: FemModel, state: FemState, dt: float) -> None:
     if model.body_count:
-        K.rigid_body_update(model.body(), BodyState(state.body_position, state.body_rotation, state.body_velocity,
+        rigid_body_update(model.body(), BodyState(state.body_position, state.body_rotation, state.body_velocity,
                                                     state.body_omega, state.body_force, state.body_moment,
                                                     state.body_constraint_force, state.body_constraint_moment,
                                                     state.slot_x, state.slot_v, state.body_energy),
