@@ -250,15 +250,22 @@ class CouplingBuilder:
                                             restitution=restitution))
         return self
 
+    def surface_pairs(self) -> dict[str, np.ndarray]:
+        """The pair coefficients of every DEM material against the surface material (the
+        CouplingModel's ``pair_*`` fields: e_star, g_star, damping, friction, restitution), read-only
+        (material_count,) arrays; cheap (no contact search), e.g. for time-step limits before the
+        build."""
+        table = PairTable.build(list(self.dem_model.materials) + [self.material], self._overrides)
+        k = len(self.dem_model.materials)
+        rows = {}
+        for name in ("e_star", "g_star", "damping", "friction", "restitution"):
+            out = np.ascontiguousarray(getattr(table, name)[:k, k], dtype=np.float64)
+            out.setflags(write=False)
+            rows[f"pair_{name}"] = out
+        return rows
+
     def build(self, dem_state, fem_state) -> tuple[CoupledModel, CoupledState]:
         dm, fm = self.dem_model, self.fem_model
-        table = PairTable.build(list(dm.materials) + [self.material], self._overrides)
-        k = len(dm.materials)
-
-        def row(a):
-            out = np.ascontiguousarray(a[:k, k], dtype=np.float64)
-            out.setflags(write=False)
-            return out
 
         topo = SurfaceTopology.build(fm.mesh.surfaces[self.surface], fm.node_count)
         # kinematically driven nodes act as a rigid wall (infinite mass): nodes with all three
@@ -270,10 +277,8 @@ class CouplingBuilder:
         inv.setflags(write=False)
         r_max = float(dm.sphere_radius.max()) if dm.sphere_count else 0.0
         cm = CouplingModel(
-            surface=self.surface, topology=topo, material=self.material,
-            pair_e_star=row(table.e_star), pair_g_star=row(table.g_star),
-            pair_damping=row(table.damping), pair_friction=row(table.friction),
-            pair_restitution=row(table.restitution), node_inverse_mass=inv, skin=self.skin,
+            surface=self.surface, topology=topo, material=self.material, **self.surface_pairs(),
+            node_inverse_mass=inv, skin=self.skin,
             margin=r_max + self.skin + dm.skin, initial_slots=self.slots,
             parallel_threshold=self.parallel_threshold, crease_angle=self.crease_angle)
         model = CoupledModel(dm, fm, cm, self.fe_substeps)

@@ -81,8 +81,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from rutlab.core.errors import InputError, NumericalError, require
-from rutlab.dem import records, timestep
+from rutlab.core.errors import InputError, require
+from rutlab.dem import records
+from rutlab.dem.diagnosis import (Context, check_walls_finite, energy_runaway, height_direction, non_finite,
+                                  pair_overlap, wall_overlap)
 from rutlab.dem.walls import wall_gap
 
 BLOCK = 512
@@ -265,12 +267,6 @@ def _scan(clumps, spheres, pairs, wall_contacts, walls, gravity, h_top, e_base, 
         out[blk, 12] = nbad
 
 
-def _height_direction(model) -> tuple[np.ndarray, float]:
-    g = np.asarray(model.gravity, dtype=np.float64)
-    gn = float(np.linalg.norm(g))
-    return (-g / gn if gn > 0.0 else np.zeros(3)), gn
-
-
 def scan(model, state, *, h_top: float = 0.0, e_base: float = 1.0) -> dict:
     """Run the check pass and reduce its blocks in order (first maximum wins, as in a serial
     loop).  Returns bad_body (-1 if all finite: the first clump with a non-finite pose, else
@@ -335,7 +331,7 @@ def drive_speed(model, state, extra: float = 0.0) -> float:
 def reference(model, state, extra_speed: float = 0.0) -> HealthRecord:
     """The record at the current state (the start of a run): e_0, h_top, v_d^2 / 2."""
     e = _specific_energy(model, state)
-    hdir, _ = _height_direction(model)
+    hdir, _ = height_direction(model)
     h = state.body_position @ hdir
     free = model.body_free
     e0 = float(np.nanmax(e)) if e.size else 0.0
@@ -368,177 +364,21 @@ def check(model, state, dt: float, bounds: HealthBounds | None = None, *, extra_
     vd = drive_speed(model, state, extra_speed)
     drive_energy = max(rec.drive_energy, 0.5 * vd * vd)
     e_base = rec.e_initial + drive_energy
-    _, gnorm = _height_direction(model)
+    _, gnorm = height_direction(model)
     res = scan(model, state, h_top=rec.h_top, e_base=e_base)
-    ctx = _Context(model, state, dt)
-    _check_walls_finite(ctx)
+    ctx = Context(model, state, dt)
+    check_walls_finite(ctx)
     if res["bad_body"] >= 0:
-        raise _non_finite(ctx, res["bad_body"], res["bad_counts"])
+        raise non_finite(ctx, res["bad_body"], res["bad_counts"])
     ov = bounds.overlap
     if res["overlap"] > ov or res["wall_overlap"] > ov:
         if res["overlap"] >= res["wall_overlap"]:
-            raise _pair_overlap(ctx, res, ov)
-        raise _wall_overlap(ctx, res, ov)
+            raise pair_overlap(ctx, res, ov)
+        raise wall_overlap(ctx, res, ov)
     if res["energy_ratio"] > bounds.energy_factor:
-        raise _energy(ctx, res, bounds, rec, e_base, gnorm)
+        raise energy_runaway(ctx, res, bounds, rec, e_base, gnorm)
     if update:
         rec.h_top = max(rec.h_top, res["h_top"])
         rec.drive_energy = drive_energy
         rec.step = int(state.step_count)
     return res
-
-
-# ---------------------------------------------------------------------------------------------
-# diagnosis
-# ---------------------------------------------------------------------------------------------
-class _Context:
-    def __init__(self, model, state, dt):
-        self.model, self.state, self.dt = model, state, float(dt)
-
-    @property
-    def est(self) -> dict:
-        if not hasattr(self, "_est"):
-            self._est = timestep.estimates(self.model)
-        return self._est
-
-    def base(self):
-        return {"solver": "dem", "time": float(self.state.time), "step": int(self.state.step_count)}
-
-    def speed(self, b) -> float:
-        return float(np.linalg.norm(self.state.body_velocity[b]))
-
-    def cause(self, speed: float | None, fallback: tuple[str, str]) -> tuple[str, str]:
-        """(cause, hint): the time step if it is above the DEM limit (or above the Hertz limit at
-        the measured speed), else ``fallback``."""
-        dt, est, m = self.dt, self.est, self.model
-        lim = est["max_stable"]
-        if dt > lim:
-            return (f"time step {dt:.3g} s is {dt / lim:.3g}x the DEM limit {lim:.3g} s (Rayleigh/Hertz: "
-                    f"{timestep.RAYLEIGH_FRACTION:g} x Rayleigh {est['rayleigh']:.3g} s, Hertz collision time "
-                    f"{est['hertz_collision']:.3g} s / {timestep.COLLISION_STEPS:g} at {m.characteristic_speed:g} m/s)",
-                    f"reduce dt to at most {lim:.3g} s")
-        vc = float(m.characteristic_speed)
-        if speed is not None and math.isfinite(speed) and speed > vc:
-            tc = est["hertz_collision"] * (vc / speed) ** 0.2
-            if dt > tc / timestep.COLLISION_STEPS:
-                return (f"time step {dt:.3g} s is {dt * timestep.COLLISION_STEPS / tc:.3g}x a tenth of the Hertz "
-                        f"collision time {tc:.3g} s at the measured speed {speed:.3g} m/s (the limit was set "
-                        f"for characteristic_speed {vc:g} m/s)",
-                        f"reduce dt to at most {tc / timestep.COLLISION_STEPS:.3g} s or set characteristic_speed "
-                        f">= {speed:.3g} m/s")
-        return fallback
-
-
-def _material_name(model, s) -> str:
-    return model.materials[int(model.sphere_material[s])].name
-
-
-def _non_finite(ctx, b, count) -> NumericalError:
-    st = ctx.state
-    fields = {"position": st.body_position, "quaternion": st.body_quaternion, "velocity": st.body_velocity,
-              "angular_momentum": st.body_angular_momentum, "angular_velocity": st.body_angular_velocity,
-              "force": st.body_force, "torque": st.body_torque}
-    bad = [name for name, a in fields.items() if not np.all(np.isfinite(a[b]))]
-    cause = ctx.cause(None, (
-        f"a non-finite value entered clump {b} while dt {ctx.dt:.3g} s is within the DEM limit "
-        f"{ctx.est['max_stable']:.3g} s: an input or a script set it (velocities, forces, a wall), or an "
-        f"upstream force was non-finite",
-        f"check what was set on clump {b} (its {', '.join(bad)}) before this step"))
-    s0, s1 = int(ctx.model.body_sphere_start[b]), int(ctx.model.body_sphere_start[b + 1])
-    return NumericalError(
-        f"dem non-finite: clump {b} has a non-finite {', '.join(bad)} at t = {st.time:.9g} s",
-        what="non-finite", entity="body", index=int(b), position=st.body_position[b].copy(), quantity=bad[0],
-        value=fields[bad[0]][b].copy(), cause=cause[0], hint=cause[1],
-        related={"fields": bad, "non_finite_bodies": count, "spheres": list(range(s0, s1))}, **ctx.base())
-
-
-def _check_walls_finite(ctx) -> None:
-    st = ctx.state
-    wp, wv = st.wall_point.reshape(-1, 3), st.wall_velocity.reshape(-1, 3)
-    if not wp.size:
-        return
-    ok = (np.all(np.isfinite(wp), axis=1) & np.all(np.isfinite(wv), axis=1) & np.isfinite(st.wall_radius)
-          & np.isfinite(st.wall_radial_velocity))
-    if not np.all(ok):
-        w = int(np.flatnonzero(~ok)[0])
-        name = ctx.model.walls[w].name
-        raise NumericalError(
-            f"dem non-finite: wall {w} ({name!r}) has a non-finite point, velocity or radius",
-            what="non-finite", entity="wall", index=w, position=wp[w].copy(), quantity="wall point",
-            value=wp[w].copy(), cause="the wall's point, velocity, radius or radial velocity was set to a "
-            "non-finite value", hint=f"check what drives wall {name!r}",
-            related={"wall_name": name, "velocity": wv[w].copy(), "radius": float(st.wall_radius[w]),
-                     "radial_velocity": float(st.wall_radial_velocity[w])}, **ctx.base())
-
-
-def _pair_overlap(ctx, res, bound) -> NumericalError:
-    m, st = ctx.model, ctx.state
-    i, j, o = res["overlap_i"], res["overlap_j"], res["overlap"]
-    bi, bj = int(m.sphere_body[i]), int(m.sphere_body[j])
-    xi, xj = st.sphere_position[i], st.sphere_position[j]
-    ri, rj = float(m.sphere_radius[i]), float(m.sphere_radius[j])
-    d = float(np.linalg.norm(xi - xj))
-    n = (xj - xi) / d if d > 0 else np.zeros(3)
-    point = xi + n * (ri - 0.5 * (ri + rj - d))   # middle of the overlap
-    vrel = float(np.linalg.norm(st.body_velocity[bi] - st.body_velocity[bj]))
-    speed = max(ctx.speed(bi), ctx.speed(bj), vrel)
-    cause = ctx.cause(speed, (
-        f"the contact is too soft for its load or impact speed ({vrel:.3g} m/s; dt {ctx.dt:.3g} s is within the "
-        f"DEM limit {ctx.est['max_stable']:.3g} s; stiffness of {_material_name(m, i)!r} / {_material_name(m, j)!r})",
-        "raise the Young's modulus (Hertz overlap ~ (F/E*)^(2/3)), reduce the load or the drive speed, or "
-        "raise health.overlap if such overlaps are intended"))
-    return NumericalError(
-        f"dem overlap: clumps {bi} and {bj} overlap by {o:.3g} of the smaller radius at t = {st.time:.9g} s",
-        what="overlap", entity="body", index=bi, position=point, quantity="overlap / smaller radius",
-        value=o, bound=bound, cause=cause[0], hint=cause[1],
-        related={"sphere": i, "other_body": bj, "other_sphere": j, "radius": ri, "other_radius": rj,
-                 "relative_speed": vrel}, **ctx.base())
-
-
-def _wall_overlap(ctx, res, bound) -> NumericalError:
-    m, st = ctx.model, ctx.state
-    s, w, o = res["wall_sphere"], res["wall"], res["wall_overlap"]
-    b = int(m.sphere_body[s])
-    r = float(m.sphere_radius[s])
-    x = st.sphere_position[s]
-    _, gap, nx, ny, nz = wall_gap(w, records.walls(m, st), x[0], x[1], x[2])
-    point = x - gap * np.array([nx, ny, nz])
-    wall = m.walls[w]
-    vrel = float(np.linalg.norm(st.body_velocity[b] - st.wall_velocity[w]))
-    cause = ctx.cause(max(ctx.speed(b), vrel), (
-        f"the contact is too soft for its load or impact speed ({vrel:.3g} m/s; dt {ctx.dt:.3g} s is within the "
-        f"DEM limit {ctx.est['max_stable']:.3g} s; stiffness of {_material_name(m, s)!r} against wall {wall.name!r})",
-        "raise the Young's modulus, slow the wall or the load, or raise health.overlap"))
-    return NumericalError(
-        f"dem overlap: clump {b} penetrates wall {w} ({wall.name!r}) by {o:.3g} of its radius at t = {st.time:.9g} s",
-        what="overlap", entity="body", index=b, position=point, quantity="overlap / sphere radius",
-        value=o, bound=bound, cause=cause[0], hint=cause[1],
-        related={"sphere": s, "wall": int(w), "wall_name": wall.name, "radius": r, "relative_speed": vrel},
-        **ctx.base())
-
-
-def _energy(ctx, res, bounds, rec, e_base, gnorm) -> NumericalError:
-    m, st = ctx.model, ctx.state
-    b = res["energy_body"]
-    hdir, _ = _height_direction(m)
-    h = float(st.body_position[b] @ hdir)
-    budget = e_base + gnorm * max(0.0, rec.h_top - h)
-    e = res["energy_ratio"] * budget
-    speed = ctx.speed(b)
-    cause = ctx.cause(speed, (
-        f"energy entered clump {b} from outside the contact model (dt {ctx.dt:.3g} s is within the DEM limit "
-        f"{ctx.est['max_stable']:.3g} s): a drive faster than the {math.sqrt(2 * (e_base - rec.e_initial)):.3g} m/s "
-        "allowed for, a force or velocity set by a script, or a contact law producing energy",
-        "pass the speed of external drivers as extra_speed (coupled runs: CouplingHealthBounds.drive_speed) "
-        "or raise characteristic_speed, "
-        "and check what acts on this clump"))
-    return NumericalError(
-        f"dem energy growth: clump {b} moves at {speed:.3g} m/s, kinetic energy {e:.3g} J/kg is "
-        f"{res['energy_ratio']:.3g}x its energy budget {budget:.3g} J/kg at t = {st.time:.9g} s",
-        what="energy growth", entity="body", index=int(b), position=st.body_position[b].copy(),
-        quantity="kinetic energy per unit mass (J/kg)", value=e, bound=bounds.energy_factor * budget,
-        cause=cause[0], hint=cause[1],
-        related={"speed": speed, "angular_speed": float(np.linalg.norm(st.body_angular_velocity[b])),
-                 "budget": budget, "energy_factor": bounds.energy_factor, "e_initial": rec.e_initial,
-                 "drive_energy": e_base - rec.e_initial, "fall_height": max(0.0, rec.h_top - h)},
-        **ctx.base())

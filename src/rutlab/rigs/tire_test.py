@@ -46,7 +46,7 @@ import numpy as np
 from rutlab.contact.materials import Material
 from rutlab.core.errors import InputError
 from rutlab.coupling import CouplingBuilder
-from rutlab.coupling.timestep import time_step_estimates
+from rutlab.coupling.timestep import estimates as coupling_time_step_limits
 from rutlab.fem import FemOptions, init_state, stable_time_step
 from rutlab.fem.damping import relative_damping_force
 from rutlab.fem.tire import TireParameters, build_tire_model, generate_tire
@@ -120,21 +120,20 @@ def build_rig(scenario, bed):
     dt_fe = stable_time_step(fm, fs)
     tread = Material("tread", young=tire_cfg.tread_young, poisson=tire_cfg.tread_poisson,
                      friction=tire_cfg.tread_friction, restitution=tire_cfg.tread_restitution)
-    def coupling(**options):
+    def coupling(fe_substeps=1):
         # the tread keys are the gravel-tire pair's own values, not mixed with the gravel's
-        return CouplingBuilder(dm, fm, surface="outer", material=tread, **options).set_pair(
+        return CouplingBuilder(dm, fm, surface="outer", material=tread, fe_substeps=fe_substeps).set_pair(
             scenario.gravel.material().name, friction=tire_cfg.tread_friction,
-            restitution=tire_cfg.tread_restitution).build(ds, fs)
+            restitution=tire_cfg.tread_restitution)
 
-    probe = coupling()[0]
-    limits = time_step_estimates(probe)
+    limits = coupling_time_step_limits(dm, coupling().surface_pairs()["pair_e_star"])
     dt = scenario.run.dt or TIME_STEP_FACTOR * limits["coupled_max_stable"]
     if dt > limits["coupled_max_stable"]:
         raise InputError("run.dt", dt, f"<= {limits['coupled_max_stable']:.3g} s (the coupled stable limit: "
                          f"DEM {limits['max_stable']:.3g} s, sphere-tire Hertz / 10 "
                          f"{limits['surface_collision'] / 10:.3g} s)")
     substeps = max(1, math.ceil(dt / (FE_SUBSTEP_SAFETY * dt_fe)))
-    model, state = coupling(fe_substeps=substeps)
+    model, state = coupling(substeps).build(ds, fs)
     state.fe_applied_force = np.zeros((fm.node_count, 3))
     limits.update({"fe_stable": dt_fe, "fe_substep": dt / substeps})
     # z_ref: the rim height at which the undeformed mesh's lowest point touches the surface

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from rutlab.fem.model import RIGID_DOFS, FemModelBuilder, FemOptions
+from rutlab.fem.builder import FemModelBuilder
+from rutlab.fem.model import RIGID_DOFS, FemOptions
 from rutlab.fem.tire.mesh import TireMesh
 
 
