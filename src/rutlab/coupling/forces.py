@@ -56,6 +56,7 @@ from numba import njit, prange
 from rutlab.contact.laws.hertz_mindlin import contact_response
 from rutlab.contact.laws.tangential import carry_history
 from rutlab.coupling.inside_outside import EDGE, FACET, NO_CONTACT, NODE, closest_point, shape_functions
+from rutlab.core.quad import diagonal_cross
 from rutlab.core.threads import FASTMATH
 
 HANDOVER = 0.5
@@ -109,15 +110,7 @@ def _local_search(x, seg_nodes, p, r, j, geom, k):
         return NO_CONTACT, -1
     # slab reject: the bilinear surface lies within the nodes' spread h about the centre plane,
     # so a centre farther than r + h from that plane cannot be within r of the segment
-    ax = x[n2, 0] - x[n0, 0]
-    ay = x[n2, 1] - x[n0, 1]
-    az = x[n2, 2] - x[n0, 2]
-    bx = x[n3, 0] - x[n1, 0]
-    by = x[n3, 1] - x[n1, 1]
-    bz = x[n3, 2] - x[n1, 2]
-    mx = ay * bz - az * by
-    my = az * bx - ax * bz
-    mz = ax * by - ay * bx
+    mx, my, mz = diagonal_cross(x, n0, n1, n2, n3)
     mn = math.sqrt(mx * mx + my * my + mz * mz)
     if mn > 0.0:
         h = abs((x[n0, 0] - cx) * mx + (x[n0, 1] - cy) * my + (x[n0, 2] - cz) * mz) / mn

@@ -26,6 +26,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from rutlab.core.quad import diagonal_cross
+
 NODE_XI = np.array([-1.0, 1.0, 1.0, -1.0, -1.0, 1.0, 1.0, -1.0])
 NODE_ETA = np.array([-1.0, -1.0, 1.0, 1.0, -1.0, -1.0, 1.0, 1.0])
 NODE_ZETA = np.array([-1.0, -1.0, -1.0, -1.0, 1.0, 1.0, 1.0, 1.0])
@@ -134,11 +136,7 @@ def reference_geometry(node_position, element_nodes, nat, hg_base, b0, volume, n
 @njit(cache=True, inline="always")
 def _face_area(x, n0, n1, n2, n3):
     """Magnitude of the vector area (d1 x d2)/2 of quad (n0..n3) of the (8, 3) coordinates x."""
-    d1x = x[n2, 0] - x[n0, 0]; d1y = x[n2, 1] - x[n0, 1]; d1z = x[n2, 2] - x[n0, 2]
-    d2x = x[n3, 0] - x[n1, 0]; d2y = x[n3, 1] - x[n1, 1]; d2z = x[n3, 2] - x[n1, 2]
-    cx = d1y * d2z - d1z * d2y
-    cy = d1z * d2x - d1x * d2z
-    cz = d1x * d2y - d1y * d2x
+    cx, cy, cz = diagonal_cross(x, n0, n1, n2, n3)
     return 0.5 * np.sqrt(cx * cx + cy * cy + cz * cz)
 
 

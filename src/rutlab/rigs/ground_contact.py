@@ -39,6 +39,7 @@ from numba import njit, prange
 
 from rutlab.contact.laws.linear_penalty import penalty_traction
 from rutlab.core.errors import InputError, require
+from rutlab.core.quad import diagonal_cross
 from rutlab.fem.mesh import HexMesh
 
 
@@ -203,17 +204,8 @@ def ground_contact_kernel(x, v, ground, offset, speed, dt, out):
         tributary = 0.0
         for q in range(face_ptr[a], face_ptr[a + 1]):
             f = face_list[q]
-            i0 = faces[f, 0]
-            i1 = faces[f, 1]
-            i2 = faces[f, 2]
-            i3 = faces[f, 3]
-            d1x = x[i2, 0] - x[i0, 0]
-            d1y = x[i2, 1] - x[i0, 1]
-            d1z = x[i2, 2] - x[i0, 2]
-            d2x = x[i3, 0] - x[i1, 0]
-            d2y = x[i3, 1] - x[i1, 1]
-            d2z = x[i3, 2] - x[i1, 2]
-            cn = (d1y * d2z - d1z * d2y) * n0 + (d1z * d2x - d1x * d2z) * n1 + (d1x * d2y - d1y * d2x) * n2
+            cx, cy, cz = diagonal_cross(x, faces[f, 0], faces[f, 1], faces[f, 2], faces[f, 3])
+            cn = cx * n0 + cy * n1 + cz * n2
             tributary += 0.125 * abs(cn)  # |n . (d1 x d2)| / 2 / 4
         vdot = v[node, 0] * n0 + v[node, 1] * n1 + v[node, 2] * n2
         p, t0, t1, t2 = penalty_traction(

@@ -47,6 +47,7 @@ import rutlab
 from rutlab.core.checkpoint import save_checkpoint
 from rutlab.core.config import differences, dump_toml
 from rutlab.core.errors import InputError, NumericalError, RunStopped
+from rutlab.core.quad import diagonal_crosses
 from rutlab.core.signals import StopRequests
 from rutlab.core.threads import set_threads
 from rutlab.core.output import write_csv_atomic, write_json_atomic, write_text_atomic
@@ -89,8 +90,7 @@ def obtain_bed(scenario, run_dir: Path, progress=None, checkpoints: BedCheckpoin
 def _node_area(model, state) -> np.ndarray:
     """Tributary area (m^2) of every node of the outer surface (current configuration)."""
     seg = model.fem.mesh.surfaces["outer"]
-    x = state.fem.x[seg]
-    a = 0.5 * np.linalg.norm(np.cross(x[:, 2] - x[:, 0], x[:, 3] - x[:, 1]), axis=1)
+    a = 0.5 * np.linalg.norm(diagonal_crosses(state.fem.x, seg), axis=1)
     area = np.zeros(model.fem.node_count)
     np.add.at(area, seg.ravel(), np.repeat(a / 4.0, 4))
     return area

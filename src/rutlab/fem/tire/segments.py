@@ -6,6 +6,7 @@ import numpy as np
 from numba import njit
 
 from rutlab.core.errors import InputError
+from rutlab.core.quad import diagonal_cross
 from rutlab.fem.mesh import HexMesh
 
 
@@ -22,15 +23,7 @@ def segment_normals_kernel(node_position, segment_nodes, normal, centre, area):
         b = segment_nodes[f, 1]
         c = segment_nodes[f, 2]
         d = segment_nodes[f, 3]
-        d1x = node_position[c, 0] - node_position[a, 0]
-        d1y = node_position[c, 1] - node_position[a, 1]
-        d1z = node_position[c, 2] - node_position[a, 2]
-        d2x = node_position[d, 0] - node_position[b, 0]
-        d2y = node_position[d, 1] - node_position[b, 1]
-        d2z = node_position[d, 2] - node_position[b, 2]
-        nx = d1y * d2z - d1z * d2y
-        ny = d1z * d2x - d1x * d2z
-        nz = d1x * d2y - d1y * d2x
+        nx, ny, nz = diagonal_cross(node_position, a, b, c, d)
         norm = np.sqrt(nx * nx + ny * ny + nz * nz)
         area[f] = 0.5 * norm
         normal[f, 0] = nx / norm
