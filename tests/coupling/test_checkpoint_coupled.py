@@ -119,3 +119,17 @@ def test_slots_saved_as_dicts_by_an_older_version_resume_as_records():
     assert all(a is b for a, b in zip(cs.slots, new))
     cs.upgrade()                                                  # idempotent
     assert type(cs.slots) is Slots
+
+
+def test_fe_state_saved_with_the_old_time_step_field_name_resumes():
+    """FemState's ``stable_time_step`` field (named like the function) is ``time_step_limit``
+    since the refactor; ``FemState.upgrade`` (called through ``CoupledState.upgrade`` by
+    ``rutlab resume``) moves a value saved under the old name, once."""
+    from rutlab.fem import FemState
+
+    fs = object.__new__(FemState)
+    fs.stable_time_step = 1.25e-6
+    fs.upgrade()
+    assert fs.time_step_limit == 1.25e-6 and "stable_time_step" not in vars(fs)
+    fs.upgrade()                                                  # idempotent
+    assert fs.time_step_limit == 1.25e-6

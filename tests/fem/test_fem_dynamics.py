@@ -100,7 +100,7 @@ def test_mooney_rivlin_free_vibration_distorted_energy_balance():
                   -4 * (X[:, 0] - 0.015) / 0.03], axis=1)
     st = init_state(model, v)
     for _ in range(2000):
-        step(model, st, st.stable_time_step if st.step_count else stable_time_step(model, st))
+        step(model, st, st.time_step_limit if st.step_count else stable_time_step(model, st))
     assert st.balance_error < 1e-2
     assert st.energy_damping > 0.0 and st.energy_hourglass > 0.0
 

@@ -123,4 +123,4 @@ def test_unstable_time_step_names_the_element_and_the_limit():
     assert (d["what"], d["entity"]) == ("unstable time step", "element") and 0 <= d["index"] < 3
     assert d["value"] == 1.2 * dt and d["bound"] == pytest.approx(limit, rel=1e-12)
     assert f"{1.2 * dt / limit:.3g}x the Courant limit" in d["cause"]
-    assert "state.stable_time_step" in d["hint"] and state.step_count == 0
+    assert "state.time_step_limit" in d["hint"] and state.step_count == 0

@@ -107,7 +107,7 @@ def test_rigid_body_prescribed_motion_tied_nodes_exact_and_reaction_is_node_sum(
     tied = model.body_node[model.body_node_ptr[bi]:model.body_node_ptr[bi + 1]]
     r0 = model.body_r0
     for _ in range(300):
-        dt = 0.9 * (st.stable_time_step if st.step_count else stable_time_step(model, st))
+        dt = 0.9 * (st.time_step_limit if st.step_count else stable_time_step(model, st))
         x_n = st.x.copy()
         step(model, st, dt)
         R, c = st.body_rotation[bi], st.body_position[bi]
@@ -135,7 +135,7 @@ def test_free_rigid_body_under_applied_force_and_moment():
     assert M == pytest.approx(2.0 + tied_mass, rel=1e-12)
     t_end = 2e-3
     while st.time < t_end:
-        step(model, st, 0.9 * (st.stable_time_step if st.step_count else stable_time_step(model, st)))
+        step(model, st, 0.9 * (st.time_step_limit if st.step_count else stable_time_step(model, st)))
     # momentum of the whole system (rim + nodes incl. tied) at the half step t_{n+1/2} = F t_{n+1/2}
     free = model.node_slot < 0
     p = M * st.body_velocity[bi] + (model.node_mass[free, None] * st.v[free]).sum(axis=0)

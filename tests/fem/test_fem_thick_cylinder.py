@@ -46,7 +46,7 @@ def _relax(model, t_end):
     st = init_state(model)
     stable_time_step(model, st)
     while st.time < t_end:
-        step(model, st, st.stable_time_step)  # automatic step: estimate at the current shape
+        step(model, st, st.time_step_limit)  # automatic step: estimate at the current shape
     return st
 
 

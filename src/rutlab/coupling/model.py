@@ -202,6 +202,12 @@ class CoupledState:
     forces_current: bool = False
     fe_applied_force: np.ndarray | None = None
 
+    def upgrade(self) -> None:
+        """Bring a state read from an older checkpoint up to date (:meth:`CouplingState.upgrade`,
+        ``FemState.upgrade``) so that its run resumes."""
+        self.coupling.upgrade()
+        self.fem.upgrade()
+
 
 class CouplingBuilder:
     """Couple a DEM model and an FE model through the FE surface ``surface``.

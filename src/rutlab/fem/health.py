@@ -52,12 +52,12 @@ def _base(state) -> dict:
 
 def _courant_cause(model, state, dt) -> tuple[str, str] | None:
     """The time step as the cause, if dt exceeds the Courant limit of the last good step."""
-    est = state.stable_time_step
+    est = state.time_step_limit
     if np.isfinite(est) and est > 0.0:
         raw = est / model.options.time_step_safety
         if dt > raw * (1.0 + 1e-12):
             return (f"time step {dt:.3g} s is {dt / raw:.3g}x the FE Courant limit {raw:.3g} s of the last good step",
-                    f"reduce dt to at most {est:.3g} s (state.stable_time_step), or use mass scaling")
+                    f"reduce dt to at most {est:.3g} s (state.time_step_limit), or use mass scaling")
     return None
 
 
@@ -106,7 +106,7 @@ def inverted_element(model, state, e: int, jac: float, dt: float) -> NumericalEr
         cause = (f"the element is crushed by the prescribed motion of its nodes {driven} ({vmax:.3g} m/s"
                  f"{per_step})"
                  + (f"; the time step {dt:.3g} s is also above the Courant limit of the last good step "
-                    f"{state.stable_time_step / model.options.time_step_safety:.3g} s, which shrinks as the "
+                    f"{state.time_step_limit / model.options.time_step_safety:.3g} s, which shrinks as the "
                     "element collapses" if courant else ""),
                  "check the prescribed velocity tables of these nodes (magnitude, units, duration)")
     elif courant:
@@ -132,12 +132,12 @@ def unstable_time_step(model, state, e: int, dt: float, limit: float) -> Numeric
     safe = model.options.time_step_safety * limit
     summary = (f"time step {dt:.6g} s exceeds the stability limit {limit:.6g} s of element {e} at "
                f"t = {state.time:.9g} s (stable estimate x{model.options.time_step_safety} = {safe:.6g} s); use "
-               f"state.stable_time_step, or mass scaling")
+               f"state.time_step_limit, or mass scaling")
     return NumericalError(
         summary, what="unstable time step", entity="element", index=int(e), position=centroid,
         quantity="dt (s)", value=float(dt), bound=float(limit),
         cause=(f"time step {dt:.3g} s is {dt / limit:.3g}x the Courant limit {limit:.3g} s of element {e} "
                f"(material set {mat!r}: element size over its dilatational wave speed)"),
-        hint=(f"use dt <= {safe:.3g} s (state.stable_time_step), or set_mass_scaling on set {mat!r}"),
+        hint=(f"use dt <= {safe:.3g} s (state.time_step_limit), or set_mass_scaling on set {mat!r}"),
         related={"nodes": nodes.tolist(), "material_set": mat, "J": float(state.element_jacobian[e])},
         **_base(state))

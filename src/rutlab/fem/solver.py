@@ -64,7 +64,7 @@ class FemState:
       body_force / body_moment (B, 3) N, N m: sum of the tied nodes' forces / moments about the
       body reference point (the load the tire puts on the rim); body_constraint_force /
       body_constraint_moment (B, 3): what the prescribed rim DOFs require;
-      element_internal_energy, element_hourglass_energy (E,) J; stable_time_step s;
+      element_internal_energy, element_hourglass_energy (E,) J; time_step_limit s (the stable step at x_n, safety included);
       energy_* (J) and balance_error (-), see the module docstring.
     Work buffers (element_force (E, 8, 3) etc.) are part of the state so that a step allocates
     nothing large.
@@ -97,7 +97,7 @@ class FemState:
     slot_v: np.ndarray
     node_block_sums: np.ndarray
     body_energy: np.ndarray
-    stable_time_step: float = np.inf
+    time_step_limit: float = np.inf
     energy_time: float = 0.0
     energy_kinetic: float = 0.0
     energy_internal: float = 0.0
@@ -112,6 +112,12 @@ class FemState:
     balance_error: float = 0.0
     _acc: np.ndarray = field(default_factory=lambda: np.zeros(5))
     stage_seconds: dict = field(default_factory=lambda: {s: 0.0 for s in STAGES})
+
+    def upgrade(self) -> None:
+        """A state saved by rutlab before the rename of ``stable_time_step`` (the field shared
+        its name with the function) carries it as ``time_step_limit``, so that its run resumes."""
+        if "stable_time_step" in self.__dict__:
+            self.time_step_limit = self.__dict__.pop("stable_time_step")
 
     @property
     def work_external(self) -> float:
@@ -183,7 +189,7 @@ def stage_check(model: FemModel, state: FemState, dt: float, external: np.ndarra
         state.element_time_step, state.element_jacobian)
     if not jmin > 0.0:
         raise H.inverted_element(model, state, ij, jmin, dt)
-    state.stable_time_step = model.options.time_step_safety * dmin
+    state.time_step_limit = model.options.time_step_safety * dmin
     if model.options.check_time_step and dt > dmin * (1.0 + 1e-12):
         raise H.unstable_time_step(model, state, idt, dt, dmin)
     return u, h, pw
@@ -313,15 +319,15 @@ def stable_time_step(model: FemModel, state: FemState) -> float:
         state.element_time_step, state.element_jacobian)
     if not jmin > 0.0:
         raise H.inverted_element(model, state, ij, jmin, 0.0)
-    state.stable_time_step = model.options.time_step_safety * dmin
-    return state.stable_time_step
+    state.time_step_limit = model.options.time_step_safety * dmin
+    return state.time_step_limit
 
 
 def run(model: FemModel, state: FemState, t_end: float, dt: float | None = None, external_force=None,
         callback=None) -> FemState:
     """Step until ``state.time >= t_end`` (last step shortened to land on t_end).
 
-    dt : fixed step (s), or None for the automatic step (state.stable_time_step, recomputed
+    dt : fixed step (s), or None for the automatic step (state.time_step_limit, recomputed
     every step at the current configuration).  external_force : None, an (N, 3) array, or a
     callable ``f(model, state) -> (N, 3)`` evaluated before every step.  callback(model, state)
     is called after every step.
@@ -329,7 +335,7 @@ def run(model: FemModel, state: FemState, t_end: float, dt: float | None = None,
     if dt is None:
         stable_time_step(model, state)
     while state.time < t_end * (1.0 - 1e-14):
-        h = dt if dt is not None else state.stable_time_step
+        h = dt if dt is not None else state.time_step_limit
         h = min(h, t_end - state.time)
         ext = external_force(model, state) if callable(external_force) else external_force
         step(model, state, h, ext)

@@ -106,7 +106,7 @@ def inflate_and_load(parameters: TireParameters | None = None, *, materials: Tir
 
     def advance(t_end: float, alpha: float, offset_of_t=None, stop=None):
         while state.time < t_end - 1e-12:
-            h = min(state.stable_time_step, t_end - state.time)
+            h = min(state.time_step_limit, t_end - state.time)
             if offset_of_t is not None:
                 gstate.offset, gstate.speed = offset_of_t(state.time)
             contact = ground_forces(ground, gstate, state.x, state.v, h, out=force)

@@ -312,7 +312,7 @@ def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
     scenario = edited
     set_threads(scenario.run.threads)
     model, state, rig, history, session = ck["model"], ck["state"], ck["rig"], ck["history"], ck["session"]
-    state.coupling.upgrade()
+    state.upgrade()
     session["segments"] += 1
     pvd = run_dir / "vtk" / "run.pvd"
     series = PvdSeries.load(pvd) if pvd.is_file() else PvdSeries(pvd)
