@@ -387,6 +387,22 @@ def test_newer_format_version_is_refused(tmp_path):
     assert "update rutlab" in e.value.allowed
 
 
+def test_class_saved_under_a_module_that_has_moved_loads_from_its_new_module(tmp_path):
+    """The rigs were grouped into packages (rutlab.rigs.repose -> rutlab.rigs.calibration.repose,
+    checkpoint_tree.RENAMED_MODULES): a checkpoint or cached bed that names a class by its old
+    module reads back as the class of the new one, with the same attributes."""
+    from rutlab.rigs.calibration.repose import ReposeTest
+
+    path = tmp_path / "checkpoint.h5"
+    save_checkpoint(path, test=ReposeTest(shape="cube", seed=3))
+    with h5py.File(path, "r+") as f:
+        assert f["test"].attrs["class"] == "rutlab.rigs.calibration.repose:ReposeTest"
+        f["test"].attrs["class"] = "rutlab.rigs.repose:ReposeTest"      # as written before the move
+    checkpoint._seal(path)
+    test = load_checkpoint(path)["test"]
+    assert type(test) is ReposeTest and test == ReposeTest(shape="cube", seed=3)
+
+
 @pytest.mark.parametrize("name", ["os:system", "collections:OrderedDict", "builtins:object",
                                   "rutlab.core.errors:InputError", "rutlab.no_such_module:Model",
                                   "rutlab.dem.model:Nope", "rutlab_evil:Model"])

@@ -235,3 +235,25 @@ def test_readme_example_runs():
     state = ns["state"]
     assert abs(state.body_velocity[0, 2]) < 1e-3
     assert np.linalg.norm(state.wall_reaction[0]) == pytest.approx(ns["model"].body_mass[0] * 9.81, rel=1e-3)
+
+
+def test_run_until_stops_after_the_first_chunk_where_the_criterion_holds():
+    """``run_until``, the chunked loop of the rigs' settle and compaction criteria: a sphere
+    falling from rest under g (no contact) passes z0 - h at t* = sqrt(2 h / g) (free fall);
+    the run stops at the end of the chunk that contains t*, and returns False after whole
+    chunks covering the time limit when the criterion never holds."""
+    from rutlab.dem import run_until
+
+    g, h, dt, every = 9.81, 0.05, 1e-5, 100
+    b = ModelBuilder(gravity=(0.0, 0.0, -g))
+    b.add_material(GRAVEL)
+    b.add_particle(templates.sphere(0.005), "gravel", position=(0.0, 0.0, 1.0))
+    model, state = b.build()
+    fallen = run_until(model, state, dt, lambda m, s: s.body_position[0, 2] < 1.0 - h, every_steps=every,
+                       limit=1.0)
+    t_star = math.sqrt(2.0 * h / g)                                  # 0.10096 s
+    chunk = every * dt
+    assert fallen and state.time == pytest.approx(math.ceil(t_star / chunk) * chunk, abs=0.5 * dt)
+    t0 = state.time
+    assert not run_until(model, state, dt, lambda m, s: False, every_steps=every, limit=0.01)
+    assert 0.01 - 0.5 * dt <= state.time - t0 <= 0.01 + chunk + 0.5 * dt    # whole chunks, at least the limit

@@ -1,4 +1,4 @@
-"""Calibration loop (``rutlab.rigs.calibration``): the optimisers against cheap closed-form
+"""Calibration loop (``rutlab.rigs.calibration.fit``): the optimisers against cheap closed-form
 stand-ins for the simulator, the log and the material block; one slow round trip on a tiny
 real specimen (fit the friction to the angle that a known friction produced)."""
 
@@ -12,9 +12,9 @@ import pytest
 
 from rutlab.cli.main import main
 from rutlab.core.errors import InputError
-from rutlab.rigs.calibration import DemSimulator, Targets, calibrate, gravel_block, write_calibration
+from rutlab.rigs.calibration.fit import DemSimulator, Targets, calibrate, gravel_block, write_calibration
 from rutlab.rigs.scenario import GravelSection
-from rutlab.rigs.triaxial_series import TriaxialSeries, gravel_material, gravel_test
+from rutlab.rigs.calibration.triaxial_series import TriaxialSeries, gravel_material, gravel_test
 
 CONF = (25e3, 50e3, 100e3)
 OFFSET = np.array([2.0, 0.0, -2.0])      # peak angle falls with confinement

@@ -1,5 +1,5 @@
 """Tire test (issue 3 part 5): inflation to 0.35 MPa and pressing onto a rigid flat ground to
-10,163 N (seed paper protocol, paper-data.md §2), coarse mesh, rutlab.rigs.flat_ground.inflate_and_load.
+10,163 N (seed paper protocol, paper-data.md §2), coarse mesh, rutlab.rigs.flat_ground.rig.inflate_and_load.
 
 Reference values and where they come from
 * Equilibrium and hourglass limits: verification.md §5.3 (E_hg/E_int < 10 % hard limit; LS-DYNA
@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from rutlab.fem.tire import TireParameters
-from rutlab.rigs.flat_ground import inflate_and_load
+from rutlab.rigs.flat_ground.rig import inflate_and_load
 
 COARSE = TireParameters(circumferential_elements=24, crown_elements=2, shoulder_elements=2,
                         lower_sidewall_elements=2, bead_elements=1, rubber_layers=2)

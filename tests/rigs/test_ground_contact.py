@@ -1,4 +1,4 @@
-"""Rigid-plane penalty contact (rutlab.rigs.ground_contact) against its closed-form law.
+"""Rigid-plane penalty contact (rutlab.rigs.flat_ground.ground_contact) against its closed-form law.
 
 Law (ground.py docstring): p = max(0, -k g - c v_n); f_a = A_a (p n + t_a); Coulomb cap
 |t_a| <= mu p with an elastic stick predictor t* = t - k_t v_t dt.  Expected values below are
@@ -12,7 +12,7 @@ import pytest
 from rutlab.contact.laws.linear_penalty import penalty_traction
 from rutlab.core.errors import InputError
 from rutlab.fem.mesh import HexMesh
-from rutlab.rigs.ground_contact import build_ground, ground_forces, ground_state
+from rutlab.rigs.flat_ground.ground_contact import build_ground, ground_forces, ground_state
 
 
 def plate(nx=2, ny=2, size=0.1, thick=0.02, rotation=None, shift=(0.0, 0.0, 0.0)):

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from rutlab.core.errors import InputError
-from rutlab.rigs.repose import ReposeTest, fit_angle, surface_profile
+from rutlab.rigs.calibration.repose import ReposeTest, fit_angle, surface_profile
 
 def test_profile_fit_recovers_the_angle_of_a_cone():
     """Spheres on the surface of a 32-degree cone: the fitted angle is 32 degrees."""

@@ -1,4 +1,4 @@
-"""The tire test's damping forces (rutlab.rigs.tire_test.apply_damping): relative damping of the
+"""The tire test's damping forces (rutlab.rigs.soil_bin.tire_test.apply_damping): relative damping of the
 free nodes, -alpha m (v - v_rigid), and the rig damper on the rim, sum over the tied nodes of
 f_z = -c v_z (closed forms)."""
 
@@ -9,7 +9,7 @@ import numpy as np
 from rutlab.fem import FemModelBuilder, MooneyRivlin, init_state
 from rutlab.fem.box import box_mesh
 from rutlab.rigs.scenario import Scenario
-from rutlab.rigs.tire_test import apply_damping, damper_force
+from rutlab.rigs.soil_bin.tire_test import apply_damping, damper_force
 
 
 def test_rim_damper_and_relative_damping():
@@ -42,8 +42,8 @@ def test_tread_keys_are_the_gravel_tire_pair_values():
     pair's own values; with gravel friction 0.5 and restitution 0.6 the pair must still be
     0.8 / 0.3 (the mixing rule would give sqrt(0.5 x 0.8) = 0.632 and sqrt(0.6 x 0.3) = 0.424)."""
     from rutlab.dem import ModelBuilder, templates
-    from rutlab.rigs.bed import Bed
-    from rutlab.rigs.tire_test import build_rig
+    from rutlab.rigs.soil_bin.bed import Bed
+    from rutlab.rigs.soil_bin.tire_test import build_rig
 
     scenario = Scenario.model_validate({
         "gravel": {"friction": 0.5, "restitution": 0.6},

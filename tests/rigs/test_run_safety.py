@@ -31,9 +31,9 @@ from identical import assert_identical
 from rutlab.core.checkpoint import load_checkpoint
 from rutlab.core.config import dump_toml
 from rutlab.core.errors import RunStopped
-from rutlab.rigs.bed import prepare_bed, save_bed
+from rutlab.rigs.soil_bin.bed import prepare_bed, save_bed
 from rutlab.rigs.scenario import scenario_from_dict
-from rutlab.rigs.soil_bin import resume_run, run_scenario
+from rutlab.rigs.soil_bin.run import resume_run, run_scenario
 
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("run_safety")]
 

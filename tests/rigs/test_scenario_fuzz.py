@@ -22,7 +22,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rutlab.core.errors import InputError
-from rutlab.rigs.preflight import preflight
+from rutlab.rigs.soil_bin.preflight import preflight
 from rutlab.rigs.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 
 BASE = tomllib.loads(DEFAULT_SCENARIO.read_text())

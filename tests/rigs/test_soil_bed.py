@@ -1,10 +1,11 @@
-"""Gravel bed preparation and bed files (rutlab.rigs.bed)."""
+"""Gravel bed preparation and bed files (rutlab.rigs.soil_bin.bed)."""
 
 import numpy as np
 import pytest
 
 from rutlab.core.errors import InputError
-from rutlab.rigs.bed import insert_random, load_bed, prepare_bed, save_bed, shape_counts
+from rutlab.rigs.soil_bin.bed import insert_random, load_bed, prepare_bed, save_bed
+from rutlab.rigs.soil_bin.bed_measures import shape_counts
 from rutlab.rigs.scenario import Scenario
 
 SMALL = {"gravel": {"radius_min": 0.012, "radius_max": 0.016, "young": 1e8},

@@ -1,10 +1,10 @@
-"""Soil-bin plots (rutlab.rigs.soil_bin_plots): history PNGs and the displacement map."""
+"""Soil-bin plots (rutlab.rigs.soil_bin.plots): history PNGs and the displacement map."""
 
 import numpy as np
 import pytest
 
 from rutlab.core.errors import InputError
-from rutlab.rigs.soil_bin_plots import (default_bin_size, displacement_grid, plot_displacement_map,
+from rutlab.rigs.soil_bin.plots import (default_bin_size, displacement_grid, plot_displacement_map,
                                         plot_histories)
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -20,8 +20,8 @@ import pytest
 
 from rutlab.core.checkpoint import load_checkpoint
 from rutlab.rigs.scenario import scenario_from_dict
-from rutlab.rigs.soil_bin import run_scenario
-from rutlab.rigs.tire_test import HISTORY_COLUMNS
+from rutlab.rigs.soil_bin.run import run_scenario
+from rutlab.rigs.soil_bin.tire_test import HISTORY_COLUMNS
 
 CASE = {
     "run": {"name": "small", "output_interval": 2.5e-3, "vtk_interval": 0.05, "checkpoint_interval": 0.05,

@@ -1,4 +1,4 @@
-"""``rutlab sweep``: one soil-bin run per combination of swept keys, on Dask (rigs/sweep.py).
+"""``rutlab sweep``: one soil-bin run per combination of swept keys, on Dask (rigs/soil_bin/sweep.py).
 
 Reference: issue 7 §4: "runs one tire test per combination on Dask ... results gathered into
 sweep.csv and plots of drawbar pull, torque and sinkage against slip ... Each run keeps its own
@@ -27,8 +27,8 @@ from rutlab.cli.main import main
 from rutlab.core.config import dump_toml
 from rutlab.core.errors import InputError, RunStopped
 from rutlab.rigs.scenario import scenario_from_dict
-from rutlab.rigs.soil_bin import run_scenario
-from rutlab.rigs.sweep import parse_param, plan, run_sweep
+from rutlab.rigs.soil_bin.run import run_scenario
+from rutlab.rigs.soil_bin.sweep import parse_param, plan, run_sweep
 
 CASE = {
     "run": {"name": "tiny", "output_interval": 5e-4, "vtk_interval": 0.0, "checkpoint_interval": 5e-3,

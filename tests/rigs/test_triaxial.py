@@ -16,15 +16,15 @@ import pytest
 
 from rutlab.contact.materials import Material
 from rutlab.core.errors import InputError
-from rutlab.rigs.triaxial import TriaxialTest, run_test
+from rutlab.rigs.calibration.triaxial import TriaxialTest, run_test
 
 
 def test_one_default_material_for_every_calibration_test():
     """The single-test API, the series, the CLI and the repose test default to one material:
     the scenario's gravel (it used to be E = 50 MPa here and 1 GPa elsewhere)."""
-    from rutlab.rigs.repose import ReposeTest
+    from rutlab.rigs.calibration.repose import ReposeTest
     from rutlab.rigs.scenario import GravelSection
-    from rutlab.rigs.triaxial_series import gravel_test
+    from rutlab.rigs.calibration.triaxial_series import gravel_test
 
     gravel = GravelSection().material("grain")
     assert TriaxialTest().material == gravel == ReposeTest().material == gravel_test().material

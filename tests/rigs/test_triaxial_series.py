@@ -1,4 +1,4 @@
-"""Triaxial series and Mohr-Coulomb envelope (``rutlab.rigs.triaxial_series``), verification.md 6.3.
+"""Triaxial series and Mohr-Coulomb envelope (``rutlab.rigs.calibration.triaxial_series``), verification.md 6.3.
 
 The envelope fit is checked against its closed form: Mohr circles that touch the line
 tau = c + sigma tan(phi) have sigma_1 = sigma_3 (1 + sin phi)/(1 - sin phi) + 2 c cos phi /
@@ -16,7 +16,7 @@ import pytest
 
 from rutlab.cli.main import main
 from rutlab.core.errors import InputError
-from rutlab.rigs.triaxial_series import (TriaxialSeries, fit_envelope, gravel_test, run_series, secant_angle,
+from rutlab.rigs.calibration.triaxial_series import (TriaxialSeries, fit_envelope, gravel_test, run_series, secant_angle,
                                          write_series)
 
 

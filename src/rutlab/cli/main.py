@@ -66,8 +66,8 @@ def _repose_report(i: int, n: int, run: dict) -> None:
 def _repose(args) -> dict:
     from dataclasses import replace
 
-    from rutlab.rigs.repose import ReposeTest, run_seeds
-    from rutlab.rigs.repose_output import write_repose
+    from rutlab.rigs.calibration.repose import ReposeTest, run_seeds
+    from rutlab.rigs.calibration.repose_output import write_repose
 
     try:
         seeds = [int(v) for v in args.seeds.split(",")]
@@ -99,7 +99,7 @@ def _numbers(text: str, kind, field: str, allowed: str) -> list:
 
 
 def _triaxial_series(args, seeds_default: str, **fast):
-    from rutlab.rigs.triaxial_series import TriaxialSeries, gravel_test
+    from rutlab.rigs.calibration.triaxial_series import TriaxialSeries, gravel_test
 
     fields = dict(diameter_ratio=args.diameter_ratio, axial_strain=args.axial_strain,
                   inertial_number=args.inertial_number, strain_rate=args.strain_rate)
@@ -119,7 +119,7 @@ def _triaxial_report(i: int, n: int, row: dict) -> None:
 
 
 def _triaxial(args) -> dict:
-    from rutlab.rigs.triaxial_series import run_series, write_series
+    from rutlab.rigs.calibration.triaxial_series import run_series, write_series
 
     series = _triaxial_series(args, "0,1,2")
     out = Path(args.out) if args.out else Path("runs") / f"triaxial-{args.shape}"
@@ -144,8 +144,8 @@ def _triaxial(args) -> dict:
 def _calibrate(args) -> dict:
     from dataclasses import replace
 
-    from rutlab.rigs.calibration import DemSimulator, Targets, calibrate, gravel_block, write_calibration
-    from rutlab.rigs.repose import ReposeTest
+    from rutlab.rigs.calibration.fit import DemSimulator, Targets, calibrate, gravel_block, write_calibration
+    from rutlab.rigs.calibration.repose import ReposeTest
 
     fast = dict(diameter_ratio=6.0, axial_strain=0.06, inertial_number=1e-3) if args.fast else {}
     series = _triaxial_series(args, "0" if args.fast else "0,1,2", **fast)
@@ -207,7 +207,7 @@ def _report(path, out, scenario, check: dict) -> None:
 
 
 def _check(args) -> dict:
-    from rutlab.rigs.preflight import preflight
+    from rutlab.rigs.soil_bin.preflight import preflight
 
     from rutlab.rigs.scenario import absolute_bed_file
 
@@ -222,9 +222,9 @@ def _check(args) -> dict:
 
 
 def _run(args) -> dict:
-    from rutlab.rigs.preflight import preflight
+    from rutlab.rigs.soil_bin.preflight import preflight
     from rutlab.rigs.scenario import absolute_bed_file
-    from rutlab.rigs.soil_bin import run_scenario
+    from rutlab.rigs.soil_bin.run import run_scenario
 
     path, scenario = _scenario(args)
     out = Path(args.out) if args.out else Path("runs") / scenario.run.name
@@ -234,14 +234,14 @@ def _run(args) -> dict:
 
 
 def _resume(args) -> dict:
-    from rutlab.rigs.soil_bin import resume_run
+    from rutlab.rigs.soil_bin.run import resume_run
 
     print(f"rutlab resume: {args.run_dir}", file=sys.stderr)
     return _result(resume_run(Path(args.run_dir), stop_at=args.stop_at), Path(args.run_dir))
 
 
 def _sweep(args) -> dict:
-    from rutlab.rigs.sweep import parse_param, run_sweep
+    from rutlab.rigs.soil_bin.sweep import parse_param, run_sweep
 
     path, scenario = _scenario(args)
     params = [parse_param(p) for p in args.param]
@@ -321,7 +321,7 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--press-depth", type=float, default=0.01, help="depth the tire is pressed in, m")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=_bench_coupled)
-    run = sub.add_parser("run", help="soil-bin tire test (rigs/soil_bin.py); no argument: the built-in scenario")
+    run = sub.add_parser("run", help="soil-bin tire test (rigs/soil_bin/run.py); no argument: the built-in scenario")
     run.add_argument("scenario", nargs="?", default=None, help="scenario TOML file (docs/scenario.md)")
     run.add_argument("--out", default=None, help="run directory (default: runs/<run.name>)")
     run.add_argument("--stop-at", type=_time, default=None, metavar="T",
@@ -353,7 +353,7 @@ def parser() -> argparse.ArgumentParser:
     sw.add_argument("--retry-failed", action="store_true", help="start failed runs again from scratch")
     sw.add_argument("--json", action="store_true", help="print the result as one JSON object")
     sw.set_defaults(func=_sweep)
-    r = sub.add_parser("repose", help="angle of repose, lifting-cylinder test (rigs/repose.py)")
+    r = sub.add_parser("repose", help="angle of repose, lifting-cylinder test (rigs/calibration/repose.py)")
     r.add_argument("--shape", default="sphere", help="sphere, cylinder, cone, cube or mix")
     r.add_argument("--seeds", default="0,1,2", help="comma-separated random seeds")
     r.add_argument("--diameter-ratio", type=float, default=20.0, help="cylinder diameter / particle diameter")
@@ -366,9 +366,9 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--profiles", action="store_true", help="include the surface profiles in the printed result")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=_repose)
-    for name, help_text in (("triaxial", "triaxial series and Mohr-Coulomb envelope (rigs/triaxial_series.py)"),
+    for name, help_text in (("triaxial", "triaxial series and Mohr-Coulomb envelope (rigs/calibration/triaxial_series.py)"),
                             ("calibrate", "fit the particle friction (and rolling friction) to target angles "
-                                          "(rigs/calibration.py)")):
+                                          "(rigs/calibration/fit.py)")):
         t = sub.add_parser(name, help=help_text)
         t.add_argument("--shape", default="mix", help="sphere, cylinder, cone, cube or mix (the scenario's GPM mix)")
         t.add_argument("--confinements", default="25e3,50e3,100e3", help="comma-separated sigma_3, Pa")
@@ -377,7 +377,7 @@ def parser() -> argparse.ArgumentParser:
         t.add_argument("--rolling-friction", type=float, default=None,
                        help=f"particle EPSD2 rolling friction (default: the scenario's, 0){fixed}")
         t.add_argument("--diameter-ratio", type=float, default=None,
-                       help="lattice diameter / particle diameter (default: per shape, rigs/triaxial_series.py)")
+                       help="lattice diameter / particle diameter (default: per shape, rigs/calibration/triaxial_series.py)")
         t.add_argument("--axial-strain", type=float, default=0.15, help="axial strain to reach")
         rate = t.add_mutually_exclusive_group()
         rate.add_argument("--inertial-number", type=float, default=None, help="I of the shear (default 2.5e-4)")

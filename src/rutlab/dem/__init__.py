@@ -9,7 +9,7 @@ Scripting API::
 from rutlab.contact.materials import Material
 from rutlab.dem import templates
 from rutlab.dem.model import Model, ModelBuilder
-from rutlab.dem.simulation import compute_forces, run, step
+from rutlab.dem.simulation import compute_forces, run, run_until, step
 from rutlab.dem.state import State
 
-__all__ = ["Material", "Model", "ModelBuilder", "State", "compute_forces", "run", "step", "templates"]
+__all__ = ["Material", "Model", "ModelBuilder", "State", "compute_forces", "run", "run_until", "step", "templates"]

@@ -23,7 +23,7 @@ the deficit below it).  phi_b is the mean of phi(z) over the bulk layer ``d <= z
 roughness lower the local fraction; verification.md §6.2 asks the measure away from walls).
 The two equations are solved together by fixed-point iteration from the highest sphere top.
 In the horizontal the caller gives the measuring box, already clear of the side walls
-(``rutlab.rigs.bed.bulk_packing``: 2 d).
+(``rutlab.rigs.soil_bin.bed_measures.bulk_packing``: 2 d).
 
 This replaces "solid volume / (floor area x highest sphere top)", which mixes the bulk with the
 roughness of the top layer and, in a small bin, with one extreme particle: a plate-compacted

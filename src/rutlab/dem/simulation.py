@@ -159,3 +159,17 @@ def run(model, state, t_end: float, dt: float, callback: Callable | None = None,
                     break
         if check_every and not checked:
             dem_health.check(model, state, dt, health, update=False)
+
+
+def run_until(model, state, dt: float, done: Callable, *, every_steps: int, limit: float,
+              t0: float | None = None) -> bool:
+    """Step in chunks of ``every_steps`` steps (each chunk a health-checked :func:`run`) until
+    ``done(model, state)`` holds after a chunk (returns True) or ``limit`` s have passed since
+    ``t0`` (default: now; returns False).  The rigs' settle, compaction and rest criteria
+    are such ``done`` functions; they may also report progress or checkpoint."""
+    t0 = state.time if t0 is None else t0
+    while state.time - t0 < limit:
+        run(model, state, state.time + every_steps * dt, dt)
+        if done(model, state):
+            return True
+    return False

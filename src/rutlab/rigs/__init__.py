@@ -1,1 +1,3 @@
-"""Test rigs: soil-bin preparation, tire test protocol, triaxial and angle-of-repose tests."""
+"""Test rigs, one package per family: ``soil_bin`` (bed preparation, the tire test, sweeps),
+``calibration`` (triaxial, angle of repose, parameter fit), ``flat_ground`` (the tire on a rigid
+plane); ``scenario`` is the validated input they share."""

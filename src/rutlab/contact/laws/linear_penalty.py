@@ -1,5 +1,5 @@
 """Linear penalty contact of a node against a rigid plane, per unit area (the flat rigid ground
-of the tire rig, ``rutlab.rigs.ground_contact``).
+of the tire rig, ``rutlab.rigs.flat_ground.ground_contact``).
 
 For a gap g < 0 (penetration), approach speed v_n and tangential velocity v_t:
 

@@ -1,6 +1,6 @@
 """The soil-bin tire test (seed paper Section 4): inflate, load, drive at a set slip.
 
-Set-up (``build_rig``): the prepared bed (``rutlab.rigs.bed``) and the generated FE tire
+Set-up (``build_rig``): the prepared bed (``rutlab.rigs.soil_bin.bed``) and the generated FE tire
 (``rutlab.fem.tire``) with its axle along y at x0 = ``Scenario.start_x()``, its lowest point
 ``test.start_gap`` above the bed surface h_s. The rim is a rigid body holding the bead nodes:
 

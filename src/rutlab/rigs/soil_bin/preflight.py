@@ -35,9 +35,9 @@ from rutlab.contact.effective import effective_young
 from rutlab.core.errors import InputError
 from rutlab.coupling import timestep as coupling_timestep
 from rutlab.dem.templates import SHAPES
-from rutlab.rigs import tire_test
-from rutlab.rigs.bed import TIME_STEP_FACTOR as BED_FACTOR
-from rutlab.rigs.bed import bin_builder
+from rutlab.rigs.soil_bin import tire_test
+from rutlab.rigs.soil_bin.bed import TIME_STEP_FACTOR as BED_FACTOR
+from rutlab.rigs.soil_bin.bed import bin_builder
 
 DEM_SECONDS_PER_SPHERE_STEP = 0.27e-6
 """Measured cost of the DEM phase on the 2-core development machine (s per sphere-step)."""

@@ -1,14 +1,14 @@
-"""Triaxial series: the servo-cylinder triaxial test (``rutlab.rigs.triaxial``) at several
+"""Triaxial series: the servo-cylinder triaxial test (``rutlab.rigs.calibration.triaxial``) at several
 confinements and random packings, with the Mohr-Coulomb envelope (issue 7, verification.md 6.3).
 
-Each test of the series is :func:`rutlab.rigs.triaxial.run_test` on the same specimen recipe
+Each test of the series is :func:`rutlab.rigs.calibration.triaxial.run_test` on the same specimen recipe
 (shape, size, material) at one confinement sigma_3 and one seed; the seeds give independent
 random packings (particle sizes, orientations, lattice jitter).  Defaults: 25, 50 and 100 kPa
 (the gravel triaxial pressures of Zeng et al. 2020, paper-data.md row 6) and seeds 0, 1, 2 (the
 three random packings of verification.md 0 and 6.3).
 
 **Confinement.** Rigid servo-controlled cylinder and platens (the rig's choice, explained in
-``rutlab.rigs.triaxial``): the lateral stress is measured directly on the wall and controlled,
+``rutlab.rigs.calibration.triaxial``): the lateral stress is measured directly on the wall and controlled,
 there is no membrane stiffness to correct for, and it is the PFC / Yade practice.
 
 **Material.** :func:`gravel_test` takes the contact material of the scenario's ``[gravel]``
@@ -77,7 +77,7 @@ from rutlab.contact.materials import Material
 from rutlab.core.errors import InputError, require
 from rutlab.core.output import write_bytes_atomic, write_csv_atomic, write_json_atomic
 from rutlab.rigs.scenario import GravelSection
-from rutlab.rigs.triaxial import TriaxialTest, run_test
+from rutlab.rigs.calibration.triaxial import TriaxialTest, run_test
 
 DEFAULT_CONFINEMENTS = (25e3, 50e3, 100e3)
 """Confining stresses sigma_3 (Pa): the gravel triaxial pressures of Zeng et al. 2020."""
@@ -96,7 +96,7 @@ shrinks, so these give consolidated specimens of about 5.5 d (``specimen_diamete
 each test; docs/calibration.md)."""
 
 RESIDUAL_WINDOW = 0.2
-"""Residual state: mean over the last 20 % of the axial strain (as ``rutlab.rigs.triaxial``)."""
+"""Residual state: mean over the last 20 % of the axial strain (as ``rutlab.rigs.calibration.triaxial``)."""
 
 DPI = 120
 
@@ -133,7 +133,7 @@ class TriaxialSeries:
 
     def __post_init__(self) -> None:
         require(isinstance(self.test, TriaxialTest), "triaxial_series.test", type(self.test).__name__,
-                "a rutlab.rigs.triaxial.TriaxialTest")
+                "a rutlab.rigs.calibration.triaxial.TriaxialTest")
         conf = tuple(self.confinements)
         require(len(conf) > 0 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
                                       and math.isfinite(v) and v > 0 for v in conf),
@@ -220,7 +220,7 @@ def _solid_fraction(test: TriaxialTest, result: dict) -> float:
     spheres = sum(t.sphere_radius.size for t in tpls)
     if spheres != result["spheres"]:
         raise RuntimeError(f"the redrawn particle sample has {spheres} spheres, the run {result['spheres']}: "
-                           "rutlab.rigs.triaxial.run_test no longer draws the sample first")
+                           "rutlab.rigs.calibration.triaxial.run_test no longer draws the sample first")
     solid = float(sum(t.volume for t in tpls))
     return solid / (math.pi * result["specimen_radius_m"] ** 2 * result["specimen_height_m"])
 

@@ -33,7 +33,7 @@ from rutlab.core.errors import InputError, require
 from rutlab.dem import timestep
 from rutlab.dem.model import ModelBuilder
 from rutlab.dem.quaternion import random_unit
-from rutlab.dem.simulation import run as dem_run
+from rutlab.dem.simulation import run_until
 from rutlab.dem.size_distribution import SizeClass, SizeDistribution, paper_default
 from rutlab.rigs.scenario import GravelSection
 
@@ -184,13 +184,14 @@ def run_test(test: ReposeTest, progress=None) -> dict:
 
     def settle(t_limit, extra_stop=lambda: True):
         t0 = state.time
-        while state.time - t0 < t_limit:
-            dem_run(model, state, state.time + interval * dt, dt)
+
+        def rested(model, state) -> bool:
             if progress is not None:
                 progress(state)
-            if state.time - t0 > 0.05 and extra_stop() and float(state.body_kinetic_energy(model)[model.body_free].mean()) < e_rest:
-                return True
-        return False
+            return bool(state.time - t0 > 0.05 and extra_stop()
+                        and float(state.body_kinetic_energy(model)[model.body_free].mean()) < e_rest)
+
+        return run_until(model, state, dt, rested, every_steps=interval, limit=t_limit, t0=t0)
 
     settled = settle(test.max_time)
     fill_height = float((state.sphere_position[:, 2] + model.sphere_radius).max())

@@ -16,19 +16,19 @@ pre-checked (:func:`rutlab.rigs.preflight.preflight`) before anything is submitt
 
 Sweep directory (``SWEEP_DIR``):
 
-* ``<name>/``: the run directory of each combination (:func:`rutlab.rigs.soil_bin.run_scenario`),
+* ``<name>/``: the run directory of each combination (:func:`rutlab.rigs.soil_bin.run.run_scenario`),
   named by the swept values, e.g. ``slip=0.2`` or ``slip=0.2_load=5000``;
 * ``bed-<hash>.h5``: the bed shared by every run with the same bed signature
-  (:func:`rutlab.rigs.bed.signature`: ``[gravel]``, ``[bin]``, ``[bed]``, ``run.seed``),
+  (:func:`rutlab.rigs.soil_bin.bed.signature`: ``[gravel]``, ``[bin]``, ``[bed]``, ``run.seed``),
   prepared once on a worker; one bed when only non-bed keys are swept (none when the scenario
   names its own ``bed.file``);
 * ``sweep.csv``: one row per combination (:data:`CSV_STEADY` steady means and standard
   deviations, status, wall time, run directory, error), rewritten atomically as runs complete;
 * ``plots/``: drawbar pull, torque and sinkage against the first swept key, one line per value
-  of the others (:mod:`rutlab.rigs.sweep_plots`).
+  of the others (:mod:`rutlab.rigs.soil_bin.sweep_plots`).
 
 Re-running a sweep skips finished runs, resumes stopped or killed ones from their checkpoint
-(bit-identically, :func:`rutlab.rigs.soil_bin.resume_run`) and reports failed ones (numerical
+(bit-identically, :func:`rutlab.rigs.soil_bin.run.resume_run`) and reports failed ones (numerical
 failure, ``diagnostic.json``) without retrying them unless ``retry_failed`` (which starts them
 again from scratch).  A run directory holding a different scenario is an :class:`InputError`.
 
@@ -60,11 +60,11 @@ from rutlab.core.config import differences
 from rutlab.core.errors import InputError, NumericalError
 from rutlab.core.output import write_csv_atomic
 from rutlab.core.threads import set_threads
-from rutlab.rigs.bed import BedCheckpoints, prepare_bed, save_bed, signature
-from rutlab.rigs.preflight import preflight
+from rutlab.rigs.soil_bin.bed import BedCheckpoints, prepare_bed, save_bed, signature
+from rutlab.rigs.soil_bin.preflight import preflight
 from rutlab.rigs.scenario import Scenario, absolute_bed_file, load_scenario, scenario_from_dict
-from rutlab.rigs.soil_bin import RESUMABLE_KEYS, resume_run, run_scenario
-from rutlab.rigs.sweep_plots import plot_sweep
+from rutlab.rigs.soil_bin.run import RESUMABLE_KEYS, resume_run, run_scenario
+from rutlab.rigs.soil_bin.sweep_plots import plot_sweep
 
 ALIASES = {"slip": "test.slip", "load": "test.load", "velocity": "test.velocity", "pressure": "test.pressure"}
 """Short names of the most swept keys."""
@@ -75,7 +75,7 @@ CSV_STEADY = ("vertical_force_N", "tractive_force_N", "torque_Nm", "sinkage_m")
 MAX_RANGE_VALUES = 10000
 """Largest number of values a ``start:stop:step`` range may give (a guard against typos)."""
 RESUMED_STATUSES = ("preparing", "running", "stopped")
-"""Run statuses a re-run sweep continues (:func:`rutlab.rigs.soil_bin.resume_run`)."""
+"""Run statuses a re-run sweep continues (:func:`rutlab.rigs.soil_bin.run.resume_run`)."""
 
 _NUMBA_LOCK = threading.Lock()
 """One run at a time per worker process (the workqueue layer is not thread-safe)."""

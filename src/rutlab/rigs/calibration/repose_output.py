@@ -1,4 +1,4 @@
-"""Files of an angle-of-repose test over seeds (:func:`rutlab.rigs.repose.run_seeds`).
+"""Files of an angle-of-repose test over seeds (:func:`rutlab.rigs.calibration.repose.run_seeds`).
 
 Written into the output directory, each atomically:
 
@@ -19,7 +19,7 @@ import numpy as np
 
 from rutlab.core.errors import InputError
 from rutlab.core.output import write_csv_atomic, write_json_atomic
-from rutlab.rigs.soil_bin_plots import new_figure, save_figure
+from rutlab.rigs.soil_bin.plots import new_figure, save_figure
 
 RUN_COLUMNS = ("seed", "angle_deg", "heap_height_m", "fit_bins", "fit_intercept_m", "fit_r_min_m", "fit_r_max_m",
                "particles", "spheres", "cylinder_radius_m", "fill_height_m", "settled", "rested", "dt", "simulated_s",

@@ -2,8 +2,8 @@
 (issue 7 §3; the Zang group's pipeline, paper-data.md rows 6-7).
 
 Targets: the peak friction angle at each confinement of a triaxial series (the c = 0 angle
-asin(q / (sigma_1 + sigma_3)) at the peak, mean over the seeds, ``rutlab.rigs.triaxial_series``),
-optionally the angle of repose (lifting cylinder, ``rutlab.rigs.repose``, mean over its seeds).
+asin(q / (sigma_1 + sigma_3)) at the peak, mean over the seeds, ``rutlab.rigs.calibration.triaxial_series``),
+optionally the angle of repose (lifting cylinder, ``rutlab.rigs.calibration.repose``, mean over its seeds).
 Unknowns: the particle-particle Coulomb friction mu, and the EPSD2 rolling friction mu_r when a
 repose target is given too (two kinds of target for two unknowns).  Stiffness, density and
 restitution stay those of the test's material (the scenario's gravel: the bulk angles hardly
@@ -58,9 +58,9 @@ from scipy.optimize import brentq, least_squares
 
 from rutlab.core.errors import InputError, require
 from rutlab.core.output import write_csv_atomic, write_json_atomic, write_text_atomic
-from rutlab.rigs.repose import ReposeTest, run_seeds
+from rutlab.rigs.calibration.repose import ReposeTest, run_seeds
 from rutlab.rigs.scenario import GravelSection
-from rutlab.rigs.triaxial_series import TriaxialSeries, run_series
+from rutlab.rigs.calibration.triaxial_series import TriaxialSeries, run_series
 
 DIFF_STEP = 0.05
 """Forward-difference step of the least-squares Jacobian, absolute in mu and mu_r."""

@@ -10,7 +10,7 @@ Files written, ``<x>`` being the label of the first swept key (``slip`` for ``te
 One line per combination of the other swept keys' values (the legend names them); the error
 bars are one standard deviation of the quantity over the steady window (its fluctuation, not an
 uncertainty of the mean).  Figures use the Agg canvas and are written atomically, as the run
-plots of :mod:`rutlab.rigs.soil_bin_plots`.
+plots of :mod:`rutlab.rigs.soil_bin.plots`.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from rutlab.rigs.soil_bin_plots import new_figure, save_figure
+from rutlab.rigs.soil_bin.plots import new_figure, save_figure
 
 # (file stem, sweep.csv column, y label, factor from the column's unit to the plotted unit)
 SWEEP_PLOTS = (

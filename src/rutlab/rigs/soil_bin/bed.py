@@ -51,10 +51,11 @@ from rutlab.core.config import differences
 from rutlab.core.errors import InputError, RunStopped
 from rutlab.dem import timestep
 from rutlab.dem.model import ModelBuilder
-from rutlab.dem.packing import BedPacking, bed_packing
 from rutlab.dem.quaternion import random_unit, to_matrix
 from rutlab.dem.simulation import run as dem_run
+from rutlab.dem.simulation import run_until
 from rutlab.dem.size_distribution import SizeClass, SizeDistribution
+from rutlab.rigs.soil_bin.bed_measures import bulk_packing, particle_volumes, shape_counts, surface_height
 
 GRAVITY = 9.81
 SETTLE_CHECK = 0.01
@@ -71,8 +72,6 @@ INSERT_ATTEMPTS = 4
 INSERT_GROWTH = 1.25
 """A random insertion that finds no place is retried in a column this much taller, at most
 ``INSERT_ATTEMPTS`` times in all."""
-WALL_MARGIN = 2.0
-"""The bulk packing is measured this many mean diameters clear of the side and end walls."""
 CHARACTERISTIC_SPEED = 2.0
 """Impact speed (m/s) for the Hertz time-step estimate of the tire test's particles."""
 
@@ -190,58 +189,20 @@ def settle(model, state, dt: float, rest: float, limit: float, progress=None, la
     t0 : the time the settling started (default now; a resumed preparation passes the saved one);
     tick : called after every criterion check (``Preparation`` checkpoints and stop requests)."""
     t0 = state.time if t0 is None else t0
-    chunk = max(1, int(round(SETTLE_CHECK / dt)))
-    while state.time - t0 < limit:
-        dem_run(model, state, state.time + chunk * dt, dt)
+
+    def rested(model, state) -> bool:
         ke = float(state.body_kinetic_energy(model)[model.body_free].mean())
         if progress is not None:
             progress(label, state.time - t0, limit, ke / rest)
         if state.time - t0 >= SETTLE_MIN and ke < rest:
-            return True, state.time - t0
+            return True
         if tick is not None:
             tick()
-    return False, state.time - t0
+        return False
 
-
-def surface_height(model, state, cell: float, margin: float, length: float, width: float) -> float:
-    """Mean over grid cells (width ``cell``, ``margin`` away from the walls) of the highest
-    sphere top in each cell, m."""
-    x, y = state.sphere_position[:, 0], state.sphere_position[:, 1]
-    top = state.sphere_position[:, 2] + model.sphere_radius
-    inside = (x > margin) & (x < length - margin) & (np.abs(y) < 0.5 * width - margin)
-    nx = max(1, int((length - 2 * margin) // cell))
-    ny = max(1, int((width - 2 * margin) // cell))
-    ix = np.minimum(((x[inside] - margin) / cell).astype(np.int64), nx - 1)
-    iy = np.minimum(((y[inside] + 0.5 * width - margin) / cell).astype(np.int64), ny - 1)
-    h = np.full(nx * ny, -np.inf)
-    np.maximum.at(h, ix * ny + iy, top[inside])
-    h = h[np.isfinite(h)]
-    return float(h.mean()) if h.size else 0.0
-
-
-def bulk_packing(model, state, length: float, width: float, diameter: float) -> BedPacking:
-    """Bulk packing fraction and equivalent height of the bed (``rutlab.dem.packing.bed_packing``),
-    measured ``WALL_MARGIN`` diameters clear of the side and end walls (fewer in a bin too
-    small for that, but at least one diameter); a bed less than two diameters deep has no bulk
-    layer, and its packing is the mean over its whole equivalent height."""
-    margin = min(WALL_MARGIN * diameter, max(diameter, 0.25 * min(length, width)))
-    box = (state.sphere_position, model.sphere_radius, 0.0, (margin, length - margin),
-           (-0.5 * width + margin, 0.5 * width - margin), diameter)
-    try:
-        return bed_packing(*box)
-    except ValueError:                  # a bed under 2 d deep has no bulk: its whole height
-        return bed_packing(*box, clearance=0.0)
-
-
-def shape_counts(model) -> dict[str, int]:
-    """Number of particles of each template name."""
-    names = np.array([t.name for t in model.templates])[model.body_template]
-    kinds, counts = np.unique(names, return_counts=True)
-    return {str(k): int(c) for k, c in zip(kinds, counts)}
-
-
-def _volumes(model) -> np.ndarray:
-    return np.array([model.templates[k].volume for k in model.body_template])
+    settled = run_until(model, state, dt, rested, every_steps=max(1, int(round(SETTLE_CHECK / dt))), limit=limit,
+                        t0=t0)
+    return settled, state.time - t0
 
 
 def _rebuild(scenario, model, state, keep: np.ndarray, friction: float | None = None):
@@ -418,21 +379,25 @@ def _phase_compact_press(scenario, prep, progress, tick):
     """Phase 3b: press until the packing or the pressure limit (checked every ms)."""
     bn, bd = scenario.bin, scenario.bed
     model, state, plate = prep.model, prep.state, prep.info["plate"]
-    vol = float(_volumes(model).sum())
+    vol = float(particle_volumes(model).sum())
     area = bn.length * bn.width
     chunk = max(1, max(1, int(round(SETTLE_CHECK / prep.dt))) // 10)
     limit = _compaction_limit(scenario, prep)
     t0 = prep.info["compact_t0"]
     packing, pressure = 0.0, 0.0
-    while state.time - t0 < limit:
-        dem_run(model, state, state.time + chunk * prep.dt, prep.dt)
+
+    def reached(model, state) -> bool:
+        nonlocal packing, pressure
         packing = vol / (area * state.wall_point[plate, 2])
         pressure = abs(float(state.wall_reaction[plate, 2])) / area
         if progress is not None:
             progress("compact", state.time - t0, limit, packing)
         if packing >= bd.compaction_packing or pressure >= bd.compaction_pressure:
-            break
+            return True
         tick()
+        return False
+
+    run_until(model, state, prep.dt, reached, every_steps=chunk, limit=limit, t0=t0)
     prep.info["compaction"] = {
         "compaction_stop": "packing" if packing >= bd.compaction_packing else
         "pressure" if pressure >= bd.compaction_pressure else "time",

@@ -7,7 +7,7 @@ Run directory (``DESIGN.md`` contract; every file written atomically):
 * ``scenario.toml``: the fully resolved scenario;
 * ``bed.h5``: the prepared bed (unless ``bed.file`` named an existing one);
 * ``history.csv``: one row per ``run.output_interval``, the columns
-  :data:`rutlab.rigs.tire_test.HISTORY_COLUMNS` (units in the names); physics only, bit-identical
+  :data:`rutlab.rigs.soil_bin.tire_test.HISTORY_COLUMNS` (units in the names); physics only, bit-identical
   between runs of the same scenario, whether resumed or not;
 * ``timing.csv``: the wall time per step over each history interval;
 * ``status.json``: preparing, running, stopped, failed or finished, the time reached and the
@@ -57,11 +57,11 @@ from rutlab.coupling import step
 from rutlab.coupling.health import CouplingHealthBounds
 from rutlab.dem.health import HealthBounds
 from rutlab.fem import element_stress
-from rutlab.rigs import tire_test
-from rutlab.rigs.bed import Bed, BedCheckpoints, load_bed, prepare_bed, save_bed
-from rutlab.rigs.preflight import preflight
+from rutlab.rigs.soil_bin import tire_test
+from rutlab.rigs.soil_bin.bed import Bed, BedCheckpoints, load_bed, prepare_bed, save_bed
+from rutlab.rigs.soil_bin.preflight import preflight
 from rutlab.rigs.scenario import absolute_bed_file
-from rutlab.rigs.soil_bin_plots import plot_displacement_map, plot_histories
+from rutlab.rigs.soil_bin.plots import plot_displacement_map, plot_histories
 
 PAPER_SINKAGE = 0.0536
 """Steady rim sinkage at 20 % slip reported by the seed paper (m)."""

@@ -1,5 +1,5 @@
 """The flat-ground tire test: inflate the FE tire on its fixed rim, then press it onto a rigid
-flat ground (node-to-plane penalty contact, ``rutlab.rigs.ground_contact``) and measure the
+flat ground (node-to-plane penalty contact, ``rutlab.rigs.flat_ground.ground_contact``) and measure the
 load-deflection curve, the contact patch and the energies (``inflate_and_load``).
 """
 
@@ -18,7 +18,7 @@ from rutlab.fem.tire import (
     generate_tire,
 )
 from rutlab.fem.tire.segments import segment_geometry
-from rutlab.rigs.ground_contact import build_ground, ground_forces, ground_state
+from rutlab.rigs.flat_ground.ground_contact import build_ground, ground_forces, ground_state
 
 
 def contact_patch(ground_model, contact, node_position: np.ndarray) -> dict:

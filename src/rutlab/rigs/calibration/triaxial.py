@@ -53,7 +53,7 @@ from rutlab.dem.model import ModelBuilder
 from rutlab.dem.quaternion import random_unit
 from rutlab.dem.simulation import step as dem_step
 from rutlab.dem.size_distribution import SizeDistribution
-from rutlab.rigs.repose import SHAPES, column_lattice, shape_distribution
+from rutlab.rigs.calibration.repose import SHAPES, column_lattice, shape_distribution
 from rutlab.rigs.scenario import GravelSection
 
 FORCE_STEP = 0.05
@@ -72,7 +72,7 @@ the damping force of the changing wall velocity made it oscillate)."""
 class TriaxialTest:
     """Parameters (SI units; defaults in brackets).
 
-    shape [sphere] and radius_min / radius_max [5 / 7 mm] as in ``rutlab.rigs.repose``;
+    shape [sphere] and radius_min / radius_max [5 / 7 mm] as in ``rutlab.rigs.calibration.repose``;
     material [the scenario's gravel, ``GravelSection``: E 1 GPa, nu 0.3, rho 2600, mu 0.8, e 0.3,
     the default of the series, the CLI and the repose test too]; confinement sigma_3 [50 kPa];
     diameter_ratio D0/d of the lattice [8]; column_ratio: lattice height / D0 [1.5];
