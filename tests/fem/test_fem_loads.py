@@ -210,3 +210,37 @@ def test_model_validation_names_the_element():
     model = FemModelBuilder(mesh, {"all": RUBBER}).build()
     with pytest.raises(ValueError):
         model.node_mass[0] = 1.0
+
+
+def test_elements_held_by_one_rigid_body_neither_set_the_stable_step_nor_get_mass_scaling():
+    """An element whose eight nodes one rigid body holds moves rigidly: it has no stable-step
+    limit (issue 14).  Two elements in x, a thin one (0.1 m, tied to the rim) and a thick one
+    (0.9 m): the model's stable step is that of the thick element alone (the same step as a
+    one-element mesh of the thick element; before the fix the thin element's, 9x smaller), and
+    mass scaling to twice that step scales the thick element by (dt_target / dt_e)^2 = 4 and
+    leaves the tied one as it was."""
+    def thin_and_thick():
+        mesh = box_mesh((2, 1, 1), (1.0, 1.0, 1.0))
+        x = mesh.node_position[:, 0]
+        x[np.isclose(x, 0.5)] = 0.1
+        return mesh
+
+    single = FemModelBuilder(box_mesh((1, 1, 1), (0.9, 1.0, 1.0)), {"all": RUBBER}).build()
+    dt_thick = stable_time_step(single, init_state(single))
+    mesh = thin_and_thick()
+    tied = np.flatnonzero(mesh.node_position[:, 0] <= 0.1 + 1e-12)
+    def model(scaling=None):
+        b = FemModelBuilder(thin_and_thick(), {"all": RUBBER})
+        b.add_rigid_body("rim", tied, mass=2.0, inertia=np.eye(3), center=(0.0, 0.5, 0.5))
+        if scaling:
+            b.set_mass_scaling(scaling)
+        return b.build()
+
+    m = model()
+    assert m.element_rigid.tolist() == [True, False]
+    assert stable_time_step(m, init_state(m)) == pytest.approx(dt_thick, rel=1e-12)
+    free = FemModelBuilder(thin_and_thick(), {"all": RUBBER}).build()       # the thin element free
+    assert stable_time_step(free, init_state(free)) < 0.2 * dt_thick
+    scaled = model(scaling=2.0 * dt_thick)
+    assert scaled.element_density[0] == RUBBER.density
+    assert scaled.element_density[1] == pytest.approx(4.0 * RUBBER.density, rel=1e-9)

@@ -15,7 +15,7 @@ from rutlab.core.errors import InputError, require
 from rutlab.fem.hex8 import compute_reference_geometry
 from rutlab.fem.materials import PARAM_WIDTH, Material, param_row
 from rutlab.fem.mesh import HexMesh
-from rutlab.fem.model import RIGID_DOFS, FemModel, FemOptions
+from rutlab.fem.model import RIGID_DOFS, FemModel, FemOptions, rigid_elements
 from rutlab.fem.tables import TablePacker
 
 
@@ -266,8 +266,8 @@ class FemModelBuilder:
 
     def _scaled_density(self, names, geo, dens, wave) -> tuple[np.ndarray, dict]:
         """Element densities after the optional selective mass scaling (``set_mass_scaling``):
-        rho_e (dt_target / dt_e)^2 where the element's stable step dt_e is below the target,
-        and the report of the added mass (total and by set)."""
+        rho_e (dt_target / dt_e)^2 where the element's stable step dt_e is below the target (not
+        in elements held by one rigid body, :func:`rigid_elements`), and the report of the added mass (total and by set)."""
         mesh, opts = self.mesh, self.options
         ne = mesh.element_count
         vol = geo["volume"]
@@ -282,6 +282,10 @@ class FemModelBuilder:
         else:
             for s in sets:
                 sel[mesh.element_sets[s]] = True
+        node_body = np.full(mesh.node_count, -1, dtype=np.int64)
+        for b, spec in enumerate(self._bodies):
+            node_body[spec.nodes] = b
+        sel &= ~rigid_elements(mesh.element_nodes, node_body)      # no stable-step limit to raise
         dt_e = opts.time_step_safety * geo["char_length"] / np.sqrt(wave / dens)
         factor = np.where(sel & (dt_e < target), (target / dt_e) ** 2, 1.0)
         dens = dens * factor

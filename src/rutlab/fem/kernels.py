@@ -345,8 +345,9 @@ def integrate_nodes(nodes, loads, tables, t, dt, dt_prev):
 
 
 @njit(cache=True)
-def reduce_elements(energy, hg_energy, visc_power, dt_e, jac):
-    """Serial (deterministic) sums and minima over elements.
+def reduce_elements(energy, hg_energy, visc_power, dt_e, jac, rigid):
+    """Serial (deterministic) sums and minima over elements; the stable-step minimum leaves out
+    the elements that move rigidly (``rigid`` (E,) bool: all nodes held by one rigid body).
 
     Returns (internal energy J, hourglass energy J, viscous power W, min dt s, argmin dt,
     min J, argmin J)."""
@@ -355,7 +356,7 @@ def reduce_elements(energy, hg_energy, visc_power, dt_e, jac):
     jmin = np.inf; ij = -1
     for e in range(energy.shape[0]):
         u += energy[e]; h += hg_energy[e]; pw += visc_power[e]
-        if dt_e[e] < dmin:
+        if dt_e[e] < dmin and not rigid[e]:
             dmin = dt_e[e]; idt = e
         if not (jac[e] >= jmin):
             jmin = jac[e]; ij = e

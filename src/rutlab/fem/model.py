@@ -20,6 +20,7 @@ All arrays of the model are read-only after ``build``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -81,6 +82,7 @@ class FemModel:
     face_nodes (F, 4), face_table (F,), face_scale (F,), node_face_ptr / node_face_entry,
     body_*: rigid bodies (see :func:`rutlab.fem.rigid_bodies.rigid_body_update`), node_slot (N,)
     index of a tied node in body_node (-1 if not tied), table_offset / table_time / table_value.
+    ``element_rigid`` (E,) marks the elements whose eight nodes one rigid body holds.
     """
 
     mesh: HexMesh
@@ -146,6 +148,12 @@ class FemModel:
         """Mass of the FE nodes (kg, incl. mass scaling; rim masses not included)."""
         return float(self.node_mass.sum())
 
+    @cached_property
+    def element_rigid(self) -> np.ndarray:
+        """(E,) bool: the element's eight nodes are tied to one rigid body (:func:`rigid_elements`)."""
+        body = np.searchsorted(self.body_node_ptr, self.node_slot, side="right") - 1
+        return rigid_elements(self.element_nodes, np.where(self.node_slot >= 0, body, -1))
+
     def body_index(self, name: str) -> int:
         if name not in self.body_names:
             raise InputError("rigid_body", name, f"one of {list(self.body_names)}")
@@ -166,3 +174,11 @@ class FemModel:
     def body(self) -> RigidBodies:
         return RigidBodies(self.body_node_ptr, self.body_node, self.body_r0, self.body_mass, self.body_inertia,
                            self.body_dof_table, self.body_load_table)
+
+
+def rigid_elements(element_nodes: np.ndarray, node_body: np.ndarray) -> np.ndarray:
+    """(E,) bool: all eight nodes of the element belong to one rigid body (``node_body`` (N,), the
+    body index of each node or -1).  Such an element moves rigidly: it has no deformation and no
+    stable-step limit of its own, so the time-step check and the mass scaling leave it out."""
+    nb = node_body[element_nodes]
+    return (nb[:, 0] >= 0) & np.all(nb == nb[:, :1], axis=1)

@@ -21,7 +21,8 @@ trapezoidal rule in time).  Balance::
     balance_error = |E_bal| / max over the run of max(E_kin + E_int + E_hg, |W_ext|, E_damp)
 
 Time step: ``stable_time_step`` = safety * min_e L_e / (Q + sqrt(Q^2 + c^2)) at the current
-configuration (:mod:`rutlab.fem.kernels`).  With ``options.check_time_step`` a step whose dt
+configuration (:mod:`rutlab.fem.kernels`), over the elements that deform (not those that one
+rigid body holds).  With ``options.check_time_step`` a step whose dt
 exceeds the un-factored limit of the worst element (the Courant limit itself) raises
 NumericalError naming that element, and an inverted element (J <= 0 or NaN) raises
 NumericalError naming the element; a non-finite node position or velocity raises NumericalError
@@ -186,7 +187,7 @@ def stage_check(model: FemModel, state: FemState, dt: float, external: np.ndarra
         raise H.non_finite_node(model, state, node, what, dt, external, has_external)
     u, h, pw, dmin, idt, jmin, ij = K.reduce_elements(
         state.element_internal_energy, state.element_hourglass_energy, state.element_viscous_power,
-        state.element_time_step, state.element_jacobian)
+        state.element_time_step, state.element_jacobian, model.element_rigid)
     if not jmin > 0.0:
         raise H.inverted_element(model, state, ij, jmin, dt)
     state.time_step_limit = model.options.time_step_safety * dmin
@@ -316,7 +317,7 @@ def stable_time_step(model: FemModel, state: FemState) -> float:
         stage_element_forces(model, state)
     _, _, _, dmin, _, jmin, ij = K.reduce_elements(
         state.element_internal_energy, state.element_hourglass_energy, state.element_viscous_power,
-        state.element_time_step, state.element_jacobian)
+        state.element_time_step, state.element_jacobian, model.element_rigid)
     if not jmin > 0.0:
         raise H.inverted_element(model, state, ij, jmin, 0.0)
     state.time_step_limit = model.options.time_step_safety * dmin
