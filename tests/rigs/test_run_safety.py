@@ -305,3 +305,40 @@ def test_sigterm_while_the_bed_is_prepared_resumes_to_the_same_bed(bed_file, tmp
     a, b = load_checkpoint(bed_file), load_checkpoint(out / "bed.h5")
     assert_identical(a["model"], b["model"], "model")
     assert_identical(a["state"], b["state"], "state")
+
+
+def test_soil_bin_benchmark_starts_from_the_runs_own_state_after_the_load_ramp(reference, bed_file, tmp_path):
+    """``rutlab bench soil-bin``: its start state is the scenario's run stopped at
+    ``test.load_end`` (5 ms here), so that, stepped on to the next history row, it gives the
+    uninterrupted run's row, value for value; it is made once and reused; the coupled step costs more than
+    the DEM step of the same bed alone, and the stage shares are fractions of the step."""
+    import csv
+
+    from rutlab.coupling import step
+    from rutlab.rigs.soil_bin import bench, tire_test
+    from rutlab.rigs.soil_bin.run import health_bounds
+
+    ref, _ = reference
+    case = _case(bed_file)
+    first = bench.run(case, steps=20, workdir=tmp_path)
+    again = bench.run(case, steps=20, workdir=tmp_path)
+    assert first["start_state_computed"] and not again["start_state_computed"]
+    assert first["start_time_s"] == again["start_time_s"] == pytest.approx(0.005, abs=first["dt"])
+    saved, _ = bench.start_state(case, tmp_path)
+    model, state, rig = saved["model"], saved["state"], saved["rig"]
+    every = round(case.run.output_interval / rig.dt)
+    while state.step_count % every:                          # on to the next history row of the run
+        tire_test.apply_damping(case, model, state)
+        step(model, state, rig.dt, health=health_bounds(case))
+    row = tire_test.measure(case, model, state, rig)
+    rows = list(csv.DictReader((ref / "history.csv").read_text().splitlines()))
+    at = min(rows, key=lambda r: abs(float(r["time_s"]) - row["time_s"]))
+    assert float(at["time_s"]) == pytest.approx(row["time_s"], abs=1e-3 * first["dt"])
+    for column in ("vertical_force_N", "tractive_force_N", "sinkage_m", "torque_Nm"):
+        assert float(at[column]) == pytest.approx(row[column], rel=1e-12, abs=1e-12), column
+    for result in (first, again):
+        assert result["spheres"] == saved["model"].dem.sphere_count and result["steps"] == 20
+        assert result["coupled_over_dem"] > 1.0
+        assert result["ms_per_step"] == pytest.approx(result["dem_only_ms_per_step"] * result["coupled_over_dem"])
+        assert all(0.0 <= v <= 1.0 for k, v in result["shares"].items() if k != "python_and_launch")
+        assert sum(v for k, v in result["shares"].items() if k != "python_and_launch") <= 1.0 + 1e-9

@@ -3,6 +3,7 @@
     rutlab bench dem [--problem settle|clumps] [--n N] [--steps S] [--threads T] [--data FILE]
                      [--peers DIR] [--json]
     rutlab bench fem [--elements N] [--steps S] [--threads T] [--json]
+    rutlab bench soil-bin [SCENARIO] [--steps S] [--threads T] [--workdir DIR] [--json]
     rutlab bench coupled [--elements N] [--steps S] [--threads T] [--length L] [--width W]
                          [--layers K] [--press-depth D] [--json]
     rutlab repose [--shape S] [--seeds 0,1,2] [--diameter-ratio R] [--lift-speed V]
@@ -54,6 +55,14 @@ def _bench_coupled(args) -> dict:
 
     return coupled.run(args.elements, args.steps, args.threads, args.length, args.width, args.layers,
                        args.press_depth)
+
+
+def _bench_soil_bin(args) -> dict:
+    from rutlab.rigs.scenario import absolute_bed_file
+    from rutlab.rigs.soil_bin import bench
+
+    path, scenario = _scenario(args)
+    return bench.run(absolute_bed_file(scenario, path.parent), args.steps, args.workdir, args.threads)
 
 
 def _repose_report(i: int, n: int, run: dict) -> None:
@@ -321,6 +330,14 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--press-depth", type=float, default=0.01, help="depth the tire is pressed in, m")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=_bench_coupled)
+    sb = bsub.add_parser("soil-bin", help="the soil-bin test's own coupled step (from a start state after the "
+                         "load ramp, cached in --workdir) against the same bed without the tire")
+    sb.add_argument("scenario", nargs="?", default=None, help="scenario TOML file (default: the built-in one)")
+    sb.add_argument("--steps", type=int, default=200)
+    sb.add_argument("--threads", type=int, default=None)
+    sb.add_argument("--workdir", default="bench-work", help="where the start states are kept")
+    sb.add_argument("--json", action="store_true")
+    sb.set_defaults(func=_bench_soil_bin)
     run = sub.add_parser("run", help="soil-bin tire test (rigs/soil_bin/run.py); no argument: the built-in scenario")
     run.add_argument("scenario", nargs="?", default=None, help="scenario TOML file (docs/scenario.md)")
     run.add_argument("--out", default=None, help="run directory (default: runs/<run.name>)")

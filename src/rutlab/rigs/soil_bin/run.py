@@ -326,6 +326,14 @@ def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
             progress.stop()
 
 
+def health_bounds(scenario) -> CouplingHealthBounds:
+    """The health bounds of the test: the scenario's sphere-sphere and sphere-tire overlap
+    bounds and the drive speed (the tread's speed, forward speed + spin x outer radius)."""
+    drive = scenario.test.velocity + scenario.spin * scenario.tire.outer_radius
+    return CouplingHealthBounds(HealthBounds(overlap=scenario.run.overlap_bound),
+                                surface_overlap=scenario.tire.overlap_bound, drive_speed=drive)
+
+
 def _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at, stop) -> dict:
     """The test loop from ``state.step_count`` to the end: history rows, ParaView frames and
     checkpoints at their intervals; a stop request (signal or ``stop_at``) checkpoints and raises
@@ -336,9 +344,7 @@ def _run_test(scenario, run_dir, model, state, rig, history, series, session, pr
     vtk_every = max(1, int(round(scenario.run.vtk_interval / dt))) if scenario.run.vtk_interval > 0 else None
     ckpt_every = max(1, int(round(scenario.run.checkpoint_interval / dt)))
     n_steps = int(math.ceil(scenario.end_time / dt - 1e-9))
-    drive = scenario.test.velocity + scenario.spin * scenario.tire.outer_radius
-    bounds = CouplingHealthBounds(HealthBounds(overlap=scenario.run.overlap_bound),
-                                  surface_overlap=scenario.tire.overlap_bound, drive_speed=drive)
+    bounds = health_bounds(scenario)
     progress.start_test(state.time)
     _write_status(run_dir, "running", state, checkpoint_time_s=session["checkpoint_time_s"])
     t_seg = t_row = time.perf_counter()

@@ -1,0 +1,162 @@
+"""The soil-bin job itself as a benchmark (``rutlab bench soil-bin``): what one step of the
+tire test costs, where the time goes, and what the same bed costs without the tire.
+
+Start state (made once per scenario and kept in ``workdir``): the scenario is run with
+:func:`rutlab.rigs.soil_bin.run.run_scenario` up to ``test.load_end`` (inflated, loaded, the
+drive about to start) into ``workdir/<name>-<hash of the scenario>/``; its bed and checkpoint
+are what every later call starts from.  A scenario whose ``bed.file`` names a prepared bed
+skips the preparation.
+
+Timed, in one process on the same start state:
+
+* ``steps`` steps of the test loop's own work: the rig's damping forces, the coupled step
+  with the run's health bounds, a history row every ``run.output_interval``;
+* ``steps`` DEM-only steps of the same bed (the checkpoint's DEM model and state, the same
+  dt, no tire): the figure the coupled step is measured against.
+
+Reported (one JSON object with ``--json``): ``ms_per_step``, ``coupled_sphere_steps_per_s``,
+``dem_only_ms_per_step``, ``coupled_over_dem``, and ``shares``: the fraction of the coupled
+step in each stage (``dem_*`` from the DEM state's stage timers, ``fe_element_forces`` and
+``fe_rest`` over the FE sub-steps, ``coupling_*`` from the coupling's timers,
+``rig_and_outputs`` for damping and history rows, ``python_and_launch`` for the rest: Python
+between the timed stages, kernel launches, health records).  The stage timers are
+``time.perf_counter`` around each stage, so a share below about a microsecond per call is
+noise.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import resource
+import time
+from pathlib import Path
+
+import numba
+
+from rutlab.core.checkpoint import load_checkpoint
+from rutlab.core.config import dump_toml
+from rutlab.core.errors import InputError, RunStopped
+from rutlab.core.threads import set_threads
+from rutlab.coupling import step
+from rutlab.dem.simulation import step as dem_step
+from rutlab.rigs.soil_bin import tire_test
+from rutlab.rigs.soil_bin.run import health_bounds, run_scenario
+
+START_STATE = "checkpoint.h5"
+
+
+def start_directory(scenario, workdir: Path) -> Path:
+    """The cached run directory of ``scenario``'s start state (``workdir/<name>-<hash>``)."""
+    neutral = scenario.run.model_copy(update={"progress": False, "threads": 1})    # same state at any count
+    text = dump_toml(scenario.model_copy(update={"run": neutral}))
+    digest = hashlib.sha256(text.encode()).hexdigest()[:12]
+    return Path(workdir) / f"{scenario.run.name}-{digest}"
+
+
+def start_state(scenario, workdir: Path) -> tuple[dict, bool]:
+    """The checkpoint of ``scenario`` at ``test.load_end`` (computed and cached on first use);
+    returns (checkpoint contents, whether it was computed now)."""
+    run_dir = start_directory(scenario, workdir)
+    path = run_dir / START_STATE
+    t_start = scenario.test.load_end
+    if path.is_file():
+        saved = load_checkpoint(path)
+        if saved["state"].time >= t_start - 0.5 * saved["rig"].dt:
+            return saved, False
+    run_dir.mkdir(parents=True, exist_ok=True)
+    quiet = scenario.model_copy(update={"run": scenario.run.model_copy(update={"progress": False})})
+    try:
+        run_scenario(quiet, run_dir, stop_at=t_start, overwrite=True)
+    except RunStopped:
+        pass
+    saved = load_checkpoint(path)
+    if saved["state"].time < t_start - 0.5 * saved["rig"].dt:
+        raise InputError("test.load_end", t_start, f"<= the scenario's end time {scenario.end_time:g} s "
+                                                   f"(the benchmark starts after the load ramp)")
+    return saved, True
+
+
+def _reset(*timers: dict) -> None:
+    for t in timers:
+        for k in t:
+            t[k] = 0.0
+
+
+def run(scenario, steps: int = 200, workdir: str | os.PathLike = "bench-work", threads: int | None = None) -> dict:
+    """Time ``steps`` test steps of ``scenario`` and ``steps`` DEM-only steps of its bed (module
+    docstring); returns the figures."""
+    if not (isinstance(steps, int) and steps >= 1):
+        raise InputError("steps", steps, "an integer >= 1")
+    set_threads(threads if threads is not None else scenario.run.threads)
+    t_setup = time.perf_counter()
+    saved, computed = start_state(scenario, Path(workdir))
+    setup_s = time.perf_counter() - t_setup
+    model, state, rig = saved["model"], saved["state"], saved["rig"]
+    state.upgrade()
+    start_time = state.time
+    dt = rig.dt
+    bounds = health_bounds(scenario)
+    every = max(1, int(round(scenario.run.output_interval / dt)))
+    for _ in range(2):                                  # compile and warm the kernels, untimed
+        tire_test.apply_damping(scenario, model, state)
+        step(model, state, dt, health=bounds)
+    ds, fs, cs = state.dem, state.fem, state.coupling
+    _reset(ds.stage_seconds, fs.stage_seconds, cs.stage_seconds)
+    rig_s = 0.0
+    t0 = time.perf_counter()
+    for k in range(1, steps + 1):
+        t1 = time.perf_counter()
+        tire_test.apply_damping(scenario, model, state)
+        rig_s += time.perf_counter() - t1
+        step(model, state, dt, health=bounds)
+        if k % every == 0:
+            t1 = time.perf_counter()
+            tire_test.measure(scenario, model, state, rig)
+            rig_s += time.perf_counter() - t1
+    wall = time.perf_counter() - t0
+    dem_stages, fe_stages, cpl_stages = dict(ds.stage_seconds), dict(fs.stage_seconds), dict(cs.stage_seconds)
+    # the same bed without the tire: the checkpoint's DEM model and state, read again
+    dm = saved["model"].dem
+    ds_alone = load_checkpoint(start_directory(scenario, Path(workdir)) / START_STATE)["state"].dem
+    for _ in range(2):
+        dem_step(dm, ds_alone, dt)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        dem_step(dm, ds_alone, dt)
+    dem_alone = time.perf_counter() - t0
+    shares = {f"dem_{k}": v / wall for k, v in dem_stages.items()}
+    fe_forces = fe_stages.get("element_forces", 0.0)
+    shares["fe_element_forces"] = fe_forces / wall
+    shares["fe_rest"] = (sum(fe_stages.values()) - fe_forces) / wall
+    shares.update({f"coupling_{k}": v / wall for k, v in cpl_stages.items()})
+    shares["rig_and_outputs"] = rig_s / wall
+    shares["python_and_launch"] = 1.0 - sum(shares.values())
+    return {
+        "code": "rutlab", "problem": "soil_bin", "scenario": scenario.run.name,
+        "spheres": model.dem.sphere_count, "particles": model.dem.body_count,
+        "elements": model.fem.element_count, "fe_substeps": model.fe_substeps,
+        "steps": steps, "dt": dt, "start_time_s": start_time, "threads": numba.get_num_threads(),
+        "wall_s": wall, "ms_per_step": 1e3 * wall / steps,
+        "coupled_sphere_steps_per_s": model.dem.sphere_count * steps / wall,
+        "dem_only_ms_per_step": 1e3 * dem_alone / steps,
+        "dem_only_sphere_steps_per_s": model.dem.sphere_count * steps / dem_alone,
+        "coupled_over_dem": wall / dem_alone,
+        "shares": {k: round(v, 4) for k, v in shares.items()},
+        "contacts_tire": int(cs.contact_count),
+        "start_state_computed": computed, "setup_s": setup_s,
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+    }
+
+
+def format_report(result: dict) -> str:
+    """The figures as a few readable lines (``rutlab bench soil-bin`` without ``--json``)."""
+    lines = [f"soil-bin '{result['scenario']}': {result['spheres']} spheres, {result['elements']} elements, "
+             f"{result['fe_substeps']} FE sub-steps, {result['threads']} threads, {result['steps']} steps",
+             f"  coupled  {result['ms_per_step']:.2f} ms/step  "
+             f"({result['coupled_sphere_steps_per_s'] / 1e6:.2f} M sphere-steps/s)",
+             f"  DEM only {result['dem_only_ms_per_step']:.2f} ms/step  "
+             f"coupled/DEM = {result['coupled_over_dem']:.2f}",
+             "  shares: " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in
+                                      sorted(result["shares"].items(), key=lambda kv: -kv[1]))]
+    return "\n".join(lines)
