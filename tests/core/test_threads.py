@@ -2,7 +2,8 @@
 
 With numba 0.61 the TBB threading layer leaked about 7 kB per parallel kernel launch (measured:
 7.2 kB per launch of a one-line prange kernel; 21 kB per DEM force evaluation), a few GB over a
-paper-scale run.  ``import rutlab`` selects the workqueue layer, which does not leak.
+paper-scale run.  ``import rutlab`` selects OpenMP (or workqueue where OpenMP does not load),
+neither of which leaks.
 """
 
 import os
@@ -32,5 +33,5 @@ def test_parallel_force_evaluations_do_not_grow_memory():
     out = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True, timeout=600, env=env)
     assert out.returncode == 0, out.stderr
     layer, growth_mb = out.stdout.split()
-    assert layer == "workqueue"
+    assert layer in ("omp", "workqueue")
     assert float(growth_mb) < 10.0

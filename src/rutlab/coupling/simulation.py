@@ -51,7 +51,7 @@ from rutlab.coupling.records import FeNodes, Surface
 from rutlab.dem import records as dem_records
 from rutlab.dem.health import CHECK_EVERY
 from rutlab.dem import timestep as dem_timestep
-from rutlab.fem import step as fem_step
+from rutlab.fem.substeps import advance as fem_advance
 
 
 def _tic(cs, name, t0):
@@ -137,8 +137,7 @@ def _step(model, state, dt, allow_unsafe_dt):
     force = state.coupling.node_force
     if state.fe_applied_force is not None:
         force = force + state.fe_applied_force
-    for _ in range(model.fe_substeps):
-        fem_step(model.fem, state.fem, sub, force)
+    fem_advance(model.fem, state.fem, sub, model.fe_substeps, force)
     dem_sim.stage_forces(dm, ds, dt)
     coupling_forces(model, state, dt)
     dem_sim.stage_kick(dm, ds, dt)

@@ -135,3 +135,28 @@ class Loads(NamedTuple):
     external: np.ndarray
     has_external: bool
     mass_damping: float
+
+
+class FaceLoads(NamedTuple):
+    """The follower-pressure faces: face_nodes (F, 4), face_table (F,) table ids, face_scale (F,)
+    and the output face_force (F, 4, 3) N."""
+    face_nodes: np.ndarray
+    face_table: np.ndarray
+    face_scale: np.ndarray
+    face_force: np.ndarray
+
+
+class StepRecords(NamedTuple):
+    """Everything one explicit FE step reads and writes (``rutlab.fem.substeps``), as the records
+    the stage kernels take, plus element_rigid (E,) (left out of the stable-step minimum)."""
+    geom: ElementGeometry
+    mat: ElementMaterials
+    visc: Viscosity
+    out: ElementOutputs
+    faces: FaceLoads
+    assembly: Assembly
+    body: RigidBodies
+    body_state: BodyState
+    nodes: NodeUpdate
+    tables: Tables
+    element_rigid: np.ndarray

@@ -16,8 +16,9 @@ Timed, in one process on the same start state:
 
 Reported (one JSON object with ``--json``): ``ms_per_step``, ``coupled_sphere_steps_per_s``,
 ``dem_only_ms_per_step``, ``coupled_over_dem``, and ``shares``: the fraction of the coupled
-step in each stage (``dem_*`` from the DEM state's stage timers, ``fe_element_forces`` and
-``fe_rest`` over the FE sub-steps, ``coupling_*`` from the coupling's timers,
+step in each stage (``dem_*`` from the DEM state's stage timers, ``fe_*`` from the FE state's:
+``fe_substeps`` for the sub-steps of a coupled step, one compiled call (``rutlab.fem.substeps``),
+``coupling_*`` from the coupling's timers,
 ``rig_and_outputs`` for damping and history rows, ``python_and_launch`` for the rest: Python
 between the timed stages, kernel launches, health records).  The stage timers are
 ``time.perf_counter`` around each stage, so a share below about a microsecond per call is
@@ -126,9 +127,7 @@ def run(scenario, steps: int = 200, workdir: str | os.PathLike = "bench-work", t
         dem_step(dm, ds_alone, dt)
     dem_alone = time.perf_counter() - t0
     shares = {f"dem_{k}": v / wall for k, v in dem_stages.items()}
-    fe_forces = fe_stages.get("element_forces", 0.0)
-    shares["fe_element_forces"] = fe_forces / wall
-    shares["fe_rest"] = (sum(fe_stages.values()) - fe_forces) / wall
+    shares.update({f"fe_{k}": v / wall for k, v in fe_stages.items() if v > 0.0})
     shares.update({f"coupling_{k}": v / wall for k, v in cpl_stages.items()})
     shares["rig_and_outputs"] = rig_s / wall
     shares["python_and_launch"] = 1.0 - sum(shares.values())

@@ -32,8 +32,9 @@ Re-running a sweep skips finished runs, resumes stopped or killed ones from thei
 failure, ``diagnostic.json``) without retrying them unless ``retry_failed`` (which starts them
 again from scratch).  A run directory holding a different scenario is an :class:`InputError`.
 
-Threads: the Numba kernels use the workqueue threading layer, which is not safe under
-concurrent calls from several Python threads of one process, so the Dask workers are processes
+Threads: the Numba kernels run on OpenMP, or on the workqueue threading layer where OpenMP does
+not load (``rutlab/__init__.py``); workqueue is not safe under concurrent calls from several
+Python threads of one process and GNU OpenMP not across ``fork``, so the Dask workers are spawned processes
 with one task thread each, and each run uses ``threads`` Numba threads (``run.threads``; default 1,
 with as many workers as cores).  Workers of an external cluster should be started with
 ``--nthreads 1``; a process-wide lock serialises the runs of a worker that has more.
@@ -78,7 +79,7 @@ RESUMED_STATUSES = ("preparing", "running", "stopped")
 """Run statuses a re-run sweep continues (:func:`rutlab.rigs.soil_bin.run.resume_run`)."""
 
 _NUMBA_LOCK = threading.Lock()
-"""One run at a time per worker process (the workqueue layer is not thread-safe)."""
+"""One run at a time per worker process (the workqueue layer, where it is used, is not thread-safe)."""
 
 
 @dataclass(frozen=True)
