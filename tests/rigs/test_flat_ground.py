@@ -27,6 +27,8 @@ import pytest
 from rutlab.fem.tire import TireParameters
 from rutlab.rigs.flat_ground.rig import inflate_and_load
 
+pytestmark = pytest.mark.xdist_group("flat_ground")     # one worker builds the module fixture once
+
 COARSE = TireParameters(circumferential_elements=24, crown_elements=2, shoulder_elements=2,
                         lower_sidewall_elements=2, bead_elements=1, rubber_layers=2)
 

@@ -8,6 +8,8 @@ from rutlab.rigs.soil_bin.bed import insert_random, load_bed, prepare_bed, save_
 from rutlab.rigs.soil_bin.bed_measures import shape_counts
 from rutlab.rigs.scenario import Scenario
 
+pytestmark = pytest.mark.xdist_group("soil_bed")     # one worker builds the module fixture once
+
 SMALL = {"gravel": {"radius_min": 0.012, "radius_max": 0.016, "young": 1e8},
          "bin": {"length": 0.20, "width": 0.16}, "bed": {"height": 0.10, "rest_energy": 1e-3}}
 

@@ -23,6 +23,8 @@ from rutlab.rigs.scenario import scenario_from_dict
 from rutlab.rigs.soil_bin.run import run_scenario
 from rutlab.rigs.soil_bin.tire_test import HISTORY_COLUMNS
 
+pytestmark = pytest.mark.xdist_group("soil_bin_run")     # one worker computes the module's run once
+
 CASE = {
     "run": {"name": "small", "output_interval": 2.5e-3, "vtk_interval": 0.05, "checkpoint_interval": 0.05,
             "progress": False},

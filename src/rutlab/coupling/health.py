@@ -108,8 +108,9 @@ def check(model, state, dt: float, bounds=None, *, update: bool = True) -> None:
 
 def record(model, state, bounds=None) -> None:
     """Create the DEM health reference (``state.dem.health_record``) if there is none yet."""
-    bounds = DEFAULT_BOUNDS if bounds is None else bounds
-    dem_health.record(model.dem, state.dem, max(surface_speed(model, state), bounds.drive_speed))
+    if state.dem.health_record is None:             # the surface-speed scan only when it is made
+        bounds = DEFAULT_BOUNDS if bounds is None else bounds
+        dem_health.record(model.dem, state.dem, max(surface_speed(model, state), bounds.drive_speed))
 
 
 def _segment_overlap(model, state, dt, value, d, k, bound) -> NumericalError:
