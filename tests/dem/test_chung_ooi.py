@@ -273,6 +273,64 @@ def test4_oblique_stick_branch_al_oxide(theta):
 
 
 # ------------------------------------------------------------------------------------------
+# Test 5 - oblique impact with a rigid plane, constant V_n, varying V_t (verification.md 1)
+# V_n = 5 m/s, V_t = V_n tan(theta), mu = 0.3, e = 1, no initial spin, R = 1e-5 m; steel
+# (E 2.08e11, nu 0.30, rho 7850) and polyethylene (E 1.0e9, nu 0.40, rho 1400).
+# Gross-sliding branch only (verification.md: the digitised stick branch contradicts Test 4),
+# x = V_t / (mu V_n) >= (7/2)(1+e) = 7 (theta >= 64.5 deg), closed form [M]:
+#   normalised spin   r omega' / (mu V_n) = (5/2)(1+e) = 5.0,
+#   normalised recoil V'_ct / (mu V'_n)   = x - 7 (V'_ct = V'_t - r omega', the contact point).
+# Tolerance 1 % (verification.md 0, as Tests 4 and 6).
+# The closed form is that of a rigid sphere (torque lever R).  rutlab applies the wall's
+# friction at the contact point on the plane, lever R - delta (as Test 4 at 35 deg notes), and at
+# 5 m/s the overlap is not small: delta_max / R = 0.66 % (steel) and 2.7 % (polyethylene).  With
+# F_t = mu F_n, e = 1 and the elastic Hertz history F_n(t), the spin is exactly
+#   r omega' / (mu V_n) = (5/2)(1+e) (1 - c delta_max / R),
+#   c = int F delta dt / (delta_max int F dt) = B(7/5, 1/2) / 2 = 0.8176
+# (phase-plane integral of the elastic Hertz impact, u = delta / delta_max:
+# int u^(5/2) / sqrt(1 - u^(5/2)) du / int u^(3/2) / sqrt(1 - u^(5/2)) du), and the recoil
+# V'_ct / (mu V'_n) = x - (1+e) - that spin.  Both forms are asserted: the lever-corrected one at
+# the 1 % tolerance, and the rigid one (5.0, x - 7) within the lever's own size, c delta_max / R.
+# ------------------------------------------------------------------------------------------
+LEVER_C = 0.5 * math.gamma(1.4) * math.gamma(0.5) / math.gamma(1.9)   # B(7/5, 1/2) / 2 = 0.8176
+TEST5 = {
+    "steel": (2.08e11, 0.30, 7850.0),
+    "polyethylene": (1.0e9, 0.40, 1400.0),
+}
+
+
+@pytest.mark.parametrize("name", sorted(TEST5))
+@pytest.mark.parametrize("theta", [70, 75, 80, 85])
+def test5_oblique_impact_gross_sliding(name, theta):
+    E, nu, rho = TEST5[name]
+    R, vn, mu, e = 1e-5, 5.0, 0.3, 1.0
+    vt = vn * math.tan(math.radians(theta))
+    x = vt / (mu * vn)
+    mat = Material(name, young=E, poisson=nu, density=rho, friction=mu, restitution=1.0)
+    model, state = sphere_wall_model(mat, R, (vt, 0.0, -vn), friction=mu, restitution=e,
+                                     characteristic_speed=math.hypot(vn, vt))
+    tc = hertz_closed_form(e_star_of(E, nu), R, model.body_mass[0], vn)[2]
+    run_impact(model, state, tc / DT_DIVISOR, "wall")
+    v = state.body_velocity[0]
+    w = state.body_angular_velocity[0]
+    assert x >= 3.5 * (1 + e)                              # the gross-sliding branch
+    spin = R * w[1] / (mu * vn)                            # forward rolling sense: w_y > 0
+    recoil = (v[0] - w[1] * R) / (mu * v[2])
+    lever = LEVER_C * hertz_closed_form(e_star_of(E, nu), R, model.body_mass[0], vn)[0] / R
+    spin_cf = 2.5 * (1 + e) * (1.0 - lever)
+    msg = (f"x {x:.3f}: spin {spin:.5f} (expected {spin_cf:.5f}; rigid 5.0), recoil {recoil:.5f} "
+           f"(expected {x - (1 + e) - spin_cf:.5f}; rigid {x - 7.0:.5f})")
+    # physical tolerance 1 % (verification.md); regression band 1e-5 on the lever-corrected
+    # closed form, achieved (Dec 2026) 1e-7 (steel) to 1.7e-6 (polyethylene)
+    assert spin == pytest.approx(spin_cf, rel=1e-5), msg
+    assert recoil == pytest.approx(x - (1 + e) - spin_cf, rel=1e-5), msg
+    # the rigid closed form, within the lever's own size (0.54 % steel, 2.2 % polyethylene)
+    assert abs(spin / (2.5 * (1 + e)) - 1.0) <= 1.05 * lever, msg
+    assert v[2] == pytest.approx(e * vn, rel=1e-3)         # e = 1: the normal speed comes back
+    assert abs(v[1]) < 1e-12 and abs(w[0]) < 1e-9 * abs(w[1]) and abs(w[2]) < 1e-9 * abs(w[1])
+
+
+# ------------------------------------------------------------------------------------------
 # Test 6 - impact with a rigid plane, constant V_n, varying initial spin (verification.md 1)
 # R = 0.1 m, V_n = 0.2 m/s, V_t = 0, omega0 = V_n tan(theta) / R, mu = 0.4, e = 0.5.
 # Gross sliding (omega0 > 4.2 rad/s, theta > 64.5 deg) closed form [M; LAMMPS spin_impact]:
@@ -344,3 +402,58 @@ def test7_opposite_spins_zero_slip(name):
         assert np.all(np.abs(w[:, [0, 2]]) < 1e-8 * omega0)
         # the normal part did bounce (e = 0.5 requested)
         assert (v[1, 0] - v[0, 0]) / (2 * vn) == pytest.approx(0.5, abs=0.005)
+
+
+# ------------------------------------------------------------------------------------------
+# Test 8 - two differently sized spheres, constant V_n, varying spin (verification.md 1)
+# Sphere 1: R1 = 0.1 m, V_n = 0.2 m/s towards sphere 2, spin omega0 = V_n tan(theta) / R1 giving
+# the contact-point slip V_ct = omega0 R1; sphere 2 at rest, R2 = 5 R1, rho2 = 1000 rho1 (the
+# PySPH reading of Chung's second body, verification.md); mu = 0.4, e = 0.5; Al alloy as Test 6.
+# Gross-sliding branch (the stick branch awaits Chung's definition, verification.md), closed form
+# by impulses [I, verification.md "using R*, m* and I1, I2"]: J_n = m* (1+e) V_n,
+# J_t = mu J_n; sliding throughout when V_ct > J_t (1/m1 + 1/m2 + R1^2/I1 + R2^2/I2)
+# = (7/2) mu (1+e) V_n = 0.42 m/s (I = 2/5 m R^2: the masses cancel);
+#   sphere 1: spin decrement (5/2) J_t / (m1 R1), tangential speed J_t / m1 against the slip,
+#             normal speed V_n - J_n / m1;
+#   sphere 2: spin J_t R2 / I2 = (5/2) J_t / (m2 R2), speeds J_t / m2 and J_n / m2.
+# As m2 -> inf this is Test 6 (decrement 3.0 rad/s; here 2.99998). Tolerance 1 %.
+# ------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("theta", [70, 80, 85])
+def test8_unequal_spheres_gross_sliding(theta):
+    from rutlab.dem import ModelBuilder, templates
+
+    E, nu, rho = TEST6["al_alloy"]
+    R1, R2, vn, mu, e = 0.1, 0.5, 0.2, 0.4, 0.5
+    omega0 = vn * math.tan(math.radians(theta)) / R1
+    one = Material("one", young=E, poisson=nu, density=rho, friction=mu, restitution=1.0)
+    two = Material("two", young=E, poisson=nu, density=1000.0 * rho, friction=mu, restitution=1.0)
+    b = ModelBuilder(gravity=(0.0, 0.0, 0.0), characteristic_speed=vn + omega0 * R1)
+    b.add_material(one)
+    b.add_material(two)
+    b.set_pair("one", "two", friction=mu, restitution=e)
+    # omega_y = -omega0 on sphere 1 (contact point at +R1 x) gives the slip +omega0 R1 along z
+    b.add_particle(templates.sphere(R1), "one", position=(-R1, 0.0, 0.0), velocity=(vn, 0.0, 0.0),
+                   angular_velocity=(0.0, -omega0, 0.0))
+    b.add_particle(templates.sphere(R2), "two", position=(R2, 0.0, 0.0))
+    model, state = b.build()
+    m1, m2 = model.body_mass
+    m_star = m1 * m2 / (m1 + m2)
+    tc = hertz_closed_form(e_star_of(E, nu, E, nu), R1 * R2 / (R1 + R2), m_star, vn)[2]
+    run_impact(model, state, tc / DT_DIVISOR, "pair")
+    v, w = state.body_velocity, state.body_angular_velocity
+    j_n = m_star * (1 + e) * vn
+    j_t = mu * j_n
+    assert omega0 * R1 > 3.5 * mu * (1 + e) * vn                 # gross sliding
+    decrement = omega0 - abs(w[0, 1])
+    msg = f"decrement {decrement:.6f} rad/s (expected {2.5 * j_t / (m1 * R1):.6f}), w2 {w[1, 1]:.4g}"
+    # physical tolerance 1 % (verification.md); regression band 0.2 %, achieved (Dec 2026)
+    # 0.006 % (decrement) to 0.04 % (sphere 1's normal speed)
+    band = 2e-3
+    assert decrement == pytest.approx(2.5 * j_t / (m1 * R1), rel=band), msg
+    assert w[0, 1] < 0.0                                           # same sense, reduced
+    assert v[0, 2] == pytest.approx(-j_t / m1, rel=band), msg     # against the slip (+z)
+    assert v[0, 0] == pytest.approx(vn - j_n / m1, rel=band), msg
+    assert w[1, 1] == pytest.approx(2.5 * j_t / (m2 * R2), rel=band), msg
+    assert v[1, 2] == pytest.approx(j_t / m2, rel=band), msg
+    assert v[1, 0] == pytest.approx(j_n / m2, rel=band), msg
+    assert decrement == pytest.approx(3.0, rel=1e-4)               # the Test 6 limit (m2 >> m1)
