@@ -171,11 +171,16 @@ def test_c3_convex_ridge_force_is_continuous():
 
 
 # ---------------------------------------------------------------------------------------------
-# C4: concave V-groove with faces inclined +-30 degrees: the sphere rests with two facet
-# contacts, each N = m g / (2 cos 30) = 0.5774 m g; vertical sum m g, horizontal sum 0.
+# C4: concave V-groove with faces inclined +-alpha: the sphere rests with two facet contacts,
+# each N = m g / (2 cos alpha) (static equilibrium of a frictionless sphere in a symmetric
+# groove: 2 N cos alpha = m g, the horizontal parts cancel); vertical sum m g, horizontal 0.
+# At 10 and 20 degrees (normals 20 and 40 degrees apart) the concave-crease weight of rule 2e is
+# below 1 (0.21, 0.80): the closed form must hold there too (issue 18: it did not while the
+# weight was a step between the deeper and the shallower contact: 0.34 / 1.66 x N at 10 deg).
 # ---------------------------------------------------------------------------------------------
-def test_c4_concave_groove_two_facet_contacts():
-    alpha = math.radians(30)
+@pytest.mark.parametrize("degrees", [10, 20, 30])
+def test_c4_concave_groove_two_facet_contacts(degrees):
+    alpha = math.radians(degrees)
     fem = v_groove(alpha)
     g = 9.81
     soft = Material("gravel", young=1e7, poisson=0.3, density=2600.0, friction=0.0, restitution=0.1)
@@ -196,9 +201,11 @@ def test_c4_concave_groove_two_facet_contacts():
 
 # ---------------------------------------------------------------------------------------------
 # Shallow concave crease (a dent): faces inclined +-1.5 degrees.  A sphere pressed into it must
-# act as one contact, not two (rule 2e of rutlab.coupling.forces): the deepest facet contact
-# has weight 1, the neighbouring one w = (1 - cos 3 deg)/(1 - cos 45 deg) = 0.00468, so along a
-# traverse F = sum_i w_i K delta_i^1.5 n_i with delta_i = R - d_i (closed form per facet).
+# act as one contact, not two (rule 2e of rutlab.coupling.forces): with w = (1 - cos 3 deg) /
+# (1 - cos 45 deg) = 0.00468 each facet contact carries W_i = w + (1 - w) F_i / (F_1 + F_2)
+# (F_i = K delta_i^1.5, delta_i = R - d_i, the closed form per facet), so the total is the
+# Hertz-weighted blend of the two, about one contact's worth (W_1 + W_2 = 1 + w), and it is
+# continuous along a traverse across the crease line.
 # ---------------------------------------------------------------------------------------------
 def test_shallow_concave_crease_acts_as_one_contact():
     beta = math.radians(1.5)
@@ -208,6 +215,7 @@ def test_shallow_concave_crease_acts_as_one_contact():
     K = _stiffness(model)
     w_small = (1 - math.cos(2 * beta)) / (1 - math.cos(math.radians(45)))
     normals = [np.array([math.sin(beta), 0, math.cos(beta)]), np.array([-math.sin(beta), 0, math.cos(beta)])]
+    totals, delta_max = [], 0.0
     for x in np.linspace(-0.02, 0.02, 81):
         c = place(model, state, (x, 0.5, z))
         p = np.array([x, z])
@@ -216,12 +224,27 @@ def test_shallow_concave_crease_acts_as_one_contact():
         # the far side); beyond that its closest point is the crease edge, dropped (rule 2b)
         on_face = [x <= z * math.tan(beta), x >= -z * math.tan(beta)]
         delta = [R - di if ok else 0.0 for di, ok in zip(d, on_face)]
-        order = np.argsort([-dl for dl in delta])       # the deeper one first
+        force = [K * dl**1.5 if dl > 0 else 0.0 for dl in delta]
+        deep = int(np.argmax(force))
+        share = 0.5 * min(1.0, max(0.0, (min(force) / max(force) - 0.9) / 0.1))   # CREASE_BLEND 0.1
         expected = np.zeros(3)
-        for rank, i in enumerate(order):
-            if delta[i] > 0:
-                expected += (1.0 if rank == 0 else w_small) * K * delta[i] ** 1.5 * normals[i]
-        np.testing.assert_allclose(c["force"].sum(axis=0), expected, rtol=1e-9, atol=1e-9 * K * DELTA**1.5)
+        for i in range(2):
+            if force[0] > 0 and force[1] > 0:
+                weight = 1 - (1 - w_small) * share if i == deep else w_small + (1 - w_small) * share
+            else:
+                weight = 1.0
+            expected += weight * force[i] * normals[i]
+        delta_max = max(delta_max, *delta)
+        total = c["force"].sum(axis=0)
+        np.testing.assert_allclose(total, expected, rtol=1e-9, atol=1e-9 * K * DELTA**1.5)
+        totals.append(total)
+    # continuous across the crease line: no step between neighbouring points of the traverse
+    # (dx = 0.5 mm) beyond the smooth variation of the weighted forces, (1 + w) dF/dx dx with
+    # dF/dx = 1.5 K delta^0.5 sin(beta), plus the w F step where a contact leaves its facet
+    dx = 0.04 / 80
+    smooth = (1 + w_small) * 1.5 * K * math.sqrt(delta_max) * math.sin(beta) * dx
+    steps = np.linalg.norm(np.diff(np.array(totals), axis=0), axis=1)
+    assert steps.max() <= smooth + w_small * K * delta_max**1.5
     # at the crease line the total is (1 + w) K delta^1.5 cos(beta), not twice that
     c = place(model, state, (0.0, 0.5, z))
     assert c["force"].sum(axis=0)[2] == pytest.approx((1 + w_small) * K * (R - z * math.cos(beta)) ** 1.5

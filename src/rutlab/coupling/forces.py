@@ -16,14 +16,19 @@ writing only its own rows; serial twins for small lists, so no thread-count swit
       node, or if the same node was already reported by another segment;
    d. a contact whose closest point coincides (within 1e-6 r) with a kept one is the same
       contact (guards the classification margin);
-   e. concave creases: a facet contact on a segment that shares a node with a deeper facet
-      contact of the same sphere carries the weight w = min(1, (1 - n.n_deep)/(1 - cos theta_c))
-      (n_deep the normal of the deepest such neighbour, theta_c the crease angle, default 45
-      degrees).  A sphere pressed into a dented (nearly flat, concave) part of the mesh then
-      acts as one contact (w -> 0 as the crease flattens) instead of two half-depth ones, a
-      genuine concave corner (normals 45 degrees or more apart) keeps full contacts, and the
-      total force stays continuous when the deepest contact changes (the two overlaps are then
-      equal).
+   e. concave creases: a facet contact k on a segment that shares a node with another facet
+      contact m of the same sphere (the deepest such neighbour) is weighted against it, with
+      w = min(1, (1 - n_k.n_m)/(1 - cos theta_c)) (theta_c the crease angle, default 45 deg)
+      and f = F_shallow / F_deep the ratio of their Hertz forces d^(3/2):
+          the deeper one:     W = 1 - (1 - w) s(f),   the shallower one:  W = w + (1 - w) s(f),
+          s(f) = (1/2) clip((f - (1 - CREASE_BLEND)) / CREASE_BLEND, 0, 1),
+      so that W_k + W_m = 1 + w.  A sphere pressed into a dented (nearly flat, concave) part of
+      the mesh then acts as one contact (w -> 0) instead of two half-depth ones, a genuine
+      concave corner (normals 45 degrees or more apart) keeps full contacts (w = 1), and the
+      weights are symmetric and continuous in the overlaps: a sphere resting in a symmetric
+      V-groove gets equal normal forces (N = m g / (2 cos alpha) each), and the total force does
+      not jump when the deeper contact changes sides.  (A contact whose centre leaves its
+      facet's region still ends with the step w F of its small weight.)
    On a flat or smooth mesh this leaves exactly one contact wherever the sphere is, and the
    distance (and so the force) is continuous across edges and nodes: at the border of a facet
    region the facet distance equals the edge distance.
@@ -180,6 +185,18 @@ def _serial_twin(kernel, name):
 local_search_serial = _serial_twin(local_search, "local_search_serial")
 
 
+CREASE_BLEND = 0.1
+"""Rule 2e: two neighbouring facet contacts whose Hertz forces differ by less than this fraction
+share the crease weight linearly (equal shares at equal overlaps)."""
+
+
+@njit(cache=True, inline="always")
+def _crease_share(f):
+    """The shallower contact's share s of the crease blend (rule 2e) at the Hertz-force ratio
+    f = F_shallow / F_deep in (0, 1]: 1/2 at f = 1, falling linearly to 0 at f = 1 - CREASE_BLEND."""
+    return 0.5 * min(1.0, max(0.0, (f - (1.0 - CREASE_BLEND)) / CREASE_BLEND))
+
+
 @njit(cache=True, inline="always")
 def _any_overlap(ckind, a0, a1):
     for k in range(a0, a1):
@@ -285,12 +302,17 @@ def _sphere_contacts(s, spheres, bodies, fe, surface, pairs, cand, old, new, dt,
         for m in range(a0, a1):
             if m == k or ckind[m] != FACET:
                 continue
-            if geom[m, 8] > geom[k, 8] or (geom[m, 8] == geom[k, 8] and m < k):
-                if _neighbours(seg_nodes, cseg[k], cseg[m]) and (deepest < 0 or geom[m, 8] > geom[deepest, 8]):
-                    deepest = m
+            if _neighbours(seg_nodes, cseg[k], cseg[m]) and (deepest < 0 or geom[m, 8] > geom[deepest, 8]):
+                deepest = m
         if deepest >= 0:
             cos_nm = geom[k, 5] * geom[deepest, 5] + geom[k, 6] * geom[deepest, 6] + geom[k, 7] * geom[deepest, 7]
-            geom[k, 9] = min(1.0, max(0.0, (1.0 - cos_nm) / (1.0 - cos_crease)))
+            w = min(1.0, max(0.0, (1.0 - cos_nm) / (1.0 - cos_crease)))
+            fk = geom[k, 8] * math.sqrt(geom[k, 8])
+            fm = geom[deepest, 8] * math.sqrt(geom[deepest, 8])
+            if fk >= fm:
+                geom[k, 9] = 1.0 - (1.0 - w) * _crease_share(fm / fk)
+            else:
+                geom[k, 9] = w + (1.0 - w) * _crease_share(fk / fm)
     c = 0
     for k in range(a0, a1):
         if ckind[k] != NO_CONTACT:
