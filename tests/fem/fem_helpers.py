@@ -37,6 +37,14 @@ def mr_equibiaxial(lam, c10, c01, bulk):
     return mr_principal_cauchy(lam, lam, s, c10, c01, bulk)[0] * lam * s, s
 
 
+def mr_pure_shear(lam, c10, c01, bulk):
+    """Compressible pure (planar) shear: l1 = lam, l2 = 1 (held), l3 = s with sigma_3 = 0.
+    Returns (P = sigma_1 s, s) (the incompressible limit is 2 (lam - lam^-3)(C10 + C01),
+    verification.md 5.1)."""
+    s = brentq(lambda s: mr_principal_cauchy(lam, 1.0, s, c10, c01, bulk)[2], 0.05 / lam, 3.0 / lam, xtol=1e-15)
+    return mr_principal_cauchy(lam, 1.0, s, c10, c01, bulk)[0] * s, s
+
+
 MACNEAL_HARDER_INTERIOR = np.array([
     [0.249, 0.342, 0.192], [0.826, 0.288, 0.288], [0.850, 0.649, 0.263], [0.273, 0.750, 0.230],
     [0.320, 0.186, 0.643], [0.677, 0.305, 0.683], [0.788, 0.693, 0.644], [0.165, 0.745, 0.702]])

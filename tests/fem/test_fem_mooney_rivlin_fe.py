@@ -1,10 +1,12 @@
-"""Mooney-Rivlin uniaxial and equibiaxial stress-stretch by explicit dynamics (verification.md 5.1).
+"""Mooney-Rivlin uniaxial, equibiaxial and pure-shear stress-stretch by explicit dynamics
+(verification.md 5.1).
 
 Single element (and a 4 x 2 x 2 bar with distorted interior nodes), symmetry on the faces
-x = 0, y = 0, z = 0, prescribed velocity on x = L (and y = L for equibiaxial), quasi-static
-ramp (ramp time >> 100 L/c).  The nominal stress P = (sum of reactions on the driven face) / A0
-is compared with the COMPRESSIBLE closed form for the K used (fem_helpers.mr_uniaxial /
-mr_equibiaxial), stretch 0.7-2.0, 0.5 %.  C10 = 0.5 MPa, C01 = 0.1 MPa, K = 100 mu.
+x = 0, y = 0, z = 0, prescribed velocity on x = L (and y = L for equibiaxial; y = L held for
+pure shear), quasi-static ramp (ramp time >> 100 L/c).  The nominal stress P = (sum of
+reactions on the driven face) / A0 is compared with the COMPRESSIBLE closed form for the K used
+(fem_helpers.mr_uniaxial / mr_equibiaxial / mr_pure_shear), stretch 0.7-2.0, 0.5 %.
+C10 = 0.5 MPa, C01 = 0.1 MPa, K = 100 mu.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fem_helpers import mr_equibiaxial, mr_uniaxial
+from fem_helpers import mr_equibiaxial, mr_pure_shear, mr_uniaxial
 from rutlab.fem import FemModelBuilder, FemOptions, MooneyRivlin, init_state, stable_time_step, step
 from rutlab.fem.box import box_mesh
 
@@ -21,7 +23,7 @@ BULK = 100 * 2 * (C10 + C01)
 L = 0.01
 
 
-def _run(shape, size, lam_end, biaxial=False, distort=0.0, qm=0.1):
+def _run(shape, size, lam_end, biaxial=False, distort=0.0, qm=0.1, hold_y=False):
     mesh = box_mesh(shape, size)
     if distort:
         rng = np.random.default_rng(5)
@@ -42,6 +44,8 @@ def _run(shape, size, lam_end, biaxial=False, distort=0.0, qm=0.1):
     b.prescribe_velocity("x1", "x", table)
     if biaxial:
         b.prescribe_velocity("y1", "y", table)
+    if hold_y:
+        b.fix("y1", "y")
     model = b.build()
     st = init_state(model)
     x1 = mesh.node_sets["x1"]
@@ -71,16 +75,38 @@ def test_single_element_uniaxial(case):
     assert st.energy_hourglass < 1e-6 * st.energy_internal  # homogeneous: no hourglassing
 
 
-def test_single_element_equibiaxial():
-    model, st, h = _run((1, 1, 1), (L, L, L), 1.6, biaxial=True)
+@pytest.mark.parametrize("case", ["tension", "compression"])
+def test_single_element_equibiaxial(case):
+    """Over the whole range the FE note claims, 0.7-2.0 (issue 18 §3; before: 1.1-1.6)."""
+    lam_end = 2.0 if case == "tension" else 0.7
+    model, st, h = _run((1, 1, 1), (L, L, L), lam_end, biaxial=True)
     order = np.argsort(h[:, 0])
-    for lam in (1.1, 1.3, 1.6):
+    for lam in ((1.1, 1.3, 1.6, 2.0) if case == "tension" else (0.7, 0.8, 0.9)):
         P_ref, s = mr_equibiaxial(lam, C10, C01, BULK)
-        assert np.interp(lam, h[order, 0], h[order, 1]) == pytest.approx(P_ref, rel=5e-3)
+        assert np.interp(lam, h[order, 0], h[order, 1]) == pytest.approx(P_ref, rel=5e-3), lam
     # thickness stretch from the z = L face
     z1 = model.mesh.node_sets["z1"]
     _, s_end = mr_equibiaxial(h[-1, 0], C10, C01, BULK)
     assert st.x[z1, 2].mean() / L == pytest.approx(s_end, rel=5e-3)
+
+
+@pytest.mark.parametrize("case", ["tension", "compression"])
+def test_single_element_pure_shear(case):
+    """Pure (planar) shear: x driven, y = L held, z free (verification.md 5.1: 2.25 MPa at
+    lambda = 2 and -2.65854 MPa at 0.7 incompressible; compared with the compressible solution
+    for K = 100 mu, 0.5 %), and the thickness stretch."""
+    lam_end = 2.0 if case == "tension" else 0.7
+    model, st, h = _run((1, 1, 1), (L, L, L), lam_end, hold_y=True)
+    order = np.argsort(h[:, 0])
+    for lam in ((1.1, 1.5, 2.0) if case == "tension" else (0.7, 0.8, 0.9)):
+        P_ref, _ = mr_pure_shear(lam, C10, C01, BULK)
+        P_incompressible = 2 * (lam - lam**-3) * (C10 + C01)
+        assert abs(P_ref / P_incompressible - 1) < 0.03             # the K = 100 mu offset is small
+        assert np.interp(lam, h[order, 0], h[order, 1]) == pytest.approx(P_ref, rel=5e-3), lam
+    z1 = model.mesh.node_sets["z1"]
+    _, s_end = mr_pure_shear(h[-1, 0], C10, C01, BULK)
+    assert st.x[z1, 2].mean() / L == pytest.approx(s_end, rel=5e-3)
+    assert h[-1, 4] < 1e-3                                           # energy balance at the end
 
 
 def test_meshed_distorted_bar_uniaxial():
