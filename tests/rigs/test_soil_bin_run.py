@@ -109,16 +109,30 @@ def test_protocol_is_followed(run):
 
 @pytest.mark.slow
 def test_steady_state_acceptance(run):
-    """Steady window: vertical reaction = load within 5 %; sinkage positive and steady (standard
-    deviation below 10 % of the mean); the rig damper carries less than 10 % of the load; a rut
-    (negative displacement) under the track and berms (positive) beside it."""
+    """Steady window: vertical reaction = load within 5 %; sinkage positive; the rig damper
+    carries less than 10 % of the load; a rut (negative displacement) under the track and berms
+    (positive) beside it.  Steadiness is judged on the trend, not on the scatter: the report's
+    sinkage trend is the least-squares slope of history.csv's sinkage against the rim's travel
+    over the window (recomputed here with numpy.polyfit), and its verdict follows from its
+    interval and threshold.  This small case is not required to be steady (0.08 m of window)."""
     scenario, summary, out = run
     st = summary["steady"]
     load = scenario.test.load
     assert abs(st["vertical_force_N"]["mean"] / load - 1.0) < 0.05
-    assert st["sinkage_m"]["mean"] > 0.0 and st["sinkage_m"]["std"] < 0.1 * st["sinkage_m"]["mean"]
+    assert st["sinkage_m"]["mean"] > 0.0
     assert abs(st["damper_force_N"]["mean"]) < 0.1 * load
     assert summary["rut_mean_displacement_m"] < 0.0 < summary["berm_mean_displacement_m"]
+    rows = list(csv.DictReader((out / "history.csv").read_text().splitlines()))
+    t0, t1 = st["window_s"]
+    win = [r for r in rows if t0 <= float(r["time_s"]) <= t1]
+    x = np.array([float(r["rim_x_m"]) for r in win])
+    z = np.array([float(r["sinkage_m"]) for r in win])
+    report = summary["steadiness"]
+    c = report["criteria"]["sinkage_trend"]
+    assert c["value"] == pytest.approx(0.1 * np.polyfit(x, z, 1)[0], rel=1e-9, abs=1e-12)
+    assert c["ok"] == (abs(c["value"]) + 0.5 * (c["ci95"][1] - c["ci95"][0]) <= c["threshold"])
+    assert report["steady"] == all(v["ok"] for v in report["criteria"].values())
+    assert 0.1 < report["criteria"]["window_travel"]["contact_length_m"] < 0.6
 
 
 @pytest.mark.slow

@@ -266,8 +266,14 @@ def _sweep(args) -> dict:
 
 
 def _result(summary: dict, out: Path) -> dict:
+    from rutlab.rigs.soil_bin.steadiness import failed
+
     st = summary["steady"]
-    return {"run_dir": str(out), "vertical_force_N": st["vertical_force_N"]["mean"],
+    report = summary["steadiness"]
+    if not report["steady"]:
+        print("rutlab: warning: the steady window is not steady (summary.json 'steadiness'):\n  "
+              + "\n  ".join(failed(report)), file=sys.stderr)
+    return {"run_dir": str(out), "steady": report["steady"], "vertical_force_N": st["vertical_force_N"]["mean"],
             "tractive_force_N": st["tractive_force_N"]["mean"], "torque_Nm": st["torque_Nm"]["mean"],
             "sinkage_m": st["sinkage_m"]["mean"], "steady_window_s": st["window_s"],
             "particles": summary["particles"], "spheres": summary["spheres"], "elements": summary["elements"],

@@ -62,6 +62,7 @@ from rutlab.rigs.soil_bin.bed import Bed, BedCheckpoints, load_bed, prepare_bed,
 from rutlab.rigs.soil_bin.preflight import preflight
 from rutlab.rigs.scenario import absolute_bed_file
 from rutlab.rigs.soil_bin.plots import plot_displacement_map, plot_histories
+from rutlab.rigs.soil_bin.steadiness import contact_length, steadiness
 
 PAPER_SINKAGE = 0.0536
 """Steady rim sinkage at 20 % slip reported by the seed paper (m)."""
@@ -404,6 +405,9 @@ def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
                           run_dir / "plots" / "displacement_map.png", track=(-half, half),
                           bin_size=4.0 * r_mean)
     stats = tire_test.steady_statistics(scenario, history)
+    contacts = state.coupling.contacts()
+    steady = steadiness(history, window, scenario.test.load,
+                        contact_length(contacts["point"], contacts["force"]))
     # rut and berms along the steady part of the track: mean vertical displacement of the
     # near-surface particles under the tire and beside it
     x0, x1 = float(np.interp(window[0], h["time_s"], h["rim_x_m"])), float(h["rim_x_m"][-1])
@@ -415,7 +419,7 @@ def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
     sink = stats["sinkage_m"]["mean"]
     summary = {
         "rutlab_version": rutlab.__version__, "scenario": scenario.run.name,
-        "steady": stats, "load_N": scenario.test.load, "slip_set": scenario.test.slip,
+        "steady": stats, "steadiness": steady, "load_N": scenario.test.load, "slip_set": scenario.test.slip,
         "vertical_force_over_load": stats["vertical_force_N"]["mean"] / scenario.test.load
         if scenario.test.load > 0 else None,
         "paper_sinkage_m": PAPER_SINKAGE, "sinkage_over_paper": sink / PAPER_SINKAGE,

@@ -1,0 +1,117 @@
+"""Whether the steady window of a soil-bin run is steady: the trends of sinkage, vertical force
+and drawbar pull against travel with their confidence intervals, and the window's length
+against the tire's contact length (issue 16 §3).
+
+Trend of a history column y against the rim's travel x over the window: the least-squares
+slope b of y = a + b x, with the 95 % confidence interval b +- t_{0.975, n_eff - 2} s_b.  The
+samples are serially correlated (one row per output interval, the same grains under the tread
+for several rows), so the ordinary standard error s_b = sqrt(SSR / (n - 2) / Sxx) is inflated
+by sqrt((1 + rho) / (1 - rho)), rho the lag-1 autocorrelation of the residuals, and the degrees
+of freedom are those of the effective sample n_eff = n (1 - rho) / (1 + rho) (rho >= 0 only):
+the AR(1) variance inflation and effective sample size of Wilks, Statistical Methods in the
+Atmospheric Sciences (3rd ed. 2011, section 5.2.4), with rho corrected for the small-sample
+bias of its estimate, E[rho_hat] = rho - (1 + 3 rho) / n (Kendall 1954, Biometrika 41:403;
+Marriott & Pope 1954, Biometrika 41:390).  Measured coverage of the 95 % interval on a line plus
+AR(1) noise (1000 seeds): 0.95-0.97 uncorrelated, 0.93-0.95 at rho = 0.3-0.6 with 60-120 rows,
+0.87-0.93 at rho = 0.8 (30-120 rows): slightly liberal for strongly correlated short windows.
+
+Criteria (each reported with its value, its interval and its threshold):
+
+* ``window_travel``: the window is at least ``MIN_CONTACT_LENGTHS`` contact lengths of travel;
+  the contact length is measured (the x-extent of the tire's gravel contacts at the end);
+* ``sinkage_trend``: |b| plus the interval's half-width under ``SINKAGE_TREND`` (2 mm of
+  sinkage per 0.1 m of travel);
+* ``vertical_force_trend`` and ``drawbar_pull_trend``: the same under ``FORCE_TREND`` of the
+  load per 0.1 m of travel.
+
+A window is steady when every criterion holds: the trends are then shown, at 95 %, to be smaller
+than their thresholds.  A noisy window whose interval straddles a threshold is reported as not
+(shown) steady.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import stats
+
+MIN_CONTACT_LENGTHS = 2.0
+SINKAGE_TREND = 2e-3
+"""Largest steady sinkage trend, m per 0.1 m of travel."""
+FORCE_TREND = 0.02
+"""Largest steady trend of the vertical force and the drawbar pull, fraction of the load per
+0.1 m of travel."""
+PER = 0.1
+"""The travel (m) the trends are expressed per."""
+LEVEL = 0.95
+
+
+def trend(x: np.ndarray, y: np.ndarray, level: float = LEVEL) -> dict:
+    """Least-squares slope of y against x with its confidence interval at ``level``, the
+    standard error inflated for lag-1 autocorrelated residuals (module docstring).  Returns
+    slope, half_width, rho (residual lag-1 autocorrelation), n, n_eff."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    n = x.size
+    if n < 4 or np.ptp(x) <= 0.0:
+        return {"slope": math.nan, "half_width": math.inf, "rho": math.nan, "n": int(n), "n_eff": float(n)}
+    xm = x - x.mean()
+    sxx = float(xm @ xm)
+    b = float(xm @ (y - y.mean())) / sxx
+    res = y - y.mean() - b * xm
+    ssr = float(res @ res)
+    rho = float(res[1:] @ res[:-1] / ssr) if ssr > 0.0 else 0.0
+    rho = min(max(rho + (1.0 + 3.0 * rho) / n, 0.0), 0.99)       # Kendall's small-sample bias
+    n_eff = max(3.0, n * (1.0 - rho) / (1.0 + rho))
+    se = math.sqrt(ssr / (n - 2) / sxx) * math.sqrt((1.0 + rho) / (1.0 - rho))
+    half = float(stats.t.ppf(0.5 + 0.5 * level, n_eff - 2.0)) * se
+    return {"slope": b, "half_width": half, "rho": rho, "n": int(n), "n_eff": float(n_eff)}
+
+
+def _criterion(t: dict, threshold: float, unit: str) -> dict:
+    value = t["slope"] * PER
+    half = t["half_width"] * PER
+    return {"value": value, "ci95": [value - half, value + half], "threshold": threshold, "unit": unit,
+            "ok": bool(abs(value) + half <= threshold), "autocorrelation": t["rho"], "n_eff": t["n_eff"]}
+
+
+def steadiness(history: dict, window: tuple[float, float], load: float, contact_length: float) -> dict:
+    """The steadiness report of the window (t0, t1) of ``history`` (the run's columns): every
+    criterion of the module docstring and ``steady`` (all of them hold)."""
+    t = np.asarray(history["time_s"], dtype=float)
+    sel = (t >= window[0]) & (t <= window[1])
+    x = np.asarray(history["rim_x_m"], dtype=float)[sel]
+    travel = float(x.max() - x.min()) if x.size else 0.0
+    need = MIN_CONTACT_LENGTHS * contact_length
+    criteria = {"window_travel": {"value": travel, "threshold": need, "unit": "m",
+                                  "contact_length_m": contact_length, "ok": bool(travel >= need > 0.0)}}
+    per = f"per {PER:g} m of travel"
+    criteria["sinkage_trend"] = _criterion(trend(x, np.asarray(history["sinkage_m"], float)[sel]),
+                                           SINKAGE_TREND, f"m {per}")
+    for name, column in (("vertical_force_trend", "vertical_force_N"), ("drawbar_pull_trend", "tractive_force_N")):
+        criteria[name] = _criterion(trend(x, np.asarray(history[column], float)[sel]), FORCE_TREND * load,
+                                    f"N {per}")
+    return {"steady": all(c["ok"] for c in criteria.values()), "criteria": criteria}
+
+
+def contact_length(points: np.ndarray, forces: np.ndarray) -> float:
+    """x-extent (m) of the contact points that carry a force (the tire's contact length)."""
+    carrying = np.linalg.norm(forces, axis=1) > 0.0 if forces.size else np.zeros(0, bool)
+    return float(np.ptp(points[carrying, 0])) if carrying.sum() >= 2 else 0.0
+
+
+def failed(report: dict) -> list[str]:
+    """One line for each criterion that does not hold."""
+    out = []
+    for name, c in report["criteria"].items():
+        if not c["ok"]:
+            if name == "window_travel":
+                out.append(f"{name}: the window covers {c['value']:.3g} m of travel, under "
+                           f"{MIN_CONTACT_LENGTHS:g} contact lengths ({c['threshold']:.3g} m)")
+            else:
+                out.append(f"{name}: {c['value']:.3g} {c['unit']} (95 % interval {c['ci95'][0]:.3g} to "
+                           f"{c['ci95'][1]:.3g}), steady means within +-{c['threshold']:.3g}")
+    return out

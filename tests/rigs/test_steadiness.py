@@ -1,0 +1,92 @@
+"""The steadiness report of a soil-bin run (rutlab.rigs.soil_bin.steadiness) on synthetic
+histories whose trends are known: a drifting one, a steady one, a short window; the trend's
+confidence interval against its nominal coverage on AR(1) noise."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rutlab.rigs.soil_bin.steadiness import FORCE_TREND, SINKAGE_TREND, contact_length, failed, steadiness, trend
+
+LOAD = 10163.0
+
+
+def _ar1(rng, n, sigma, rho):
+    """Stationary AR(1) noise of standard deviation sigma and lag-1 correlation rho."""
+    e = rng.normal(0.0, sigma * np.sqrt(1.0 - rho * rho), n)
+    out = np.empty(n)
+    out[0] = rng.normal(0.0, sigma)
+    for i in range(1, n):
+        out[i] = rho * out[i - 1] + e[i]
+    return out
+
+
+def _history(rng, sink_slope=0.0, fz_slope=0.0, dp_slope=0.0, n=120, travel=0.6, rho=0.5):
+    """Rows every 5 mm of travel, 1 m/s; sinkage 40 mm + slope x + 0.5 mm noise, forces
+    LOAD (vertical) and 500 N (drawbar pull) + slopes + 1 % of the load noise."""
+    x = 0.2 + np.linspace(0.0, travel, n)
+    return {"time_s": x - 0.2, "rim_x_m": x,
+            "sinkage_m": 0.04 + sink_slope * (x - x[0]) + _ar1(rng, n, 5e-4, rho),
+            "vertical_force_N": LOAD + fz_slope * (x - x[0]) + _ar1(rng, n, 0.01 * LOAD, rho),
+            "tractive_force_N": 500.0 + dp_slope * (x - x[0]) + _ar1(rng, n, 0.01 * LOAD, rho)}
+
+
+def test_exact_line_gives_its_slope_with_a_vanishing_interval():
+    x = np.linspace(0.0, 1.0, 50)
+    t = trend(x, 3.0 - 0.25 * x)
+    assert t["slope"] == pytest.approx(-0.25, rel=1e-12) and t["half_width"] < 1e-12
+
+
+@pytest.mark.parametrize("rho, rate", [(0.0, 0.965), (0.6, 0.934)])
+def test_interval_covers_the_true_slope_at_its_nominal_rate(rho, rate):
+    """Over 400 seeds of a known line plus AR(1) noise (lag-1 correlation 0 and 0.6, 60 rows),
+    the 95 % interval holds the true slope at the rate measured over 1000 other seeds (0.965
+    and 0.934: the AR(1) correction is a large-sample one, slightly liberal for correlated
+    short windows), within 3 binomial standard deviations of 400 draws (about 1.2 %)."""
+    rng = np.random.default_rng(1)
+    x = np.linspace(0.0, 0.3, 60)
+    hits = 0
+    for _ in range(400):
+        y = 1.0 + 0.2 * x + _ar1(rng, x.size, 0.01, rho)
+        t = trend(x, y)
+        hits += abs(t["slope"] - 0.2) <= t["half_width"]
+    assert abs(hits / 400 - rate) <= 3 * np.sqrt(rate * (1 - rate) / 400)
+
+
+def test_drifting_sinkage_is_not_steady_and_says_why():
+    """5 mm of sinkage per 0.1 m of travel (2.5 x the 2 mm threshold): sinkage_trend fails with
+    its value near 5 mm, the force trends (zero here) hold."""
+    report = steadiness(_history(np.random.default_rng(2), sink_slope=0.05), (0.0, 1.0), LOAD, 0.2)
+    c = report["criteria"]
+    assert not report["steady"] and not c["sinkage_trend"]["ok"]
+    assert c["sinkage_trend"]["ci95"][0] <= 0.005 <= c["sinkage_trend"]["ci95"][1]
+    assert c["sinkage_trend"]["threshold"] == SINKAGE_TREND
+    assert c["window_travel"]["ok"] and c["vertical_force_trend"]["ok"] and c["drawbar_pull_trend"]["ok"]
+    assert any(line.startswith("sinkage_trend") for line in failed(report))
+
+
+def test_drifting_drawbar_pull_is_not_steady():
+    """The drawbar pull rising by 5 % of the load per 0.1 m (threshold 2 %)."""
+    report = steadiness(_history(np.random.default_rng(3), dp_slope=0.5 * LOAD), (0.0, 1.0), LOAD, 0.2)
+    assert not report["steady"] and not report["criteria"]["drawbar_pull_trend"]["ok"]
+    assert report["criteria"]["drawbar_pull_trend"]["threshold"] == FORCE_TREND * LOAD
+
+
+def test_steady_history_is_steady():
+    report = steadiness(_history(np.random.default_rng(4)), (0.0, 1.0), LOAD, 0.2)
+    assert report["steady"], failed(report)
+
+
+def test_window_shorter_than_two_contact_lengths_is_not_steady():
+    """0.6 m of window against a 0.35 m contact length: 2 x 0.35 = 0.7 m needed."""
+    report = steadiness(_history(np.random.default_rng(4)), (0.0, 1.0), LOAD, 0.35)
+    assert not report["steady"] and not report["criteria"]["window_travel"]["ok"]
+    assert report["criteria"]["window_travel"]["threshold"] == pytest.approx(0.7)
+
+
+def test_contact_length_is_the_extent_of_the_loaded_contacts():
+    points = np.array([[0.10, 0, 0], [0.31, 0, 0], [0.2, 0, 0], [0.9, 0, 0]])
+    forces = np.array([[0, 0, 1.0], [0, 0, 2.0], [1.0, 0, 0], [0, 0, 0]])   # the last carries nothing
+    assert contact_length(points, forces) == pytest.approx(0.21)
+    assert contact_length(points[:1], forces[:1]) == 0.0
