@@ -244,3 +244,32 @@ def test_elements_held_by_one_rigid_body_neither_set_the_stable_step_nor_get_mas
     scaled = model(scaling=2.0 * dt_thick)
     assert scaled.element_density[0] == RUBBER.density
     assert scaled.element_density[1] == pytest.approx(4.0 * RUBBER.density, rel=1e-9)
+
+
+def test_rim_constraint_impulse_telescopes_to_the_momentum_change():
+    """The rim's constraint impulse (FemState.body_constraint_impulse, accumulated F_c dtbar by
+    the rigid-body stage) is what the soil-bin history averages the drawbar pull and torque
+    from.  A block held entirely by a rim (no deformation, no other force) driven by
+    v_x(t) = 500 t m/s (ramp to 0.5 m/s at 1 ms) and a constant spin of 3 rad/s about z: the
+    impulse is M v_x(t_N + dt/2) and the angular impulse I_zz x 3 rad/s (the momentum
+    changes: central differences telescope), and the interval average over the last half of
+    the run is M times the table's acceleration, 500 m/s^2."""
+    from rutlab.fem.substeps import advance
+
+    mesh = box_mesh((2, 1, 1), (0.02, 0.01, 0.01))
+    b = FemModelBuilder(mesh, {"all": RUBBER})
+    b.add_rigid_body("rim", np.arange(mesh.node_count), mass=2.0, inertia=np.diag([1e-3, 1e-3, 2e-3]),
+                     center=(0.01, 0.005, 0.005),
+                     velocity={"x": [(0.0, 0.0), (1e-3, 0.5)], "y": 0.0, "z": 0.0, "rx": 0.0, "ry": 0.0, "rz": 3.0})
+    model = b.build()
+    st = init_state(model)
+    dt, n = 1e-6, 800
+    advance(model, st, dt, n // 2)
+    half = (st.time, st.body_constraint_impulse[0, 0])
+    advance(model, st, dt, n // 2)
+    mass, izz = model.body_mass[0], model.body_inertia[0, 2, 2]
+    v_end = 500.0 * (st.time - dt + 0.5 * dt)           # v_{N-1/2}, the last half-step velocity
+    assert st.body_constraint_impulse[0, 0] == pytest.approx(mass * v_end, rel=1e-9)
+    assert st.body_constraint_angular_impulse[0, 2] == pytest.approx(izz * 3.0, rel=1e-9)
+    average = (st.body_constraint_impulse[0, 0] - half[1]) / (st.time - half[0])
+    assert average == pytest.approx(mass * 500.0, rel=1e-9)

@@ -330,9 +330,11 @@ def test_soil_bin_benchmark_starts_from_the_runs_own_state_after_the_load_ramp(r
     while state.step_count % every:                          # on to the next history row of the run
         tire_test.apply_damping(case, model, state)
         step(model, state, rig.dt, health=health_bounds(case))
-    row = tire_test.measure(case, model, state, rig)
     rows = list(csv.DictReader((ref / "history.csv").read_text().splitlines()))
-    at = min(rows, key=lambda r: abs(float(r["time_s"]) - row["time_s"]))
+    k = min(range(len(rows)), key=lambda i: abs(float(rows[i]["time_s"]) - state.time))
+    at = rows[k]
+    previous = {c: float(rows[k - 1][c]) for c in ("time_s", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms")}
+    row = tire_test.measure(case, model, state, rig, previous)      # the interval averages too
     assert float(at["time_s"]) == pytest.approx(row["time_s"], abs=1e-3 * first["dt"])
     for column in ("vertical_force_N", "tractive_force_N", "sinkage_m", "torque_Nm"):
         assert float(at[column]) == pytest.approx(row[column], rel=1e-12, abs=1e-12), column

@@ -77,8 +77,8 @@ class RigidBodies(NamedTuple):
 
 class BodyState(NamedTuple):
     """What ``rigid_body_update`` advances and writes: pose and half-step velocities, the tied
-    nodes' force and moment, the constraint force and moment, the tied nodes' new state
-    (slot_x, slot_v) and the body energy terms (B, 5)."""
+    nodes' force and moment, the constraint force and moment and their running impulses
+    (N s, N m s), the tied nodes' new state (slot_x, slot_v) and the body energy terms (B, 5)."""
 
     body_position: np.ndarray
     body_rotation: np.ndarray
@@ -88,6 +88,8 @@ class BodyState(NamedTuple):
     body_moment: np.ndarray
     body_constraint_force: np.ndarray
     body_constraint_moment: np.ndarray
+    body_constraint_impulse: np.ndarray
+    body_constraint_angular_impulse: np.ndarray
     slot_x: np.ndarray
     slot_v: np.ndarray
     body_energy: np.ndarray

@@ -58,7 +58,10 @@ def rigid_body_update(body, state, node_force, x, tables, t, dt, dt_prev):
            rad/s); force, moment (B, 3) = sum of the tied nodes' forces and their moment about
            the reference point at t_n (what the FE side applies to the rim, N and N m);
            constraint_force, constraint_moment (B, 3) = what the prescribed DOFs require (0 for
-           free DOFs); slot_x, slot_v the tied nodes' new state; energy (B, 5).
+           free DOFs), and their impulses accumulated by F_c dtbar (the constraint force of a
+           prescribed component is m (v_{n+1/2} - v_{n-1/2}) / dtbar - F, so the impulse between
+           two steps telescopes to m dv - integral F dt); slot_x, slot_v the tied nodes' new
+           state; energy (B, 5).
     Translation: M a = F + F_applied.  Rotation (spatial): I w' = M + M_applied - w x I w,
     I = R I0 R^T, free components solved with the prescribed ones' w' known.
     R_{n+1} = exp(dt [w_{n+1/2}]x) R_n; tied node x_{n+1} = c_{n+1} + R_{n+1} r0 exactly,
@@ -81,6 +84,8 @@ def rigid_body_update(body, state, node_force, x, tables, t, dt, dt_prev):
     moment_out = state.body_moment
     cforce_out = state.body_constraint_force
     cmoment_out = state.body_constraint_moment
+    cimpulse = state.body_constraint_impulse
+    cangular = state.body_constraint_angular_impulse
     slot_x = state.slot_x
     slot_v = state.slot_v
     energy = state.body_energy
@@ -172,6 +177,8 @@ def rigid_body_update(body, state, node_force, x, tables, t, dt, dt_prev):
         for i in range(3):
             cforce_out[b, i] = cf[i]
             cmoment_out[b, i] = cm[i]
+            cimpulse[b, i] += cf[i] * dtbar
+            cangular[b, i] += cm[i] * dtbar
         # energies at t_n
         kin = 0.0
         wbar = np.empty(3)

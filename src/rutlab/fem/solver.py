@@ -65,6 +65,8 @@ class FemState:
       body_force / body_moment (B, 3) N, N m: sum of the tied nodes' forces / moments about the
       body reference point (the load the tire puts on the rim); body_constraint_force /
       body_constraint_moment (B, 3): what the prescribed rim DOFs require;
+      body_constraint_impulse / body_constraint_angular_impulse (B, 3), N s and N m s: their
+      running sums F_c dtbar since t = 0 (interval averages of the rim reaction: difference / time);
       element_internal_energy, element_hourglass_energy (E,) J; time_step_limit s (the stable step at x_n, safety included);
       energy_* (J) and balance_error (-), see the module docstring.
     Work buffers (element_force (E, 8, 3) etc.) are part of the state so that a step allocates
@@ -87,6 +89,8 @@ class FemState:
     body_moment: np.ndarray
     body_constraint_force: np.ndarray
     body_constraint_moment: np.ndarray
+    body_constraint_impulse: np.ndarray
+    body_constraint_angular_impulse: np.ndarray
     element_force: np.ndarray
     element_internal_energy: np.ndarray
     element_hourglass_energy: np.ndarray
@@ -115,10 +119,14 @@ class FemState:
     stage_seconds: dict = field(default_factory=lambda: {s: 0.0 for s in STAGES})
 
     def upgrade(self) -> None:
-        """A state saved by rutlab before the rename of ``stable_time_step`` (the field shared
-        its name with the function) carries it as ``time_step_limit``, so that its run resumes."""
+        """A state saved by an older rutlab resumes: ``stable_time_step`` (the field shared its
+        name with the function) becomes ``time_step_limit``; the rim's constraint impulses,
+        missing there, start at zero."""
         if "stable_time_step" in self.__dict__:
             self.time_step_limit = self.__dict__.pop("stable_time_step")
+        for name in ("body_constraint_impulse", "body_constraint_angular_impulse"):
+            if name not in self.__dict__:                     # impulses count from the resume on
+                setattr(self, name, np.zeros_like(self.body_constraint_force))
 
     @property
     def work_external(self) -> float:
@@ -159,7 +167,8 @@ def init_state(model: FemModel, velocity: np.ndarray | None = None, *,
         body_rotation=np.broadcast_to(np.eye(3), (nb, 3, 3)).copy(), body_velocity=bv, body_omega=bw,
         node_force=np.zeros((nn, 3)), node_pressure_force=np.zeros((nn, 3)), node_reaction=np.zeros((nn, 3)),
         body_force=np.zeros((nb, 3)), body_moment=np.zeros((nb, 3)), body_constraint_force=np.zeros((nb, 3)),
-        body_constraint_moment=np.zeros((nb, 3)), element_force=np.zeros((ne, 8, 3)),
+        body_constraint_moment=np.zeros((nb, 3)), body_constraint_impulse=np.zeros((nb, 3)),
+        body_constraint_angular_impulse=np.zeros((nb, 3)), element_force=np.zeros((ne, 8, 3)),
         element_internal_energy=np.zeros(ne), element_hourglass_energy=np.zeros(ne),
         element_viscous_power=np.zeros(ne), element_time_step=np.zeros(ne), element_jacobian=np.ones(ne),
         face_force=np.zeros((nf, 4, 3)), slot_x=np.zeros((nslot, 3)), slot_v=np.zeros((nslot, 3)),
@@ -217,6 +226,8 @@ def stage_rigid_bodies(model: FemModel, state: FemState, dt: float) -> None:
         rigid_body_update(model.body(), BodyState(state.body_position, state.body_rotation, state.body_velocity,
                                                     state.body_omega, state.body_force, state.body_moment,
                                                     state.body_constraint_force, state.body_constraint_moment,
+                                                    state.body_constraint_impulse,
+                                                    state.body_constraint_angular_impulse,
                                                     state.slot_x, state.slot_v, state.body_energy),
                             state.node_force, state.x, model.tables(), state.time, dt, state.dt_prev)
 

@@ -131,6 +131,7 @@ def step_records(model, state) -> StepRecords:
         model.body(),
         BodyState(state.body_position, state.body_rotation, state.body_velocity, state.body_omega,
                   state.body_force, state.body_moment, state.body_constraint_force, state.body_constraint_moment,
+                  state.body_constraint_impulse, state.body_constraint_angular_impulse,
                   state.slot_x, state.slot_v, state.body_energy),
         NodeUpdate(state.x, state.v, model.node_mass, state.node_force, state.node_pressure_force,
                    model.node_dof_table, model.node_slot, state.slot_x, state.slot_v, state.node_reaction,

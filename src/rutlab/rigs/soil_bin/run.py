@@ -314,6 +314,8 @@ def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
     set_threads(scenario.run.threads)
     model, state, rig, history, session = ck["model"], ck["state"], ck["rig"], ck["history"], ck["session"]
     state.upgrade()
+    for c in tire_test.HISTORY_COLUMNS:            # columns added since the checkpoint was written
+        history.setdefault(c, [float("nan")] * len(history["time_s"]))
     session["segments"] += 1
     pvd = run_dir / "vtk" / "run.pvd"
     series = PvdSeries.load(pvd) if pvd.is_file() else PvdSeries(pvd)
@@ -356,7 +358,7 @@ def _run_test(scenario, run_dir, model, state, rig, history, series, session, pr
             step(model, state, dt, health=bounds)
             if k % every == 0 or k == n_steps:
                 now = time.perf_counter()
-                row = tire_test.measure(scenario, model, state, rig)
+                row = tire_test.measure(scenario, model, state, rig, tire_test.previous_row(history))
                 for c in tire_test.HISTORY_COLUMNS:
                     history[c].append(row[c])
                 session["timing"].append([row["time_s"], (now - t_row) / (k - k_row)])

@@ -23,9 +23,12 @@ Measured every ``run.output_interval`` (``HISTORY_COLUMNS``):
 
 * vertical reaction: the z component of the total sphere force on the tire surface (N, up);
 * tractive force (drawbar pull): minus the x force the prescribed rim DOF needs to hold the
-  forward velocity (N, positive when the tire pulls forward); the terrain's x force on the tire
-  is given beside it (they agree in the steady state up to the tire's inertia);
-* driving torque: the y moment the prescribed spin needs (N m);
+  forward velocity (N, positive when the tire pulls forward), averaged over the output
+  interval (its impulse, every FE sub-step, over the interval's length; the running impulses
+  are the columns ``rim_impulse_x_Ns`` and ``rim_angular_impulse_y_Nms``); the terrain's x
+  force on the tire is given beside it (a sample; they agree in the steady state up to the
+  tire's inertia);
+* driving torque: the y moment the prescribed spin needs (N m), averaged likewise;
 * sinkage: z_ref - z_rim with z_ref the rim height at which the undeformed tire mesh touches
   the undisturbed bed surface h_s (h_s + R when a node lies at the bottom) (m);
 * deflection: R - (z_rim - lowest outer node z) (m; negative when inflation grew the tire);
@@ -55,7 +58,7 @@ HISTORY_COLUMNS = (
     "time_s", "pressure_Pa", "rim_x_m", "rim_z_m", "rim_vx_m_s", "rim_vz_m_s", "spin_rad_s", "slip",
     "vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "damper_force_N", "sinkage_m",
     "deflection_m",
-    "contacts", "kinetic_energy_J",
+    "contacts", "kinetic_energy_J", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms",
 )
 """Columns of history.csv (name_unit): physics only, so that the file is bit-identical between
 runs of the same scenario (the wall time per step goes to timing.csv)."""
@@ -169,10 +172,23 @@ def pressure_at(scenario, t: float) -> float:
     return test.pressure * min(1.0, t / test.inflation_time)
 
 
-def measure(scenario, model, state, rig: Rig) -> dict:
-    """One history row (``HISTORY_COLUMNS`` except wall time) at the current state."""
+def measure(scenario, model, state, rig: Rig, previous: dict | None = None) -> dict:
+    """One history row (``HISTORY_COLUMNS``) at the current state.
+
+    With ``previous`` (the last row, or :func:`start_row`) the drawbar pull and the torque are
+    the averages over the interval since it: the rim's constraint impulse over the interval
+    divided by its length (``FemState.body_constraint_impulse``, every FE sub-step counted),
+    not the sample of the last sub-step; without it, that sample."""
     fs, cs, ds, dm = state.fem, state.coupling, state.dem, model.dem
     b = model.fem.body_index("rim")
+    impulse_x = float(fs.body_constraint_impulse[b, 0])
+    impulse_y = float(fs.body_constraint_angular_impulse[b, 1])
+    tractive = -float(fs.body_constraint_force[b, 0])
+    torque = float(fs.body_constraint_moment[b, 1])
+    if previous is not None and state.time > previous["time_s"]:
+        span = state.time - previous["time_s"]
+        tractive = -(impulse_x - previous["rim_impulse_x_Ns"]) / span
+        torque = (impulse_y - previous["rim_angular_impulse_y_Nms"]) / span
     x_rim = fs.body_position[b]
     v_rim = fs.body_velocity[b]
     omega = float(fs.body_omega[b, 1])
@@ -185,14 +201,25 @@ def measure(scenario, model, state, rig: Rig) -> dict:
         "rim_x_m": float(x_rim[0]), "rim_z_m": float(x_rim[2]),
         "rim_vx_m_s": float(v_rim[0]), "rim_vz_m_s": float(v_rim[2]), "spin_rad_s": omega, "slip": slip,
         "vertical_force_N": float(cs.surface_force[2]),
-        "tractive_force_N": -float(fs.body_constraint_force[b, 0]),
+        "tractive_force_N": tractive,
         "terrain_force_x_N": float(cs.surface_force[0]),
-        "torque_Nm": float(fs.body_constraint_moment[b, 1]),
+        "torque_Nm": torque,
         "damper_force_N": damper_force(scenario, model, state),
         "sinkage_m": rig.reference_height - float(x_rim[2]),
         "deflection_m": R - (float(x_rim[2]) - z_low),
         "contacts": int(cs.contact_count), "kinetic_energy_J": ke_dem + fs.energy_kinetic,
+        "rim_impulse_x_Ns": impulse_x, "rim_angular_impulse_y_Nms": impulse_y,
     }
+
+
+def previous_row(history: dict) -> dict | None:
+    """The last row of ``history`` as the start of the next interval (:func:`measure`), or the
+    start of the test (t = 0, no impulse yet) when there is none; None for a history of an older
+    rutlab without the impulse columns (its next row is a sample)."""
+    if not history["time_s"]:
+        return {"time_s": 0.0, "rim_impulse_x_Ns": 0.0, "rim_angular_impulse_y_Nms": 0.0}
+    last = {c: history[c][-1] for c in ("time_s", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms")}
+    return None if any(v != v for v in last.values()) else last
 
 
 def steady_window(scenario, history: dict) -> tuple[float, float]:
