@@ -124,12 +124,18 @@ def test_slots_saved_as_dicts_by_an_older_version_resume_as_records():
 def test_fe_state_saved_with_the_old_time_step_field_name_resumes():
     """FemState's ``stable_time_step`` field (named like the function) is ``time_step_limit``
     since the refactor; ``FemState.upgrade`` (called through ``CoupledState.upgrade`` by
-    ``rutlab resume``) moves a value saved under the old name, once."""
+    ``rutlab resume``) moves a value saved under the old name, once, and gives a state without
+    the rim's constraint impulses zero ones."""
     from rutlab.fem import FemState
 
     fs = object.__new__(FemState)
     fs.stable_time_step = 1.25e-6
+    fs.body_constraint_force = np.array([[1.0, 2.0, 3.0]])        # one rim, as an older state has
     fs.upgrade()
     assert fs.time_step_limit == 1.25e-6 and "stable_time_step" not in vars(fs)
+    # the rim's constraint impulses (added later) start at zero, shaped like its force
+    assert np.array_equal(fs.body_constraint_impulse, np.zeros((1, 3)))
+    assert np.array_equal(fs.body_constraint_angular_impulse, np.zeros((1, 3)))
+    fs.body_constraint_impulse[0, 0] = 4.0
     fs.upgrade()                                                  # idempotent
-    assert fs.time_step_limit == 1.25e-6
+    assert fs.time_step_limit == 1.25e-6 and fs.body_constraint_impulse[0, 0] == 4.0

@@ -10,8 +10,10 @@ kernels sum in a fixed order, so the result is bit-identical either way.
 from __future__ import annotations
 
 import contextlib
+import types
 
 import numba
+from numba import njit
 
 FASTMATH = {"contract", "arcp"}
 """LLVM fast-math flags of the hot kernels: fused multiply-add and reciprocal multiplication only.
@@ -41,3 +43,15 @@ def serial_below(n: int, threshold: int = PARALLEL_MIN_ITEMS):
         yield
     finally:
         numba.set_num_threads(prev)
+
+
+def serial_twin(kernel, name: str):
+    """The Python function of the parallel Numba ``kernel`` compiled without threads (``prange``
+    runs as ``range``), with the same fast-math flags and under its own ``name``: two
+    dispatchers of one function would share (and overwrite) one on-disk cache entry.  For
+    kernels whose lists are often too short to pay a parallel launch."""
+    func = types.FunctionType(kernel.py_func.__code__, kernel.py_func.__globals__, name,
+                              kernel.py_func.__defaults__, kernel.py_func.__closure__)
+    func.__qualname__ = name
+    func.__doc__ = kernel.py_func.__doc__
+    return njit(cache=True, fastmath=kernel.targetoptions.get("fastmath", False))(func)

@@ -54,7 +54,6 @@ conserved exactly: the nodal forces sum to -F and, since sum N_I x_I = q, have n
 from __future__ import annotations
 
 import math
-import types
 
 from numba import njit, prange
 
@@ -62,7 +61,7 @@ from rutlab.contact.laws.hertz_mindlin import contact_response
 from rutlab.contact.laws.tangential import carry_history
 from rutlab.coupling.inside_outside import EDGE, FACET, NO_CONTACT, NODE, closest_point, shape_functions
 from rutlab.core.quad import diagonal_cross
-from rutlab.core.threads import FASTMATH
+from rutlab.core.threads import FASTMATH, serial_twin
 
 HANDOVER = 0.5
 """A new contact takes over the history of a previous contact of the same sphere whose contact
@@ -172,17 +171,7 @@ def local_search(spheres, fe, surface, cand):
                 ckey[k] = 3 * seg_nodes[j, local] + NODE
 
 
-def _serial_twin(kernel, name):
-    """The same Python function compiled without threads, under its own name: two dispatchers of
-    one function would share (and overwrite) one on-disk cache entry."""
-    func = types.FunctionType(kernel.py_func.__code__, kernel.py_func.__globals__, name,
-                              kernel.py_func.__defaults__, kernel.py_func.__closure__)
-    func.__qualname__ = name
-    func.__doc__ = kernel.py_func.__doc__
-    return njit(cache=True, fastmath=FASTMATH)(func)
-
-
-local_search_serial = _serial_twin(local_search, "local_search_serial")
+local_search_serial = serial_twin(local_search, "local_search_serial")
 
 
 CREASE_BLEND = 0.1
@@ -431,7 +420,7 @@ def segment_contacts(spheres, bodies, fe, surface, pairs, cand, old, new, dt, co
             ncount[s] = 0  # no overlapping candidate (most domain spheres)
 
 
-segment_contacts_serial = _serial_twin(segment_contacts, "segment_contacts_serial")
+segment_contacts_serial = serial_twin(segment_contacts, "segment_contacts_serial")
 """The kernels' serial twins serve small candidate lists: no thread-pool launch and no change of
 the thread count (which is costly with the TBB threading layer)."""
 
