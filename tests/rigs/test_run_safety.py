@@ -310,8 +310,9 @@ def test_sigterm_while_the_bed_is_prepared_resumes_to_the_same_bed(bed_file, tmp
 def test_soil_bin_benchmark_starts_from_the_runs_own_state_after_the_load_ramp(reference, bed_file, tmp_path):
     """``rutlab bench soil-bin``: its start state is the scenario's run stopped at
     ``test.load_end`` (5 ms here), so that, stepped on to the next history row, it gives the
-    uninterrupted run's row, value for value; it is made once and reused; the coupled step costs more than
-    the DEM step of the same bed alone, and the stage shares are fractions of the step."""
+    uninterrupted run's row, value for value; it is made once and reused; its figures are
+    consistent (coupled_over_dem is the ratio of the two step times; no timing is asserted: a
+    loaded machine can invert it) and the stage shares are fractions of the step."""
     import csv
 
     from rutlab.coupling import step
@@ -340,7 +341,7 @@ def test_soil_bin_benchmark_starts_from_the_runs_own_state_after_the_load_ramp(r
         assert float(at[column]) == pytest.approx(row[column], rel=1e-12, abs=1e-12), column
     for result in (first, again):
         assert result["spheres"] == saved["model"].dem.sphere_count and result["steps"] == 20
-        assert result["coupled_over_dem"] > 1.0
+        assert result["ms_per_step"] > 0.0 and result["dem_only_ms_per_step"] > 0.0     # figures, never timed
         assert result["ms_per_step"] == pytest.approx(result["dem_only_ms_per_step"] * result["coupled_over_dem"])
         assert all(0.0 <= v <= 1.0 for k, v in result["shares"].items() if k != "python_and_launch")
         assert sum(v for k, v in result["shares"].items() if k != "python_and_launch") <= 1.0 + 1e-9
