@@ -373,11 +373,12 @@ def test_restitution_table_of_verification_2_4(e, clipped_edem):
 def test_the_law_registry_names_its_laws():
     """rutlab.contact.laws: every registered name maps to its kind; an unknown name is one
     InputError naming the field and the laws there are."""
-    from rutlab.contact.laws import HERTZ_MINDLIN, LAWS, LINEAR_PENALTY, law_kind
+    from rutlab.contact.laws import HERTZ_MINDLIN, HOOKE, LAWS, LINEAR_PENALTY, PAIR_LAWS, law_kind
     from rutlab.core.errors import InputError
 
-    assert LAWS == {"hertz_mindlin": HERTZ_MINDLIN, "linear_penalty": LINEAR_PENALTY}
+    assert LAWS == {"hertz_mindlin": HERTZ_MINDLIN, "linear_penalty": LINEAR_PENALTY, "hooke": HOOKE}
     assert law_kind("hertz_mindlin") == 0 and law_kind("linear_penalty", "ground.law") == 1
+    assert {name: law.kind for name, law in PAIR_LAWS.items()} == {"hertz_mindlin": 0, "hooke": 2}
     with pytest.raises(InputError) as err:
         law_kind("jkr", "gravel.contact_law")
     assert err.value.field == "gravel.contact_law" and "hertz_mindlin" in str(err.value)

@@ -113,7 +113,7 @@ def test_nan_injected_into_one_clump_names_that_clump(field, value):
 
 @pytest.mark.parametrize("speed, dt_factor, cause", [
     (200.0, 0.18, "the contact is too soft for its load or impact speed"),
-    (20.0, 0.9, "x a tenth of the Hertz collision time")])
+    (20.0, 0.9, "x a tenth of the collision time")])
 def test_sphere_shot_into_the_floor_names_the_wall_and_the_cause(speed, dt_factor, cause):
     """A 5 mm gravel sphere (E = 50 MPa) shot onto the floor, dt within the DEM limit (set for
     characteristic_speed = 1 m/s).  At 200 m/s no time step helps: the Hertz overlap would

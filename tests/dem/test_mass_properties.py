@@ -8,14 +8,9 @@ import numpy as np
 import pytest
 
 from rutlab.core.errors import InputError
-from rutlab.dem.mass_properties import (
-    coaxial_union_exact,
-    dimer_exact,
-    naive_mass_properties,
-    quaternion_from_rotation,
-    rotation_from_quaternion,
-    union_mass_properties,
-)
+from rutlab.dem.mass_closed_forms import coaxial_union_exact, dimer_exact
+from rutlab.dem.mass_properties import naive_mass_properties, union_mass_properties
+from rutlab.dem.quaternion import quaternion_from_rotation, rotation_from_quaternion
 
 # verification.md §3.1, two unit spheres (R = 1, rho = 1) at centres +-d/2 on z:
 # d/R : (V, I_zz axial, I_xx transverse about the COM)

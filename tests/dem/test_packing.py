@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from rutlab.dem.mass_properties import dimer_exact
+from rutlab.dem.mass_closed_forms import dimer_exact
 from rutlab.dem.packing import bed_packing, solid_fraction_profile
 
 

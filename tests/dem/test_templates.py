@@ -9,12 +9,9 @@ import pytest
 
 from rutlab.core.errors import InputError
 from rutlab.dem import templates as T
-from rutlab.dem.mass_properties import (
-    coaxial_union_exact,
-    naive_mass_properties,
-    rotation_from_quaternion,
-    union_mass_properties,
-)
+from rutlab.dem.mass_closed_forms import coaxial_union_exact
+from rutlab.dem.mass_properties import naive_mass_properties, union_mass_properties
+from rutlab.dem.quaternion import rotation_from_quaternion
 
 R_EQ = 6e-3  # paper's mid-range gravel radius, 5-7 mm (seed-paper.md §2)
 

@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 
 from rutlab.core.errors import InputError
+from rutlab.dem import templates
 from rutlab.rigs.scenario import DEFAULT_SCENARIO, Scenario, load_scenario, scenario_from_dict, scenario_reference
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -66,3 +67,35 @@ def test_docs_list_every_key():
     ``python -c "from rutlab.rigs.scenario import scenario_reference; print(scenario_reference())"``)."""
     text = (ROOT / "docs" / "scenario.md").read_text()
     assert scenario_reference() in text
+
+
+def test_linear_contact_law_keys():
+    """gravel.contact_law = 'hooke' with its stiffness: the particles, the bin walls and the
+    tread take the linear law (walls and tread with a rigid spring, so a particle on them has
+    2 k_n: rutlab.contact.materials); the preflight collision time is pi sqrt(m*/k) for
+    particle-particle (m* = m/2, k_n) and particle-tread (m* = m, 2 k_n) alike.  A Hertz-Mindlin
+    bed's signature does not carry the linear keys (beds of earlier versions still load), a
+    linear one does; the missing stiffness is one error naming the section."""
+    from rutlab.rigs.soil_bin.bed import bin_builder, signature
+    from rutlab.rigs.soil_bin.preflight import probe_model, time_step_limits
+
+    k = 2e5
+    s = scenario_from_dict({"gravel": {"contact_law": "hooke", "normal_stiffness": k}})
+    mat = s.gravel.material()
+    assert (mat.contact_law, mat.normal_stiffness, mat.tangential_stiffness_ratio) == ("hooke", k, 2 / 7)
+    assert s.tread_material().contact_law == "hooke"
+    b, _ = bin_builder(s)
+    b.add_particle(templates.sphere(0.006), "gravel", (0.1, 0.0, 0.1))
+    pairs = b.build()[0].pairs.coefficients()
+    assert pairs.normal_stiffness[0, 0] == pytest.approx(k, rel=1e-15)
+    assert pairs.normal_stiffness[0, 1] == pytest.approx(2 * k, rel=1e-15)       # the side walls
+    m = probe_model(s).body_mass.min()
+    lim = time_step_limits(s)
+    assert lim["collision"] == pytest.approx(math.pi * math.sqrt(0.5 * m / k), rel=1e-12)
+    assert lim["surface_collision"] == pytest.approx(math.pi * math.sqrt(m / (2 * k)), rel=1e-12)
+    assert math.isinf(lim["rayleigh"])          # no elastic-wave bound for a linear-law material
+    assert "contact_law" in signature(s)["gravel"]
+    assert not {"contact_law", "normal_stiffness"} & set(signature(Scenario())["gravel"])
+    with pytest.raises(InputError) as err:
+        scenario_from_dict({"gravel": {"contact_law": "hooke"}})
+    assert err.value.field == "gravel" and "normal_stiffness" in str(err.value)

@@ -32,8 +32,8 @@ import psutil
 from rutlab.contact.materials import Material
 from rutlab.core.errors import InputError
 from rutlab.dem import templates, timestep
-from rutlab.dem.mass_properties import quaternion_from_rotation
 from rutlab.dem.model import ModelBuilder
+from rutlab.dem.quaternion import quaternion_from_rotation
 from rutlab.dem.simulation import compute_forces, step
 
 R = 0.006
@@ -202,7 +202,7 @@ def run(problem: str = "settle", n: int = 10000, steps: int = 2000, threads: int
         "baseline_rss_mb": rss0,
         "rss_bytes_per_sphere": (rss - rss0) * 2**20 / ns,
         "dt_rayleigh": est["rayleigh"],
-        "dt_hertz_collision": est["hertz_collision"],
+        "dt_collision": est["collision"],
         "bytes_per_sphere_state": _state_bytes(state) / ns,
         "pid": os.getpid(),
     }

@@ -134,12 +134,12 @@ def _segment_overlap(model, state, dt, value, d, k, bound) -> NumericalError:
     mat = dm.materials[int(dm.sphere_material[s])].name
     if dt > lim:
         cause = (f"time step {dt:.3g} s is {dt / lim:.3g}x the coupled limit {lim:.3g} s (DEM limit "
-                 f"{est['max_stable']:.3g} s, sphere-surface Hertz collision time {est['surface_collision']:.3g} s "
+                 f"{est['max_stable']:.3g} s, sphere-surface collision time {est['surface_collision']:.3g} s "
                  f"/ {dem_timestep.COLLISION_STEPS:g})", f"reduce dt to at most {lim:.3g} s")
-    elif speed > vc and dt > est["surface_collision"] * (vc / speed) ** 0.2 / dem_timestep.COLLISION_STEPS:
-        tc = est["surface_collision"] * (vc / speed) ** 0.2
+    elif speed > vc and dt > (tc := est["surface_collision"] * (vc / speed) ** est[
+            "surface_collision_speed_exponent"]) / dem_timestep.COLLISION_STEPS:
         cause = (f"time step {dt:.3g} s is {dt * dem_timestep.COLLISION_STEPS / tc:.3g}x a tenth of the "
-                 f"sphere-surface Hertz collision time {tc:.3g} s at the measured speed {speed:.3g} m/s "
+                 f"sphere-surface collision time {tc:.3g} s at the measured speed {speed:.3g} m/s "
                  f"(the limit was set for characteristic_speed {vc:g} m/s)",
                  f"reduce dt to at most {tc / dem_timestep.COLLISION_STEPS:.3g} s or set characteristic_speed "
                  f">= {speed:.3g} m/s")

@@ -39,8 +39,10 @@ MAX_SLOTS = 62
 class CouplingModel:
     """What does not change: surface topology, pair properties, nodal inverse masses.
 
-    pair_e_star, pair_g_star (Pa), pair_damping (b), pair_friction (mu), pair_restitution (e):
-    (material_count,) arrays of every DEM material against ``material``.
+    pair_e_star, pair_g_star (Pa), pair_damping (the law's), pair_friction (mu), pair_restitution
+    (e), pair_contact_law (kind), pair_normal_stiffness, pair_tangential_stiffness (N/m):
+    (material_count,) arrays of every DEM material against ``material`` (``PairTable`` columns;
+    the last three are None in models written before laws were chosen per pair: Hertz-Mindlin).
     node_inverse_mass (N,) 1/kg, 0 for nodes whose three components are prescribed and for the
     nodes of a rigid body whose six DOFs are all prescribed (kinematically driven: a rigid wall).
     skin (m): Verlet skin of the candidate list; margin (m): widening of the contact domain.
@@ -62,10 +64,18 @@ class CouplingModel:
     initial_slots: int
     parallel_threshold: int
     crease_angle: float = math.radians(45.0)
+    pair_contact_law: np.ndarray | None = None
+    pair_normal_stiffness: np.ndarray | None = None
+    pair_tangential_stiffness: np.ndarray | None = None
 
     def pairs(self) -> SurfacePairs:
         """The kernel record of the pair coefficients."""
-        return SurfacePairs(self.pair_e_star, self.pair_g_star, self.pair_damping, self.pair_friction)
+        zero = np.zeros_like(self.pair_e_star)
+        law = np.zeros(zero.shape, np.int64) if self.pair_contact_law is None else self.pair_contact_law
+        k_n = zero if self.pair_normal_stiffness is None else self.pair_normal_stiffness
+        k_t = zero if self.pair_tangential_stiffness is None else self.pair_tangential_stiffness
+        return SurfacePairs(law, self.pair_e_star, self.pair_g_star, k_n, k_t, self.pair_damping,
+                            self.pair_friction)
 
 
 @dataclass(frozen=True)
@@ -247,25 +257,31 @@ class CouplingBuilder:
         self.fe_substeps, self.slots, self.parallel_threshold = int(fe_substeps), slots, parallel_threshold
         self._overrides: list[PairOverride] = []
 
-    def set_pair(self, dem_material: str, *, friction=None, restitution=None) -> "CouplingBuilder":
-        """Friction and restitution of ``dem_material`` against the surface material."""
+    def set_pair(self, dem_material: str, *, friction=None, restitution=None, contact_law=None,
+                 normal_stiffness=None, tangential_stiffness=None) -> "CouplingBuilder":
+        """Coefficients of ``dem_material`` against the surface material (``PairOverride``)."""
         names = [m.name for m in self.dem_model.materials]
         if dem_material not in names:
             raise InputError("coupling pair material", dem_material, f"one of {names}")
         self._overrides.append(PairOverride(dem_material, self.material.name, friction=friction,
-                                            restitution=restitution))
+                                            restitution=restitution, contact_law=contact_law,
+                                            normal_stiffness=normal_stiffness,
+                                            tangential_stiffness=tangential_stiffness))
         return self
 
     def surface_pairs(self) -> dict[str, np.ndarray]:
         """The pair coefficients of every DEM material against the surface material (the
-        CouplingModel's ``pair_*`` fields: e_star, g_star, damping, friction, restitution), read-only
-        (material_count,) arrays; cheap (no contact search), e.g. for time-step limits before the
-        build."""
-        table = PairTable.build(list(self.dem_model.materials) + [self.material], self._overrides)
+        CouplingModel's ``pair_*`` fields: e_star, g_star, damping, friction, restitution,
+        contact_law, normal_stiffness, tangential_stiffness), read-only (material_count,) arrays;
+        cheap (no contact search), e.g. for time-step limits before the build."""
         k = len(self.dem_model.materials)
+        table = PairTable.build(list(self.dem_model.materials) + [self.material], self._overrides,
+                                contacts={(m, k) for m in range(k)})
         rows = {}
-        for name in ("e_star", "g_star", "damping", "friction", "restitution"):
-            out = np.ascontiguousarray(getattr(table, name)[:k, k], dtype=np.float64)
+        for name in ("e_star", "g_star", "damping", "friction", "restitution", "contact_law",
+                     "normal_stiffness", "tangential_stiffness"):
+            values = getattr(table, name)[:k, k]
+            out = np.ascontiguousarray(values, dtype=np.int64 if name == "contact_law" else np.float64)
             out.setflags(write=False)
             rows[f"pair_{name}"] = out
         return rows

@@ -29,11 +29,15 @@ class Surface(NamedTuple):
 
 
 class SurfacePairs(NamedTuple):
-    """(material_count,) pair coefficients of every DEM material against the surface material:
-    E* and G* (Pa), damping factor b, friction mu."""
+    """(material_count,) pair coefficients of every DEM material against the surface material
+    (``rutlab.contact.materials.PairCoefficients`` rows): law kind, E* and G* (Pa), k_n and k_t
+    (N/m), the law's damping parameter, friction mu."""
 
+    pair_contact_law: np.ndarray
     pair_e_star: np.ndarray
     pair_g_star: np.ndarray
+    pair_normal_stiffness: np.ndarray
+    pair_tangential_stiffness: np.ndarray
     pair_damping: np.ndarray
     pair_friction: np.ndarray
 

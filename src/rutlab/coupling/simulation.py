@@ -17,7 +17,7 @@ next step's sub-steps), so linear momentum is exchanged exactly; angular momentu
 fe_substeps = 1 (with sub-steps the nodal forces are held while the nodes move: an O(dt) error
 in the moment, tested).  The time step
 must satisfy the DEM limits (``rutlab.dem.timestep``), the FE Courant limit for dt/k (checked by
-the FE step) and t_c/10 of the stiffest sphere-surface Hertz contact (``rutlab.coupling.timestep``).
+the FE step) and t_c/10 of the stiffest sphere-surface contact (``rutlab.coupling.timestep``).
 
 Health checks (``rutlab.coupling.health``): every step a cheap finiteness test of the clumps
 (``rutlab.dem.health.finite_motion``, the full check at once if it fails); every ``check_every`` coupled steps (default
@@ -97,7 +97,7 @@ def _check(model, state, dt, allow_unsafe_dt):
     est = time_step_estimates(model)
     if dt > est["surface_collision"] / dem_timestep.COLLISION_STEPS and not allow_unsafe_dt:
         raise InputError("dt", dt, f"<= {est['surface_collision'] / dem_timestep.COLLISION_STEPS:.3g} s "
-                         f"(a tenth of the sphere-surface Hertz collision time "
+                         f"(a tenth of the sphere-surface collision time "
                          f"{est['surface_collision']:.3g} s; allow_unsafe_dt=True overrides)")
     state._checked_dt = dt
 

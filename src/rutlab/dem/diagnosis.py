@@ -1,7 +1,7 @@
 """The diagnosis of a failed DEM health check (``rutlab.dem.health.check``): one
 :class:`rutlab.core.errors.NumericalError` per failure kind, naming the clump, sphere or wall, the
 measured value and the bound, the likely cause (a time step above the DEM limit, or above the
-Hertz limit at the measured speed) and what to change.
+collision limit at the measured speed) and what to change.
 """
 
 from __future__ import annotations
@@ -39,20 +39,20 @@ class Context:
         return float(np.linalg.norm(self.state.body_velocity[b]))
 
     def cause(self, speed: float | None, fallback: tuple[str, str]) -> tuple[str, str]:
-        """(cause, hint): the time step if it is above the DEM limit (or above the Hertz limit at
+        """(cause, hint): the time step if it is above the DEM limit (or above the collision limit at
         the measured speed), else ``fallback``."""
         dt, est, m = self.dt, self.est, self.model
         lim = est["max_stable"]
         if dt > lim:
-            return (f"time step {dt:.3g} s is {dt / lim:.3g}x the DEM limit {lim:.3g} s (Rayleigh/Hertz: "
-                    f"{timestep.RAYLEIGH_FRACTION:g} x Rayleigh {est['rayleigh']:.3g} s, Hertz collision time "
-                    f"{est['hertz_collision']:.3g} s / {timestep.COLLISION_STEPS:g} at {m.characteristic_speed:g} m/s)",
+            return (f"time step {dt:.3g} s is {dt / lim:.3g}x the DEM limit {lim:.3g} s (Rayleigh/collision: "
+                    f"{timestep.RAYLEIGH_FRACTION:g} x Rayleigh {est['rayleigh']:.3g} s, collision time "
+                    f"{est['collision']:.3g} s / {timestep.COLLISION_STEPS:g} at {m.characteristic_speed:g} m/s)",
                     f"reduce dt to at most {lim:.3g} s")
         vc = float(m.characteristic_speed)
         if speed is not None and math.isfinite(speed) and speed > vc:
-            tc = est["hertz_collision"] * (vc / speed) ** 0.2
+            tc = est["collision"] * (vc / speed) ** est["collision_speed_exponent"]
             if dt > tc / timestep.COLLISION_STEPS:
-                return (f"time step {dt:.3g} s is {dt * timestep.COLLISION_STEPS / tc:.3g}x a tenth of the Hertz "
+                return (f"time step {dt:.3g} s is {dt * timestep.COLLISION_STEPS / tc:.3g}x a tenth of the "
                         f"collision time {tc:.3g} s at the measured speed {speed:.3g} m/s (the limit was set "
                         f"for characteristic_speed {vc:g} m/s)",
                         f"reduce dt to at most {tc / timestep.COLLISION_STEPS:.3g} s or set characteristic_speed "

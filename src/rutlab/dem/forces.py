@@ -1,10 +1,11 @@
 """Contact force kernels: sphere-sphere pairs, sphere-wall contacts, gather onto clumps.
 
 Stages (each a Numba kernel, all deterministic and independent of the thread count):
-1. ``pair_forces``: for every listed pair (i, j) of spheres of different clumps, the Hertz-Mindlin
-   force on i (``rutlab.contact.laws.hertz_mindlin``) from the relative velocity of the contact point
-   with lever arms from each *clump's* centre of mass; history updated in place.
-2. ``wall_forces``: the same law for listed sphere-wall contacts (planes and cylinders,
+1. ``pair_forces``: for every listed pair (i, j) of spheres of different clumps, the force on i
+   under the pair's contact law (``rutlab.contact.laws.pair.pair_response``: Hertz-Mindlin or
+   linear, per material pair) from the relative velocity of the contact point with lever arms
+   from each *clump's* centre of mass; history updated in place.
+2. ``wall_forces``: the same for listed sphere-wall contacts (planes and cylinders,
    ``rutlab.dem.walls``; R* = r, m* = clump mass).
 3. ``gather``: per clump, in a fixed order, the sum of its spheres' pair forces (+ for row i,
    - for the reverse entries), wall forces, torques about the clump centre of mass, and gravity.
@@ -26,7 +27,8 @@ import math
 from numba import njit, prange
 
 from rutlab.contact.effective import reduced
-from rutlab.contact.laws.hertz_mindlin import contact_response, epsd2_rolling
+from rutlab.contact.laws.hertz_mindlin import epsd2_rolling
+from rutlab.contact.laws.pair import pair_response
 from rutlab.core.threads import FASTMATH
 from rutlab.dem.walls import surface_velocity, wall_gap
 
@@ -46,7 +48,7 @@ def _separate(k, hist, roll, force, rolling):
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
-    """Hertz-Mindlin forces of all listed sphere pairs.
+    """Contact forces of all listed sphere pairs.
 
     Records (``rutlab.dem.records``, ``rutlab.contact.materials.PairCoefficients``): spheres
     ``Spheres``, bodies ``Bodies``, pairs the (nm, nm) pair coefficients, contacts
@@ -62,8 +64,11 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
     vb = bodies.body_velocity
     wb = bodies.body_angular_velocity
     mb = bodies.body_mass
+    law = pairs.contact_law
     e_star = pairs.e_star
     g_star = pairs.g_star
+    k_n = pairs.normal_stiffness
+    k_t = pairs.tangential_stiffness
     damping = pairs.damping
     friction = pairs.friction
     rolling_friction = pairs.rolling_friction
@@ -122,9 +127,10 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
             m_star = reduced(mb[bi], mb[bj])
             r_star = reduced(ri, rj)
             spin_n = nx * (wix + wjx) + ny * (wiy + wjy) + nz * (wiz + wjz)
-            fx, fy, fz, hx, hy, hz, fn, a = contact_response(
-                delta, nx, ny, nz, vx, vy, vz, spin_n, hist[k, 0], hist[k, 1], hist[k, 2],
-                e_star[mi, mj], g_star[mi, mj], r_star, m_star, damping[mi, mj], friction[mi, mj], dt)
+            fx, fy, fz, hx, hy, hz, fn, s_t = pair_response(
+                law[mi, mj], delta, nx, ny, nz, vx, vy, vz, spin_n, hist[k, 0], hist[k, 1], hist[k, 2],
+                e_star[mi, mj], g_star[mi, mj], k_n[mi, mj], k_t[mi, mj], r_star, m_star, damping[mi, mj],
+                friction[mi, mj], dt)
             hist[k, 0] = hx
             hist[k, 1] = hy
             hist[k, 2] = hz
@@ -133,8 +139,8 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
             force[k, 2] = fz
             if rolling:
                 mx, my, mz = epsd2_rolling(roll[k, 0], roll[k, 1], roll[k, 2], wix - wjx,
-                                           wiy - wjy, wiz - wjz, nx, ny, nz, a, fn,
-                                           g_star[mi, mj], r_star, rolling_friction[mi, mj], dt)
+                                           wiy - wjy, wiz - wjz, nx, ny, nz, s_t, fn, r_star,
+                                           rolling_friction[mi, mj], dt)
                 roll[k, 0] = mx
                 roll[k, 1] = my
                 roll[k, 2] = mz
@@ -142,7 +148,7 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def wall_forces(spheres, bodies, pairs, walls, contacts, dt, rolling):
-    """Hertz-Mindlin forces of all listed sphere-wall contacts.
+    """Contact forces of all listed sphere-wall contacts.
 
     walls : ``rutlab.dem.records.Walls`` (geometry as in :func:`rutlab.dem.walls.wall_gap`,
     motion, material); contacts : ``WallContacts`` (its force (p,3) is the force on the sphere).
@@ -156,8 +162,11 @@ def wall_forces(spheres, bodies, pairs, walls, contacts, dt, rolling):
     vb = bodies.body_velocity
     wb = bodies.body_angular_velocity
     mb = bodies.body_mass
+    law = pairs.contact_law
     e_star = pairs.e_star
     g_star = pairs.g_star
+    k_n = pairs.normal_stiffness
+    k_t = pairs.tangential_stiffness
     damping = pairs.damping
     friction = pairs.friction
     rolling_friction = pairs.rolling_friction
@@ -190,10 +199,10 @@ def wall_forces(spheres, bodies, pairs, walls, contacts, dt, rolling):
             vy = vb[bi, 1] + wiz * aix - wix * aiz - svy
             vz = vb[bi, 2] + wix * aiy - wiy * aix - svz
             mw = wm[w]
-            fx, fy, fz, hx, hy, hz, fn, a = contact_response(
-                delta, nx, ny, nz, vx, vy, vz, nx * wix + ny * wiy + nz * wiz,
-                hist[k, 0], hist[k, 1], hist[k, 2], e_star[mi, mw], g_star[mi, mw], ri, mb[bi],
-                damping[mi, mw], friction[mi, mw], dt)
+            fx, fy, fz, hx, hy, hz, fn, s_t = pair_response(
+                law[mi, mw], delta, nx, ny, nz, vx, vy, vz, nx * wix + ny * wiy + nz * wiz,
+                hist[k, 0], hist[k, 1], hist[k, 2], e_star[mi, mw], g_star[mi, mw], k_n[mi, mw],
+                k_t[mi, mw], ri, mb[bi], damping[mi, mw], friction[mi, mw], dt)
             hist[k, 0] = hx
             hist[k, 1] = hy
             hist[k, 2] = hz
@@ -202,8 +211,7 @@ def wall_forces(spheres, bodies, pairs, walls, contacts, dt, rolling):
             force[k, 2] = fz
             if rolling:
                 mx, my, mz = epsd2_rolling(roll[k, 0], roll[k, 1], roll[k, 2], wix, wiy, wiz,
-                                           nx, ny, nz, a, fn, g_star[mi, mw], ri,
-                                           rolling_friction[mi, mw], dt)
+                                           nx, ny, nz, s_t, fn, ri, rolling_friction[mi, mw], dt)
                 roll[k, 0] = mx
                 roll[k, 1] = my
                 roll[k, 2] = mz

@@ -47,8 +47,8 @@ templates of ``rutlab.dem.templates`` (worst case: long rods aligned with a grid
 
 A single sphere takes the exact analytic shortcut V = 4/3 pi r^3, I = 2/5 V r^2, R = 1.
 
-Reference solution (:func:`coaxial_union_exact`, :func:`dimer_exact`)
----------------------------------------------------------------------
+Reference solution (``rutlab.dem.mass_closed_forms``: ``coaxial_union_exact``, ``dimer_exact``)
+-------------------------------------------------------------------------------------------------
 For spheres whose centres lie on one axis (z) the cross-section of the union at height z is a
 disc of radius rho(z) = max_i sqrt(r_i^2 - (z - z_i)^2) (concentric discs), so
 
@@ -68,16 +68,12 @@ import numpy as np
 from numba import njit, prange
 
 from rutlab.core.errors import InputError
-from rutlab.dem.quaternion import to_matrix
+from rutlab.dem.quaternion import quaternion_from_rotation
 
 __all__ = [
     "DEFAULT_RESOLUTION",
     "MassProperties",
-    "coaxial_union_exact",
-    "dimer_exact",
     "naive_mass_properties",
-    "quaternion_from_rotation",
-    "rotation_from_quaternion",
     "union_mass_properties",
 ]
 
@@ -126,7 +122,7 @@ class MassProperties:
 # ----------------------------------------------------------------------------------------------
 
 
-def _check_spheres(centres, radii) -> tuple[np.ndarray, np.ndarray]:
+def check_spheres(centres, radii) -> tuple[np.ndarray, np.ndarray]:
     """Return (centres (k,3), radii (k,)) as float64, or raise InputError naming the field."""
     c = np.asarray(centres, dtype=np.float64)
     r = np.asarray(radii, dtype=np.float64)
@@ -143,49 +139,6 @@ def _check_spheres(centres, radii) -> tuple[np.ndarray, np.ndarray]:
     if not np.all(np.isfinite(r)) or not np.all(r > 0.0):
         raise InputError("sphere_radius", r.tolist(), "finite radii > 0 [m]")
     return np.ascontiguousarray(c), np.ascontiguousarray(r)
-
-
-# ----------------------------------------------------------------------------------------------
-# quaternions
-# ----------------------------------------------------------------------------------------------
-
-
-def quaternion_from_rotation(rotation) -> np.ndarray:
-    """Unit quaternion q = (w, x, y, z) of a proper rotation matrix R (3, 3), with w >= 0.
-
-    Shepperd's method (pick the largest of 1 + tr R, 1 + 2 R_ii - tr R to avoid cancellation).
-    Convention: R = rotation_from_quaternion(q), i.e. ``x_world = R x_body`` (active rotation).
-    """
-    m = np.asarray(rotation, dtype=np.float64)
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
-    cand = (tr, m[0, 0], m[1, 1], m[2, 2])
-    k = int(np.argmax(cand))
-    if k == 0:
-        s = 2.0 * math.sqrt(1.0 + tr)
-        q = (0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s)
-    elif k == 1:
-        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        q = ((m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s)
-    elif k == 2:
-        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        q = ((m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s)
-    else:
-        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        q = ((m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s)
-    qa = np.array(q, dtype=np.float64)
-    qa /= np.linalg.norm(qa)
-    if qa[0] < 0.0:
-        qa = -qa
-    return qa
-
-
-def rotation_from_quaternion(quaternion) -> np.ndarray:
-    """Rotation matrix (3, 3) of a quaternion (w, x, y, z) (normalised first)."""
-    q = np.asarray(quaternion, dtype=np.float64)
-    n = np.linalg.norm(q)
-    if q.shape != (4,) or not np.isfinite(n) or n == 0.0:
-        raise InputError("quaternion", q.tolist(), "4 finite numbers (w, x, y, z), not all zero")
-    return to_matrix(q / n)
 
 
 def _principal_frame(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -356,7 +309,7 @@ def union_mass_properties(centres, radii, resolution: int = DEFAULT_RESOLUTION) 
         In the input frame; multiply volume and inertia by the density for mass and inertia.
         A single sphere is exact (V = 4/3 pi r^3, I = 2/5 V r^2, identity rotation).
     """
-    c, r = _check_spheres(centres, radii)
+    c, r = check_spheres(centres, radii)
     if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or not 4 <= resolution <= 1000:
         raise InputError("resolution", resolution, "an integer 4 <= resolution <= 1000 (cells per smallest radius)")
     if c.shape[0] == 1:
@@ -418,7 +371,7 @@ def naive_mass_properties(centres, radii) -> MassProperties:
     with d_i = x_i - c.  Wrong for overlapping spheres (verification.md §3.1); never use it for a
     clump's mass.
     """
-    c, r = _check_spheres(centres, radii)
+    c, r = check_spheres(centres, radii)
     vi = 4.0 / 3.0 * math.pi * r**3
     vol = vi.sum()
     com = (vi[:, None] * c).sum(axis=0) / vol
@@ -427,75 +380,3 @@ def naive_mass_properties(centres, radii) -> MassProperties:
     inertia += _inertia_from_second_moments((vi[:, None, None] * d[:, :, None] * d[:, None, :]).sum(axis=0))
     moments, axes, quat = _principal_frame(inertia)
     return MassProperties(float(vol), com, inertia, moments, axes, quat, 0.0)
-
-
-# ----------------------------------------------------------------------------------------------
-# exact reference for coaxial spheres
-# ----------------------------------------------------------------------------------------------
-
-_GL3_X = np.array([-math.sqrt(0.6), 0.0, math.sqrt(0.6)])
-_GL3_W = np.array([5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0])
-
-
-def coaxial_union_exact(axial_positions, radii) -> tuple[float, float, float, float]:
-    """Exact union volume and inertia of spheres centred on the z axis (1-D disc quadrature).
-
-    Parameters
-    ----------
-    axial_positions : array_like (k,)
-        Centre heights z_i on the axis [m].
-    radii : array_like (k,)
-        Radii r_i > 0 [m].
-
-    Returns
-    -------
-    (V, z_c, I_axial, I_transverse)
-        Volume [m^3], centre-of-mass height [m], inertia about the axis and about a transverse
-        axis through the centre of mass, per unit density [m^5]:
-        V = int pi rho^2 dz, I_axial = int pi/2 rho^4 dz,
-        I_transverse = int (pi/4 rho^4 + pi rho^2 z^2) dz - V z_c^2,
-        rho(z)^2 = max_i (r_i^2 - (z - z_i)^2)^+.  Exact to round-off: rho^2 is one quadratic
-        between breakpoints and 3-point Gauss-Legendre integrates degree <= 5 exactly.
-    """
-    z = np.asarray(axial_positions, dtype=np.float64).reshape(-1)
-    r = np.asarray(radii, dtype=np.float64).reshape(-1)
-    _check_spheres(np.column_stack([np.zeros_like(z), np.zeros_like(z), z]), r)
-    breaks = list(z - r) + list(z + r)
-    k = z.size
-    for a in range(k):
-        for b in range(a + 1, k):
-            if z[a] != z[b]:
-                # r_a^2 - (t - z_a)^2 = r_b^2 - (t - z_b)^2  (linear in t)
-                t = (r[a] ** 2 - r[b] ** 2 + z[b] ** 2 - z[a] ** 2) / (2.0 * (z[b] - z[a]))
-                breaks.append(t)
-    breaks = np.unique(np.array(breaks))
-    breaks = breaks[(breaks >= (z - r).min()) & (breaks <= (z + r).max())]
-    v = m1 = i_ax = i_tr0 = 0.0
-    for t0, t1 in zip(breaks[:-1], breaks[1:]):
-        if t1 <= t0:
-            continue
-        mid = 0.5 * (t0 + t1)
-        rho2_mid = r**2 - (mid - z) ** 2
-        s = int(np.argmax(rho2_mid))
-        if rho2_mid[s] <= 0.0:
-            continue  # gap between disjoint spheres
-        t = mid + 0.5 * (t1 - t0) * _GL3_X
-        w = 0.5 * (t1 - t0) * _GL3_W
-        rho2 = r[s] ** 2 - (t - z[s]) ** 2
-        v += np.sum(w * math.pi * rho2)
-        m1 += np.sum(w * math.pi * rho2 * t)
-        i_ax += np.sum(w * 0.5 * math.pi * rho2**2)
-        i_tr0 += np.sum(w * (0.25 * math.pi * rho2**2 + math.pi * rho2 * t**2))
-    zc = m1 / v
-    return float(v), float(zc), float(i_ax), float(i_tr0 - v * zc**2)
-
-
-def dimer_exact(distance: float, radius: float = 1.0) -> tuple[float, float, float]:
-    """Exact union volume, axial and transverse inertia of two equal spheres (per unit density).
-
-    Centres at z = +-distance/2; returns (V [m^3], I_zz [m^5], I_xx [m^5]) about the centre of
-    mass.  For radius 1: d = 1 gives V = 9 pi / 4 = 7.068583, I_zz = 3.004148, I_xx = 5.213080
-    (verification.md §3.1).
-    """
-    v, _, i_ax, i_tr = coaxial_union_exact([-0.5 * distance, 0.5 * distance], [radius, radius])
-    return v, i_ax, i_tr

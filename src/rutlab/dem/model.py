@@ -161,9 +161,12 @@ class ModelBuilder:
         self._materials.append(material)
         return material.name
 
-    def set_pair(self, a: str, b: str, *, friction=None, restitution=None, rolling_friction=None) -> None:
-        """Explicit pair coefficients (otherwise geometric means of the two materials)."""
-        self._overrides.append(PairOverride(a, b, friction, restitution, rolling_friction))
+    def set_pair(self, a: str, b: str, *, friction=None, restitution=None, rolling_friction=None,
+                 contact_law=None, normal_stiffness=None, tangential_stiffness=None) -> None:
+        """Explicit pair coefficients (``rutlab.contact.materials.PairOverride``; otherwise mixed
+        from the two materials)."""
+        self._overrides.append(PairOverride(a, b, friction, restitution, rolling_friction, contact_law,
+                                            normal_stiffness, tangential_stiffness))
 
     def _check_material(self, name: str, field_name: str) -> None:
         if not any(m.name == name for m in self._materials):
@@ -287,8 +290,12 @@ class ModelBuilder:
         if not self._materials:
             raise InputError("materials", [], "at least one material")
         grav = _vector("gravity", self.gravity)
-        pairs = PairTable.build(self._materials, self._overrides)
         mat_index = {m.name: k for k, m in enumerate(self._materials)}
+        # the material pairs that can touch: particle-particle and particle-wall
+        particle_mats = {mat_index[p.material] for p in self._particles} | {mat_index[b[1]] for b in self._bulk}
+        touching = particle_mats | {mat_index[w.material] for w in self._walls}
+        pairs = PairTable.build(self._materials, self._overrides,
+                                contacts={(i, j) for i in particle_mats for j in touching})
         # concatenate single and bulk particles in insertion order (singles first, then bulk)
         tid = [np.array([p.template for p in self._particles], np.int64)]
         mat = [np.array([mat_index[p.material] for p in self._particles], np.int64)]

@@ -1,4 +1,5 @@
-"""Unit-quaternion helpers (scalar first: q = (w, x, y, z)); Numba scalar functions.
+"""Unit-quaternion helpers (scalar first: q = (w, x, y, z)): Numba scalar functions, and the
+NumPy conversions between quaternions and rotation matrices.
 
 A quaternion q maps body-frame vectors to the world frame: v_world = R(q) v_body.
 """
@@ -9,6 +10,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from rutlab.core.errors import InputError
 
 
 @njit(cache=True, inline="always")
@@ -67,3 +70,41 @@ def random_unit(n: int, rng: np.random.Generator) -> np.ndarray:
     a, b = np.sqrt(1 - u1), np.sqrt(u1)
     return np.column_stack([b * np.cos(2 * np.pi * u3), a * np.sin(2 * np.pi * u2),
                             a * np.cos(2 * np.pi * u2), b * np.sin(2 * np.pi * u3)])
+
+
+def quaternion_from_rotation(rotation) -> np.ndarray:
+    """Unit quaternion q = (w, x, y, z) of a proper rotation matrix R (3, 3), with w >= 0.
+
+    Shepperd's method (pick the largest of 1 + tr R, 1 + 2 R_ii - tr R to avoid cancellation).
+    Convention: R = rotation_from_quaternion(q), i.e. ``x_world = R x_body`` (active rotation).
+    """
+    m = np.asarray(rotation, dtype=np.float64)
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    cand = (tr, m[0, 0], m[1, 1], m[2, 2])
+    k = int(np.argmax(cand))
+    if k == 0:
+        s = 2.0 * math.sqrt(1.0 + tr)
+        q = (0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s)
+    elif k == 1:
+        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        q = ((m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s)
+    elif k == 2:
+        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        q = ((m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s)
+    else:
+        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        q = ((m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s)
+    qa = np.array(q, dtype=np.float64)
+    qa /= np.linalg.norm(qa)
+    if qa[0] < 0.0:
+        qa = -qa
+    return qa
+
+
+def rotation_from_quaternion(quaternion) -> np.ndarray:
+    """Rotation matrix (3, 3) of a quaternion (w, x, y, z) (normalised first)."""
+    q = np.asarray(quaternion, dtype=np.float64)
+    n = np.linalg.norm(q)
+    if q.shape != (4,) or not np.isfinite(n) or n == 0.0:
+        raise InputError("quaternion", q.tolist(), "4 finite numbers (w, x, y, z), not all zero")
+    return to_matrix(q / n)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -63,6 +64,13 @@ class GravelSection(_Section):
                             "(angular gravel: the bed must bear the tire, see docs/soil-bin.md)")
     restitution: float = Field(0.3, ge=0.01, le=1.0, description="coefficient of restitution, -")
     rolling_friction: float = Field(0.0, ge=0.0, le=1.0, description="EPSD2 rolling resistance, - (paper: 0)")
+    contact_law: Literal["hertz_mindlin", "hooke"] = Field(
+        "hertz_mindlin", description="contact law of the particles (rutlab.contact.laws): Hertz-Mindlin "
+        "(young, poisson) or the linear spring-dashpot hooke (normal_stiffness, tangential_stiffness_ratio)")
+    normal_stiffness: float | None = Field(None, gt=0.0, le=1e12, description="hooke (required there): k_n of a particle-particle "
+                                           "contact, N/m (a particle on a wall or the tread has 2 k_n)")
+    tangential_stiffness_ratio: float = Field(2.0 / 7.0, gt=0.0, le=10.0, description="hooke: k_t / k_n, - "
+                                              "(2/7: equal normal and tangential periods, Silbert et al. 2001)")
     radius_min: float = Field(0.005, ge=1e-4, le=0.1, description="smallest equivalent radius, m (paper: 5 mm)")
     radius_max: float = Field(0.007, ge=1e-4, le=0.1, description="largest equivalent radius, m (paper: 7 mm)")
     cylinder: float = Field(1.0 / 3.0, ge=0.0, le=1.0, description="number fraction of cylindrical GPMs, -")
@@ -76,6 +84,8 @@ class GravelSection(_Section):
             raise ValueError(f"gravel.radius_max = {self.radius_max} must be >= gravel.radius_min = {self.radius_min}")
         if self.cylinder + self.cone + self.cube + self.sphere <= 0.0:
             raise ValueError("the shape fractions cylinder + cone + cube + sphere must add up to more than 0")
+        if self.contact_law == "hooke" and self.normal_stiffness is None:
+            raise ValueError("gravel.normal_stiffness (N/m) is required with gravel.contact_law = 'hooke'")
         return self
 
     def fractions(self) -> dict[str, float]:
@@ -85,9 +95,11 @@ class GravelSection(_Section):
         return {k: v / total for k, v in raw.items() if v > 0.0}
 
     def material(self, name: str = "gravel") -> Material:
-        """The particles' contact material (Hertz-Mindlin constants, friction, restitution)."""
+        """The particles' contact material (law and its constants, friction, restitution)."""
         return Material(name, young=self.young, poisson=self.poisson, density=self.density, friction=self.friction,
-                        restitution=self.restitution, rolling_friction=self.rolling_friction)
+                        restitution=self.restitution, rolling_friction=self.rolling_friction,
+                        contact_law=self.contact_law, normal_stiffness=self.normal_stiffness or math.inf,
+                        tangential_stiffness_ratio=self.tangential_stiffness_ratio)
 
 
 class BinSection(_Section):
@@ -202,6 +214,14 @@ class Scenario(_Section):
         return v
 
     # derived quantities ------------------------------------------------------------------
+    def tread_material(self) -> Material:
+        """The tread's contact material against the gravel: the tread keys, and the gravel's law.
+        Under the linear law its spring is rigid (the FE tread carries its own compliance), so a
+        particle on the tread has its half-spring 2 k_n alone (``rutlab.contact.materials``)."""
+        t = self.tire
+        return Material("tread", young=t.tread_young, poisson=t.tread_poisson, friction=t.tread_friction,
+                        restitution=t.tread_restitution, contact_law=self.gravel.contact_law)
+
     @property
     def reference_radius(self) -> float:
         return self.test.reference_radius or self.tire.outer_radius

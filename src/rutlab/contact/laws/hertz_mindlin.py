@@ -1,9 +1,10 @@
 """Hertz-Mindlin contact law with tangential history, restitution damping and Coulomb friction.
 
 Scalar Numba functions of one contact; the loop kernels of ``dem`` (sphere-sphere, sphere-wall)
-and ``coupling`` (sphere-segment) call :func:`contact_response`.  Sources: ``reference/verification.md`` sections 2.2-2.4, LIGGGHTS ``normal_model_hertz.h``
-and ``tangential_model_history.h``, LAMMPS ``gran_sub_mod_tangential.cpp`` (``rotate_rescale_vec``,
-Luding 2008 Gran. Matter 10:235 eq. 17), Yade ``ScGeom::rotate`` (twist of the history).
+and ``coupling`` (sphere-segment) call :func:`contact_response` through the dispatcher
+:func:`rutlab.contact.laws.pair.pair_response`.  Sources: ``reference/verification.md``
+sections 2.2-2.4, LIGGGHTS ``normal_model_hertz.h`` and ``tangential_model_history.h``, LAMMPS
+``gran_sub_mod_tangential.cpp`` (``rotate_rescale_vec``, Luding 2008 Gran. Matter 10:235 eq. 17), Yade ``ScGeom::rotate`` (twist of the history).
 
 Conventions.  ``n`` is the unit normal pointing from body j to body i; ``delta > 0`` the overlap;
 ``v`` = (v_i + w_i x r_ic) - (v_j + w_j x r_jc) the relative velocity of the contact point, with
@@ -64,11 +65,13 @@ def mindlin_tangential(hx, hy, hz, vtx, vty, vtz, a, fn, g_star, m_star, b, mu, 
 
 
 @njit(cache=True, inline="always")
-def epsd2_rolling(mx, my, mz, wrx, wry, wrz, nx, ny, nz, a, fn, g_star, r_star, mu_r, dt):
+def epsd2_rolling(mx, my, mz, wrx, wry, wrz, nx, ny, nz, s_t, fn, r_star, mu_r, dt):
     """EPSD2 rolling-resistance torque on body i (N m), incremental and capped.
 
     ``(mx, my, mz)`` is the previous torque (the history); ``w_r`` the relative angular velocity
     w_i - w_j.  Both are reduced to their parts perpendicular to n (no twisting resistance).
+    ``s_t`` is the contact's tangential stiffness (N/m, the last result of
+    :func:`rutlab.contact.laws.pair.pair_response`): k_r = s_t R*^2.
     """
     dot = mx * nx + my * ny + mz * nz
     mx -= dot * nx
@@ -78,7 +81,7 @@ def epsd2_rolling(mx, my, mz, wrx, wry, wrz, nx, ny, nz, a, fn, g_star, r_star, 
     wrx -= dw * nx
     wry -= dw * ny
     wrz -= dw * nz
-    k_r = 8.0 * g_star * a * r_star * r_star
+    k_r = s_t * r_star * r_star
     mx -= k_r * wrx * dt
     my -= k_r * wry * dt
     mz -= k_r * wrz * dt
@@ -99,7 +102,8 @@ def contact_response(delta, nx, ny, nz, vx, vy, vz, spin_n, hx, hy, hz, e_star, 
     """Full Hertz-Mindlin response of one contact: force on body i and the new history.
 
     ``v`` is the relative contact-point velocity (i minus j), ``spin_n`` = n.(w_i + w_j) (for
-    the twist of the history).  Returns (fx, fy, fz, hx, hy, hz, fn, a).
+    the twist of the history).  Returns (fx, fy, fz, hx, hy, hz, fn, s_t) with
+    s_t = 8 G* a the tangential stiffness (N/m).
     """
     vn = vx * nx + vy * ny + vz * nz
     vtx = vx - vn * nx
@@ -109,4 +113,4 @@ def contact_response(delta, nx, ny, nz, vx, vy, vz, spin_n, hx, hy, hz, e_star, 
     hx, hy, hz = carry_history(hx, hy, hz, nx, ny, nz, 0.5 * dt * spin_n)
     ftx, fty, ftz, hx, hy, hz = mindlin_tangential(hx, hy, hz, vtx, vty, vtz, a, fn, g_star,
                                                    m_star, b, mu, dt)
-    return fn * nx + ftx, fn * ny + fty, fn * nz + ftz, hx, hy, hz, fn, a
+    return fn * nx + ftx, fn * ny + fty, fn * nz + ftz, hx, hy, hz, fn, 8.0 * g_star * a

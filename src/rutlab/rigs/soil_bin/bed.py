@@ -87,13 +87,21 @@ class Bed:
     report: dict = field(default_factory=dict)
 
 
+LINEAR_LAW_KEYS = ("contact_law", "normal_stiffness", "tangential_stiffness_ratio")
+"""Gravel keys of the linear law: out of the signature of a Hertz-Mindlin bed, which they do not
+change (so the beds of versions before them still load)."""
+
+
 def signature(scenario) -> dict:
     """The scenario keys a bed depends on (see the module docstring)."""
     bed = scenario.bed.model_dump()
     bed.pop("file")
     bed.pop("checkpoint_interval")
-    return {"gravel": scenario.gravel.model_dump(), "bin": scenario.bin.model_dump(), "bed": bed,
-            "seed": scenario.run.seed}
+    gravel = scenario.gravel.model_dump()
+    if gravel["contact_law"] == "hertz_mindlin":
+        for key in LINEAR_LAW_KEYS:
+            gravel.pop(key)
+    return {"gravel": gravel, "bin": scenario.bin.model_dump(), "bed": bed, "seed": scenario.run.seed}
 
 
 def distribution(scenario) -> SizeDistribution:
@@ -113,10 +121,11 @@ def bin_builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 
     b = ModelBuilder(gravity=(0.0, 0.0, -GRAVITY), overlap_tolerance=overlap_tolerance,
                      characteristic_speed=max(CHARACTERISTIC_SPEED, math.sqrt(2 * GRAVITY * extra_height)))
     b.add_material(mat)
+    # steel walls; under the linear law their spring is rigid (a particle on a wall: 2 k_n)
     wall = Material("wall", young=2.0e11, poisson=0.3, density=7850.0, friction=b_.wall_friction,
-                    restitution=mat.restitution)
+                    restitution=mat.restitution, contact_law=mat.contact_law)
     floor = Material("floor", young=2.0e11, poisson=0.3, density=7850.0, friction=b_.floor_friction,
-                     restitution=mat.restitution)
+                     restitution=mat.restitution, contact_law=mat.contact_law)
     b.add_material(wall)
     b.add_material(floor)
     b.set_pair("gravel", "wall", friction=b_.wall_friction)
@@ -360,7 +369,7 @@ def _phase_compact(scenario, prep, progress, tick):
     top = float((state.sphere_position[:, 2] + model.sphere_radius).max())
     b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=bd.deposition_friction)
     b.add_material(Material("plate", young=2.0e11, poisson=0.3, density=7850.0, friction=0.0,
-                            restitution=mat.restitution))
+                            restitution=mat.restitution, contact_law=mat.contact_law))
     plate = b.add_wall((0.0, 0.0, top + 1e-3), (0, 0, -1), "plate", name="plate")
     tpl = [model.templates[k] for k in model.body_template]
     b.add_particles(tpl, mat.name, state.body_position, quaternion=state.body_quaternion)

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import psutil
 
-from rutlab.contact.effective import effective_young
+from rutlab.contact.materials import PairTable
 from rutlab.core.errors import InputError
 from rutlab.coupling import timestep as coupling_timestep
 from rutlab.dem.templates import SHAPES
@@ -76,9 +76,11 @@ def time_step_limits(scenario) -> dict:
     """Stable time steps (s) of the scenario's smallest particles (module docstring): the DEM
     estimates, ``surface_collision`` (sphere on the tread) and ``coupled_max_stable``."""
     dm = probe_model(scenario)
-    g, t = scenario.gravel, scenario.tire
-    e_star = effective_young(g.young, g.poisson, t.tread_young, t.tread_poisson)
-    return coupling_timestep.estimates(dm, np.full(len(dm.materials), e_star))
+    row = PairTable.build([scenario.gravel.material(), scenario.tread_material()],
+                          contacts={(0, 1)}).coefficients(against=1)
+    n = len(dm.materials)
+    return coupling_timestep.estimates(dm, np.full(n, row.e_star[0]), np.full(n, row.contact_law[0]),
+                                       np.full(n, row.normal_stiffness[0]))
 
 
 def estimate(scenario, limits: dict | None = None) -> dict:
@@ -117,7 +119,7 @@ def preflight(scenario) -> dict:
     r = scenario.run
     if r.dt is not None and r.dt > limits["coupled_max_stable"]:
         raise InputError("run.dt", r.dt, f"<= {limits['coupled_max_stable']:.3g} s, the stable limit of the "
-                         f"smallest particles (DEM {limits['max_stable']:.3g} s, sphere-tire Hertz / 10 "
+                         f"smallest particles (DEM {limits['max_stable']:.3g} s, sphere-tire collision / 10 "
                          f"{limits['surface_collision'] / 10:.3g} s); leave it out for the automatic 0.7 x limit")
     est = estimate(scenario, limits)
     memory = psutil.virtual_memory().total

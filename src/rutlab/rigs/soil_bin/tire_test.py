@@ -46,7 +46,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rutlab.contact.materials import Material
 from rutlab.core.errors import InputError
 from rutlab.coupling import CouplingBuilder
 from rutlab.coupling.timestep import estimates as coupling_time_step_limits
@@ -121,19 +120,20 @@ def build_rig(scenario, bed):
                           rim_center=(x0, 0.0, z_axle))
     fs = init_state(fm)
     dt_fe = stable_time_step(fm, fs)
-    tread = Material("tread", young=tire_cfg.tread_young, poisson=tire_cfg.tread_poisson,
-                     friction=tire_cfg.tread_friction, restitution=tire_cfg.tread_restitution)
+    tread = scenario.tread_material()
     def coupling(fe_substeps=1):
         # the tread keys are the gravel-tire pair's own values, not mixed with the gravel's
         return CouplingBuilder(dm, fm, surface="outer", material=tread, fe_substeps=fe_substeps).set_pair(
             scenario.gravel.material().name, friction=tire_cfg.tread_friction,
             restitution=tire_cfg.tread_restitution)
 
-    limits = coupling_time_step_limits(dm, coupling().surface_pairs()["pair_e_star"])
+    pairs = coupling().surface_pairs()
+    limits = coupling_time_step_limits(dm, pairs["pair_e_star"], pairs["pair_contact_law"],
+                                       pairs["pair_normal_stiffness"])
     dt = scenario.run.dt or TIME_STEP_FACTOR * limits["coupled_max_stable"]
     if dt > limits["coupled_max_stable"]:
         raise InputError("run.dt", dt, f"<= {limits['coupled_max_stable']:.3g} s (the coupled stable limit: "
-                         f"DEM {limits['max_stable']:.3g} s, sphere-tire Hertz / 10 "
+                         f"DEM {limits['max_stable']:.3g} s, sphere-tire collision / 10 "
                          f"{limits['surface_collision'] / 10:.3g} s)")
     substeps = max(1, math.ceil(dt / (FE_SUBSTEP_SAFETY * dt_fe)))
     model, state = coupling(substeps).build(ds, fs)
