@@ -100,6 +100,43 @@ def _repose(args) -> dict:
     return result
 
 
+def _shear_report(i: int, n: int, run: dict) -> None:
+    print(f"rutlab shear: {i}/{n} sigma_n {run['normal_stress_Pa'] / 1e3:g} kPa, seed {run['seed']}: tau_peak "
+          f"{run['tau_peak_Pa'] / 1e3:.1f} kPa at u {1e3 * run['u_peak_m']:.1f} mm (phi {run['phi_peak_c0_deg']:.1f} "
+          f"deg), residual {run['tau_residual_Pa'] / 1e3:.1f} kPa, K {1e3 * run['K_m']:.2f} mm, "
+          f"{run['particles']} particles, {run['wall_s']:.0f} s", file=sys.stderr)
+
+
+def _shear(args) -> dict:
+    from dataclasses import replace
+
+    from rutlab.rigs.calibration.shear_box import ShearBoxTest, run_series
+    from rutlab.rigs.calibration.shear_output import write_shear
+
+    stresses = _numbers(args.normal_stresses, float, "--normal-stresses", "comma-separated stresses in Pa, e.g. 25e3,1e5")
+    seeds = _numbers(args.seeds, int, "--seeds", "comma-separated integers >= 0, e.g. 0,1,2")
+    test = ShearBoxTest(shape=args.shape, diameter_ratio=args.diameter_ratio,
+                        displacement_ratio=args.displacement_ratio, inertial_number=args.inertial_number)
+    mat = test.material
+    if args.friction is not None:
+        mat = replace(mat, friction=args.friction)
+    if args.rolling_friction is not None:
+        mat = replace(mat, rolling_friction=args.rolling_friction)
+    result = run_series(replace(test, material=mat), stresses, seeds, report=_shear_report)
+    out = Path(args.out) if args.out else Path("runs") / f"shear-{args.shape}"
+    write_shear(result, out)
+    flat = {"out": str(out), "shape": result["shape"], "friction": result["friction"],
+            "rolling_friction": result["rolling_friction"]}
+    for state in ("peak", "residual"):
+        flat.update({f"{state}_phi_deg": result[state]["phi_deg"], f"{state}_cohesion_Pa": result[state]["cohesion_Pa"]})
+    for row in result["by_normal_stress"]:
+        key = f"{row['normal_stress_Pa'] / 1e3:g}kPa"
+        flat.update({f"K_m_{key}": row["K_m_mean"], f"K_m_{key}_std": row["K_m_std"],
+                     f"tau_peak_Pa_{key}": row["tau_peak_Pa_mean"]})
+    flat["wall_s"] = result["wall_s"]
+    return flat
+
+
 def _numbers(text: str, kind, field: str, allowed: str) -> list:
     try:
         return [kind(v) for v in text.split(",")]
@@ -389,6 +426,20 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--profiles", action="store_true", help="include the surface profiles in the printed result")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=_repose)
+    sh = sub.add_parser("shear", help="direct shear box series: Mohr-Coulomb and Janosi-Hanamoto K "
+                                      "(rigs/calibration/shear_box.py)")
+    sh.add_argument("--shape", default="mix", help="sphere, cylinder, cone, cube or mix (the scenario's GPM mix)")
+    sh.add_argument("--normal-stresses", default="25e3,50e3,100e3", help="comma-separated sigma_n, Pa")
+    sh.add_argument("--seeds", default="0", help="comma-separated random packings")
+    sh.add_argument("--diameter-ratio", type=float, default=12.0, help="box diameter / mean particle diameter")
+    sh.add_argument("--displacement-ratio", type=float, default=0.1, help="shear displacement / box diameter")
+    sh.add_argument("--inertial-number", type=float, default=2.5e-4, help="I of the shear (sets the speed)")
+    sh.add_argument("--friction", type=float, default=None, help="particle friction (default: the scenario's, 0.8)")
+    sh.add_argument("--rolling-friction", type=float, default=None,
+                    help="particle EPSD2 rolling friction (default: the scenario's, 0)")
+    sh.add_argument("--out", default=None, help="output directory (default: runs/shear-<shape>)")
+    sh.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    sh.set_defaults(func=_shear)
     for name, help_text in (("triaxial", "triaxial series and Mohr-Coulomb envelope (rigs/calibration/triaxial_series.py)"),
                             ("calibrate", "fit the particle friction (and rolling friction) to target angles "
                                           "(rigs/calibration/fit.py)")):

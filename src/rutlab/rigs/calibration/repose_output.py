@@ -27,12 +27,12 @@ RUN_COLUMNS = ("seed", "angle_deg", "heap_height_m", "fit_bins", "fit_intercept_
 PROFILE_COLUMNS = ("seed", "r_m", "z_m")
 
 
-def _finite(obj):
+def finite(obj):
     """``obj`` with every NaN or infinite float replaced by None (JSON has no NaN)."""
     if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
+        return {k: finite(v) for k, v in obj.items()}
     if isinstance(obj, list):
-        return [_finite(v) for v in obj]
+        return [finite(v) for v in obj]
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj
@@ -51,7 +51,7 @@ def write_repose(result: dict, out_dir: str | os.PathLike) -> list[Path]:
     write_csv_atomic(paths[1], PROFILE_COLUMNS, [[r["seed"], x, z] for r in runs
                                                  for x, z in zip(r["profile_r_m"], r["profile_z_m"])
                                                  if math.isfinite(z)])
-    write_json_atomic(paths[2], _finite({**result, "runs": [{k: v for k, v in r.items() if not k.startswith("profile_")}
+    write_json_atomic(paths[2], finite({**result, "runs": [{k: v for k, v in r.items() if not k.startswith("profile_")}
                                                             for r in runs]}))
     fig, ax = new_figure()
     for i, r in enumerate(runs):

@@ -12,15 +12,9 @@ Stresses (compression positive), from the wall contacts:
     sigma_3 = sum over cylinder contacts of F.rho_hat / (2 pi R H)
 with rho_hat the outward radial unit vector at the contact.
 
-Servo (the PFC wall servo, verification.md 6.3): every ``SERVO_INTERVAL`` steps each wall
-is given the velocity that moves it by
-    dx = alpha (sigma - sigma_target) A / K
-over the interval (outwards when the measured stress is too high). A is the wall area, K = sum of the
-normal contact stiffnesses S_n = 2 E* sqrt(r delta) on that wall, and alpha = ``servo_gain``.
-The move is capped so that one interval changes the wall force by at most 5 % of the target
-force (otherwise a stiff specimen makes the servo bang between its limits) and moves the wall
-by at most 1e-3 of the mean particle diameter per step (the approach speed while the wall has
-few contacts).
+Servo: the cylinder radius and the top platen are the servo walls of
+``rutlab.rigs.calibration.servo`` (the PFC wall servo, verification.md 6.3), alpha =
+``servo_gain``.
 
 Protocol:
 1. **Fill.** Particles are placed on a loose lattice in a cylinder of radius R0, without
@@ -54,19 +48,14 @@ from rutlab.dem.quaternion import random_unit
 from rutlab.dem.simulation import step as dem_step
 from rutlab.dem.size_distribution import SizeDistribution
 from rutlab.rigs.calibration.repose import SHAPES, column_lattice, shape_distribution
+from rutlab.rigs.calibration.servo import (
+    APPROACH,
+    SERVO_INTERVAL,
+    ContactStiffness,
+    servo_displacement,
+    wall_contacts,
+)
 from rutlab.rigs.scenario import GravelSection
-
-FORCE_STEP = 0.05
-"""Largest change of a servo wall's force per step, as a fraction of its target force."""
-
-APPROACH = 1e-3
-"""Largest servo wall displacement per step, as a fraction of the mean particle diameter."""
-
-SERVO_INTERVAL = 20
-"""Steps between servo updates; the wall velocity is held in between, so the viscous part of the
-contact forces stays steady and the servo reads the elastic response (updating every step,
-the damping force of the changing wall velocity made it oscillate)."""
-
 
 @dataclass(frozen=True)
 class TriaxialTest:
@@ -127,8 +116,7 @@ class Cell:
     def __init__(self, model, state, floor: int, top: int, cylinder: int, approach: float):
         self.model, self.state, self.approach = model, state, approach
         self.floor, self.top, self.cylinder = floor, top, cylinder
-        e = model.pairs.e_star
-        self.e_star = np.array([e[m, model.wall_material[cylinder]] for m in range(len(model.materials))])
+        self.stiffness = ContactStiffness(model, cylinder)
 
     def height(self) -> float:
         return float(self.state.wall_point[self.top, 2] - self.state.wall_point[self.floor, 2])
@@ -136,42 +124,20 @@ class Cell:
     def radius(self) -> float:
         return float(self.state.wall_radius[self.cylinder])
 
-    def _contacts(self, w):
-        st = self.state
-        rows = np.repeat(np.arange(self.model.sphere_count), np.diff(st.wall_start))
-        sel = (st.wall_col == w) & np.any(st.wall_force != 0.0, axis=1)
-        return rows[sel], st.wall_force[sel]
-
-    def _stiffness(self, spheres, gap):
-        r = self.model.sphere_radius[spheres]
-        delta = np.clip(r - gap, 0.0, None)
-        e = self.e_star[self.model.sphere_material[spheres]]
-        return float((2.0 * e * np.sqrt(r * delta)).sum())
-
     def stresses(self):
         """(sigma_1, sigma_3, K_top, K_cylinder): stresses (Pa) and summed normal contact
         stiffnesses (N/m) of the top platen and the cylinder."""
         st = self.state
         r_c, h = self.radius(), self.height()
-        s, f = self._contacts(self.top)
+        s, f = wall_contacts(self.model, st, self.top)
         sigma1 = -float(f[:, 2].sum()) / (math.pi * r_c**2)
-        k_top = self._stiffness(s, st.wall_point[self.top, 2] - st.sphere_position[s, 2])
-        s, f = self._contacts(self.cylinder)
+        k_top = self.stiffness.total(s, st.wall_point[self.top, 2] - st.sphere_position[s, 2])
+        s, f = wall_contacts(self.model, st, self.cylinder)
         rho = st.sphere_position[s, :2]
         dist = np.linalg.norm(rho, axis=1)
         radial = (f[:, 0] * rho[:, 0] + f[:, 1] * rho[:, 1]) / np.where(dist > 0, dist, 1.0)
         sigma3 = -float(radial.sum()) / (2.0 * math.pi * r_c * h)
-        return sigma1, sigma3, k_top, self._stiffness(s, r_c - dist)
-
-    def _servo_step(self, sigma, target, area, k, gain):
-        """Wall displacement over one servo interval (m), outwards positive."""
-        cap = self.approach * SERVO_INTERVAL
-        if k > 0.0:
-            dx = gain * (sigma - target) * area / k
-            cap = min(cap, FORCE_STEP * target * area / k)
-        else:
-            dx = -cap                                   # no contact yet: close in
-        return min(max(dx, -cap), cap)
+        return sigma1, sigma3, k_top, self.stiffness.total(s, r_c - dist)
 
     def servo(self, target, dt, gain, axial: bool):
         """Set the servo velocities for the next SERVO_INTERVAL steps towards sigma = target;
@@ -179,15 +145,16 @@ class Cell:
         sigma1, sigma3, k_top, k_cyl = self.stresses()
         r, h = self.radius(), self.height()
         span = SERVO_INTERVAL * dt
-        dr = self._servo_step(sigma3, target, 2.0 * math.pi * r * h, k_cyl, gain)
+        cap = self.approach * SERVO_INTERVAL
+        dr = servo_displacement(sigma3, target, 2.0 * math.pi * r * h, k_cyl, gain, cap)
         self.state.wall_radial_velocity[self.cylinder] = dr / span
         if axial:
-            dz = self._servo_step(sigma1, target, math.pi * r * r, k_top, gain)
+            dz = servo_displacement(sigma1, target, math.pi * r * r, k_top, gain, cap)
             self.state.wall_velocity[self.top, 2] = dz / span
         return sigma1, sigma3
 
 
-def _with_friction(model, name: str, friction: float):
+def with_particle_friction(model, name: str, friction: float):
     """A copy of ``model`` whose particle pair ``name``-``name`` has friction ``friction``."""
     k = model.material_index(name)
     mu = model.pairs.friction.copy()
@@ -231,7 +198,7 @@ def run_test(test: TriaxialTest) -> dict:
     dt = test.dt or 0.8 * timestep.estimates(model)["max_stable"]
     target = test.confinement
     # 1-2. the servo compresses the loose lattice to the confining stress
-    model_c = _with_friction(model, mat.name, test.consolidation_friction)
+    model_c = with_particle_friction(model, mat.name, test.consolidation_friction)
     approach = APPROACH * d
     cell = Cell(model_c, state, floor, top, cyl, approach)
     calm = 1e-3 * math.sqrt(target / mat.density)

@@ -34,7 +34,6 @@ readable (atomic writes) and the previous checkpoint to resume from.
 from __future__ import annotations
 
 import json
-import math
 import os
 import socket
 import time
@@ -60,6 +59,7 @@ from rutlab.fem import element_stress
 from rutlab.rigs.soil_bin import tire_test
 from rutlab.rigs.soil_bin.bed import Bed, BedCheckpoints, load_bed, prepare_bed, save_bed
 from rutlab.rigs.soil_bin.preflight import preflight
+from rutlab.rigs.protocol import Schedule, run_loop
 from rutlab.rigs.scenario import absolute_bed_file
 from rutlab.rigs.soil_bin.plots import plot_displacement_map, plot_histories
 from rutlab.rigs.soil_bin.steadiness import contact_length, steadiness
@@ -337,48 +337,66 @@ def health_bounds(scenario) -> CouplingHealthBounds:
                                 surface_overlap=scenario.tire.overlap_bound, drive_speed=drive)
 
 
+class _TireTestLoop:
+    """The soil-bin tire test as a :class:`rutlab.rigs.protocol.Rig`: the rig's damping and the
+    coupled step, history rows (``history.csv``, ``timing.csv``, progress), ParaView frames and
+    checkpoints of the run directory."""
+
+    def __init__(self, scenario, run_dir, model, rig, history, series, session, progress):
+        self.scenario, self.run_dir, self.model, self.rig = scenario, run_dir, model, rig
+        self.history, self.series, self.session, self.progress = history, series, session, progress
+        self.bounds = health_bounds(scenario)
+        self.t_seg = self.t_row = time.perf_counter()
+        self.k_row = 0
+
+    def advance(self, state) -> None:
+        tire_test.apply_damping(self.scenario, self.model, state)
+        step(self.model, state, self.rig.dt, health=self.bounds)
+
+    def output(self, state, k: int) -> None:
+        now = time.perf_counter()
+        row = tire_test.measure(self.scenario, self.model, state, self.rig, tire_test.previous_row(self.history))
+        for c in tire_test.HISTORY_COLUMNS:
+            self.history[c].append(row[c])
+        self.session["timing"].append([row["time_s"], (now - self.t_row) / (k - self.k_row)])
+        self.t_row, self.k_row = now, k
+        _write_tables(self.run_dir, self.history, self.session)
+        self.progress.update(row)
+
+    def frame(self, state) -> None:
+        self.session["frame"] += 1
+        write_vtk(self.model, state, self.rig, self.run_dir / "vtk", self.series, self.session["frame"])
+
+    def check(self, state) -> None:
+        coupling_health.check(self.model, state, self.rig.dt, self.bounds, update=False)  # never checkpoint a bad state
+
+    def checkpoint(self, state) -> None:
+        now = time.perf_counter()
+        self.session["loop_wall_s"] += now - self.t_seg
+        self.t_seg = now
+        _checkpoint(self.run_dir, self.model, state, self.rig, self.history, self.scenario, self.session)
+
+
 def _run_test(scenario, run_dir, model, state, rig, history, series, session, progress, stop_at, stop) -> dict:
-    """The test loop from ``state.step_count`` to the end: history rows, ParaView frames and
-    checkpoints at their intervals; a stop request (signal or ``stop_at``) checkpoints and raises
-    :class:`RunStopped`; a numerical failure writes ``diagnostic.json`` (with the last good
-    checkpoint) and re-raises."""
+    """The test loop (``rutlab.rigs.protocol.run_loop``) from ``state.step_count`` to the end:
+    history rows, ParaView frames and checkpoints at their intervals; a stop request (signal or
+    ``stop_at``) checkpoints and raises :class:`RunStopped`; a numerical failure writes
+    ``diagnostic.json`` (with the last good checkpoint) and re-raises."""
     dt = rig.dt
-    every = max(1, int(round(scenario.run.output_interval / dt)))
-    vtk_every = max(1, int(round(scenario.run.vtk_interval / dt))) if scenario.run.vtk_interval > 0 else None
-    ckpt_every = max(1, int(round(scenario.run.checkpoint_interval / dt)))
-    n_steps = int(math.ceil(scenario.end_time / dt - 1e-9))
-    bounds = health_bounds(scenario)
+    r = scenario.run
+    schedule = Schedule.of(dt, scenario.end_time, r.output_interval, r.vtk_interval, r.checkpoint_interval)
+    loop = _TireTestLoop(scenario, run_dir, model, rig, history, series, session, progress)
+    loop.k_row = state.step_count
     progress.start_test(state.time)
     _write_status(run_dir, "running", state, checkpoint_time_s=session["checkpoint_time_s"])
-    t_seg = t_row = time.perf_counter()
-    k_row = state.step_count
+
+    def halt(state, k):
+        if stop.requested or (stop_at is not None and state.time >= stop_at - 0.5 * dt):
+            return stop.name or f"stop_at {stop_at:g} s"
+        return None
+
     try:
-        for k in range(state.step_count + 1, n_steps + 1):
-            tire_test.apply_damping(scenario, model, state)
-            step(model, state, dt, health=bounds)
-            if k % every == 0 or k == n_steps:
-                now = time.perf_counter()
-                row = tire_test.measure(scenario, model, state, rig, tire_test.previous_row(history))
-                for c in tire_test.HISTORY_COLUMNS:
-                    history[c].append(row[c])
-                session["timing"].append([row["time_s"], (now - t_row) / (k - k_row)])
-                t_row, k_row = now, k
-                _write_tables(run_dir, history, session)
-                progress.update(row)
-            if (vtk_every and k % vtk_every == 0) or k == n_steps:
-                session["frame"] += 1
-                write_vtk(model, state, rig, run_dir / "vtk", series, session["frame"])
-            halt = stop.requested or (stop_at is not None and state.time >= stop_at - 0.5 * dt and k < n_steps)
-            if k % ckpt_every == 0 or k == n_steps or halt:
-                coupling_health.check(model, state, dt, bounds, update=False)  # never checkpoint a bad state
-                now = time.perf_counter()
-                session["loop_wall_s"] += now - t_seg
-                t_seg = now
-                _checkpoint(run_dir, model, state, rig, history, scenario, session)
-            if halt:
-                reason = stop.name or f"stop_at {stop_at:g} s"
-                _write_status(run_dir, "stopped", state, reason=reason, checkpoint_time_s=state.time)
-                raise RunStopped(run_dir, state.time, state.step_count, reason, stop.signal_number)
+        reason = run_loop(loop, state, schedule, halt)
     except NumericalError as exc:
         diagnostic = dict(exc.diagnostic)
         diagnostic["last_good_checkpoint"] = {"file": str(run_dir / "checkpoint.h5"),
@@ -388,6 +406,9 @@ def _run_test(scenario, run_dir, model, state, rig, history, series, session, pr
         _write_status(run_dir, "failed", state, reason=exc.summary,
                       checkpoint_time_s=session["checkpoint_time_s"])
         raise
+    if reason:
+        _write_status(run_dir, "stopped", state, reason=reason, checkpoint_time_s=state.time)
+        raise RunStopped(run_dir, state.time, state.step_count, reason, stop.signal_number)
     summary = _finish(scenario, run_dir, model, state, rig, history, session)
     write_json_atomic(run_dir / "summary.json", summary)
     _write_status(run_dir, "finished", state, checkpoint_time_s=state.time)
