@@ -45,6 +45,23 @@ class Rig(Protocol):
         """Write the checkpoint a resumed run continues from."""
 
 
+class InMemoryRig:
+    """The :class:`Rig` methods a rig that keeps its results in memory and writes no files leaves
+    empty (frame, check, checkpoint): the calibration tests, runs of minutes."""
+
+    def output(self, state, step: int) -> None:
+        pass
+
+    def frame(self, state) -> None:
+        pass
+
+    def check(self, state) -> None:
+        pass
+
+    def checkpoint(self, state) -> None:
+        pass
+
+
 @dataclass(frozen=True)
 class Schedule:
     """Steps of a run and the intervals (in steps) of its outputs; ``frame_every`` None: no

@@ -83,7 +83,7 @@ from rutlab.rigs.calibration.servo import (
     wall_contacts,
 )
 from rutlab.rigs.calibration.triaxial import with_particle_friction
-from rutlab.rigs.protocol import Schedule, run_loop
+from rutlab.rigs.protocol import InMemoryRig, Schedule, run_loop
 from rutlab.rigs.scenario import GravelSection
 
 SHEAR_ZONE = 10.0
@@ -193,7 +193,7 @@ class Box:
         return sigma
 
 
-class _Consolidation:
+class _Consolidation(InMemoryRig):
     """Stage 2 as a :class:`rutlab.rigs.protocol.Rig`: servo and step; ``calm`` once sigma is
     within tolerance and the particles are at rest."""
 
@@ -214,17 +214,8 @@ class _Consolidation:
         self.calm = (abs(self.sigma - t.normal_stress) < t.stress_tolerance * t.normal_stress
                      and float(np.abs(state.body_velocity).max()) < rest)
 
-    def frame(self, state):
-        pass
 
-    def check(self, state):
-        pass
-
-    def checkpoint(self, state):
-        pass
-
-
-class _Shear:
+class _Shear(InMemoryRig):
     """Stage 3 as a :class:`rutlab.rigs.protocol.Rig`: the upper half moves at v, the platen a
     dead-loaded cap (module docstring); a row of the curve (u, sigma, tau, tau of the lower half,
     dh) every output."""
@@ -254,15 +245,6 @@ class _Shear:
         self.rows.append((float(state.wall_point[b.upper, 0] - self.x0), float(r[b.platen, 2]) / area,
                           -float(r[b.upper, 0] + r[b.platen, 0]) / area, float(r[b.lower, 0] + r[b.floor, 0]) / area,
                           float(state.wall_point[b.platen, 2] - self.z0)))
-
-    def frame(self, state):
-        pass
-
-    def check(self, state):
-        pass
-
-    def checkpoint(self, state):
-        pass
 
 
 def _specimen(test: ShearBoxTest):

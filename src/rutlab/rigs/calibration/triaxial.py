@@ -55,6 +55,7 @@ from rutlab.rigs.calibration.servo import (
     servo_displacement,
     wall_contacts,
 )
+from rutlab.rigs.protocol import InMemoryRig, Schedule, run_loop
 from rutlab.rigs.scenario import GravelSection
 
 @dataclass(frozen=True)
@@ -154,6 +155,49 @@ class Cell:
         return sigma1, sigma3
 
 
+class _Consolidation(InMemoryRig):
+    """Stages 1-2 as a :class:`rutlab.rigs.protocol.Rig`: both walls on the servo, and every
+    output whether sigma_1 and sigma_3 are within the tolerance with the particles calm."""
+
+    def __init__(self, test, model, cell, dt):
+        self.test, self.model, self.cell, self.dt = test, model, cell, dt
+        self.calm = 1e-3 * math.sqrt(test.confinement / test.material.density)
+        self.consolidated = False
+
+    def advance(self, state):
+        if state.step_count % SERVO_INTERVAL == 0:
+            self.s1, self.s3 = self.cell.servo(self.test.confinement, self.dt, self.test.servo_gain, axial=True)
+        dem_step(self.model, state, self.dt)
+
+    def output(self, state, k):
+        target = self.test.confinement
+        tol = self.test.stress_tolerance * target
+        self.consolidated = bool(abs(self.s1 - target) < tol and abs(self.s3 - target) < tol
+                                 and np.abs(state.body_velocity).max() < self.calm)
+
+
+class _Shear(InMemoryRig):
+    """Stage 3 as a :class:`rutlab.rigs.protocol.Rig`: the top platen at the strain rate, the
+    radius on the servo; a curve row (eps_a, eps_v, sigma_1, sigma_3) every output."""
+
+    def __init__(self, test, model, cell, dt, rate, h0):
+        self.test, self.model, self.cell, self.dt, self.rate, self.h0 = test, model, cell, dt, rate, h0
+        r0 = cell.radius()
+        self.v0 = math.pi * r0 * r0 * h0
+        self.curve = []
+
+    def advance(self, state):
+        if state.step_count % SERVO_INTERVAL == 0:
+            self.cell.servo(self.test.confinement, self.dt, self.test.servo_gain, axial=False)
+            state.wall_velocity[self.cell.top, 2] = -self.rate * self.cell.height()
+        dem_step(self.model, state, self.dt)
+
+    def output(self, state, k):
+        s1, s3, _, _ = self.cell.stresses()
+        h, r = self.cell.height(), self.cell.radius()
+        self.curve.append((math.log(self.h0 / h), -math.log(math.pi * r * r * h / self.v0), s1, s3))
+
+
 def with_particle_friction(model, name: str, friction: float):
     """A copy of ``model`` whose particle pair ``name``-``name`` has friction ``friction``."""
     k = model.material_index(name)
@@ -201,32 +245,18 @@ def run_test(test: TriaxialTest) -> dict:
     model_c = with_particle_friction(model, mat.name, test.consolidation_friction)
     approach = APPROACH * d
     cell = Cell(model_c, state, floor, top, cyl, approach)
-    calm = 1e-3 * math.sqrt(target / mat.density)
-    consolidated = False
-    while state.time < test.max_time:
-        if state.step_count % SERVO_INTERVAL == 0:
-            s1, s3 = cell.servo(target, dt, test.servo_gain, axial=True)
-        dem_step(model_c, state, dt)
-        if state.step_count % (5 * SERVO_INTERVAL) == 0:
-            tol = test.stress_tolerance * target
-            if abs(s1 - target) < tol and abs(s3 - target) < tol and np.abs(state.body_velocity).max() < calm:
-                consolidated = True
-                break
+    cons = _Consolidation(test, model_c, cell, dt)
+    run_loop(cons, state, Schedule(int(math.ceil(test.max_time / dt)) + 2, 5 * SERVO_INTERVAL, None, 1 << 62),
+             lambda s, k: "consolidated" if cons.consolidated else ("max_time" if s.time >= test.max_time else None))
+    consolidated = cons.consolidated
     # 3. shear at a constant true strain rate, sigma_3 on the servo
     cell = Cell(model, state, floor, top, cyl, approach)
     rate = test.strain_rate or test.inertial_number / (d * math.sqrt(mat.density / target))
     h0, r0 = cell.height(), cell.radius()
-    v0 = math.pi * r0 * r0 * h0
-    curve = []
-    while math.log(h0 / cell.height()) < test.axial_strain:
-        if state.step_count % SERVO_INTERVAL == 0:
-            cell.servo(target, dt, test.servo_gain, axial=False)
-            state.wall_velocity[top, 2] = -rate * cell.height()
-        dem_step(model, state, dt)
-        if state.step_count % 20 == 0:
-            s1, s3, _, _ = cell.stresses()
-            h, r = cell.height(), cell.radius()
-            curve.append((math.log(h0 / h), -math.log(math.pi * r * r * h / v0), s1, s3))
+    shear = _Shear(test, model, cell, dt, rate, h0)
+    run_loop(shear, state, Schedule(1 << 62, 20, None, 1 << 62),
+             lambda s, k: "strain" if math.log(h0 / cell.height()) >= test.axial_strain else None)
+    curve = shear.curve
     eps_a, eps_v, s1, s3 = np.array(curve).T
     q = s1 - s3
     phi = np.degrees(np.arcsin(np.clip(q / (s1 + s3), -1.0, 1.0)))
