@@ -68,3 +68,21 @@ def test_different_laws_of_sphere_and_surface_need_a_pair_law():
                 .set_pair("gravel", contact_law="hooke", normal_stiffness=3e5, tangential_stiffness=1e5)
                 .build(ds, fs))
     assert (model.coupling.pair_normal_stiffness[0], model.coupling.pair_tangential_stiffness[0]) == (3e5, 1e5)
+
+
+def test_wall_materials_do_not_need_a_spring_against_the_surface():
+    """Only the materials of spheres touch the FE surface: a bin whose steel walls are rigid
+    springs (normal_stiffness = inf, like the surface's) couples without a wall-surface pair
+    stiffness (it raised 'pair[steel,plate].normal_stiffness' before the fix: the soil-bin test
+    with a hooke gravel failed after preparing its bed)."""
+    from rutlab.dem import ModelBuilder, templates
+
+    b = ModelBuilder(gravity=(0, 0, 0))
+    b.add_material(GRAVEL)
+    b.add_material(Material("steel", young=2e11, poisson=0.3, contact_law="hooke"))
+    b.add_wall((0.0, 0.0, -0.5), (0.0, 0.0, 1.0), "steel")
+    b.add_particle(templates.sphere(R), "gravel", (0.5, 0.5, R + 0.01))
+    dm, ds = b.build()
+    fm, fs = fixed_plate()
+    model, _ = CouplingBuilder(dm, fm, surface="z1", material=RIGID_SPRING).build(ds, fs)
+    assert model.coupling.pair_normal_stiffness[0] == pytest.approx(2 * K_G, rel=1e-15)

@@ -275,8 +275,10 @@ class CouplingBuilder:
         contact_law, normal_stiffness, tangential_stiffness), read-only (material_count,) arrays;
         cheap (no contact search), e.g. for time-step limits before the build."""
         k = len(self.dem_model.materials)
+        # only the materials of spheres touch the surface (a wall material's row stays unused)
+        used = np.unique(self.dem_model.sphere_material).tolist()
         table = PairTable.build(list(self.dem_model.materials) + [self.material], self._overrides,
-                                contacts={(m, k) for m in range(k)})
+                                contacts={(m, k) for m in used})
         rows = {}
         for name in ("e_star", "g_star", "damping", "friction", "restitution", "contact_law",
                      "normal_stiffness", "tangential_stiffness"):

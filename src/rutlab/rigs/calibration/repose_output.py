@@ -18,24 +18,13 @@ from pathlib import Path
 import numpy as np
 
 from rutlab.core.errors import InputError
-from rutlab.core.output import write_csv_atomic, write_json_atomic
+from rutlab.core.output import finite_or_null, write_csv_atomic, write_json_atomic
 from rutlab.rigs.soil_bin.plots import new_figure, save_figure
 
 RUN_COLUMNS = ("seed", "angle_deg", "heap_height_m", "fit_bins", "fit_intercept_m", "fit_r_min_m", "fit_r_max_m",
                "particles", "spheres", "cylinder_radius_m", "fill_height_m", "settled", "rested", "dt", "simulated_s",
                "steps", "wall_s")
 PROFILE_COLUMNS = ("seed", "r_m", "z_m")
-
-
-def finite(obj):
-    """``obj`` with every NaN or infinite float replaced by None (JSON has no NaN)."""
-    if isinstance(obj, dict):
-        return {k: finite(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [finite(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 def write_repose(result: dict, out_dir: str | os.PathLike) -> list[Path]:
@@ -51,7 +40,7 @@ def write_repose(result: dict, out_dir: str | os.PathLike) -> list[Path]:
     write_csv_atomic(paths[1], PROFILE_COLUMNS, [[r["seed"], x, z] for r in runs
                                                  for x, z in zip(r["profile_r_m"], r["profile_z_m"])
                                                  if math.isfinite(z)])
-    write_json_atomic(paths[2], finite({**result, "runs": [{k: v for k, v in r.items() if not k.startswith("profile_")}
+    write_json_atomic(paths[2], finite_or_null({**result, "runs": [{k: v for k, v in r.items() if not k.startswith("profile_")}
                                                             for r in runs]}))
     fig, ax = new_figure()
     for i, r in enumerate(runs):

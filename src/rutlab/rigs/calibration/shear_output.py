@@ -20,8 +20,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from rutlab.core.errors import InputError
-from rutlab.core.output import write_csv_atomic, write_json_atomic
-from rutlab.rigs.calibration.repose_output import finite
+from rutlab.core.output import finite_or_null, write_csv_atomic, write_json_atomic
 from rutlab.rigs.soil_bin.plots import save_figure
 
 RUN_COLUMNS = ("normal_stress_Pa", "seed", "sigma_peak_Pa", "tau_peak_Pa", "u_peak_m", "sigma_residual_Pa",
@@ -43,7 +42,7 @@ def write_shear(result: dict, out_dir: str | os.PathLike) -> list[Path]:
     write_csv_atomic(paths[0], RUN_COLUMNS, [[r[k] for k in RUN_COLUMNS] for r in runs])
     write_csv_atomic(paths[1], CURVE_COLUMNS, [[r["normal_stress_Pa"], r["seed"], *row]
                                                for r in runs for row in zip(*(r[c] for c in CURVES))])
-    write_json_atomic(paths[2], finite({**result, "runs": [{k: v for k, v in r.items() if k not in CURVES}
+    write_json_atomic(paths[2], finite_or_null({**result, "runs": [{k: v for k, v in r.items() if k not in CURVES}
                                                             for r in runs]}))
     fig = Figure(figsize=(11.0, 4.5), layout="constrained")
     ax, bx = fig.subplots(1, 2)

@@ -49,7 +49,7 @@ from rutlab.core.errors import InputError, NumericalError, RunStopped
 from rutlab.core.quad import diagonal_crosses
 from rutlab.core.signals import StopRequests
 from rutlab.core.threads import set_threads
-from rutlab.core.output import write_csv_atomic, write_json_atomic, write_text_atomic
+from rutlab.core.output import finite_or_null, write_csv_atomic, write_json_atomic, write_text_atomic
 from rutlab.core.vtk import PvdSeries, write_hex_vtu, write_spheres_vtp
 from rutlab.coupling import health as coupling_health
 from rutlab.coupling import step
@@ -409,7 +409,7 @@ def _run_test(scenario, run_dir, model, state, rig, history, series, session, pr
     if reason:
         _write_status(run_dir, "stopped", state, reason=reason, checkpoint_time_s=state.time)
         raise RunStopped(run_dir, state.time, state.step_count, reason, stop.signal_number)
-    summary = _finish(scenario, run_dir, model, state, rig, history, session)
+    summary = finite_or_null(_finish(scenario, run_dir, model, state, rig, history, session))
     write_json_atomic(run_dir / "summary.json", summary)
     _write_status(run_dir, "finished", state, checkpoint_time_s=state.time)
     return summary
