@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import psutil
 
-from rutlab.contact.materials import PairTable
+from rutlab.contact.materials import PairOverride, PairTable
 from rutlab.core.errors import InputError
 from rutlab.coupling import timestep as coupling_timestep
 from rutlab.dem.templates import SHAPES
@@ -76,11 +76,15 @@ def time_step_limits(scenario) -> dict:
     """Stable time steps (s) of the scenario's smallest particles (module docstring): the DEM
     estimates, ``surface_collision`` (sphere on the tread) and ``coupled_max_stable``."""
     dm = probe_model(scenario)
-    row = PairTable.build([scenario.gravel.material(), scenario.tread_material()],
-                          contacts={(0, 1)}).coefficients(against=1)
-    n = len(dm.materials)
-    return coupling_timestep.estimates(dm, np.full(n, row.e_star[0]), np.full(n, row.contact_law[0]),
-                                       np.full(n, row.normal_stiffness[0]))
+    # the pair table the run's coupling builds (the bin's materials and the tread), so that a
+    # pair it refuses is refused here, before the bed is prepared
+    k, t = len(dm.materials), scenario.tire
+    tread = PairOverride(scenario.gravel.material().name, "tread", friction=t.tread_friction,
+                         restitution=t.tread_restitution)
+    table = PairTable.build(list(dm.materials) + [scenario.tread_material()], [tread],
+                            contacts={(int(m), k) for m in np.unique(dm.sphere_material)})
+    row = table.coefficients(against=k)
+    return coupling_timestep.estimates(dm, row.e_star[:k], row.contact_law[:k], row.normal_stiffness[:k])
 
 
 def estimate(scenario, limits: dict | None = None) -> dict:
