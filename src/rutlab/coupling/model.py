@@ -239,6 +239,10 @@ class CouplingBuilder:
             raise InputError("coupling.material", type(material).__name__, "a rutlab Material")
         if surface not in fem_model.mesh.surfaces:
             raise InputError("coupling.surface", surface, f"one of {sorted(fem_model.mesh.surfaces)}")
+        if getattr(dem_model, "periodic", False):
+            raise InputError("coupling.dem_model", f"periodic along {dem_model.domain_period}",
+                             "a DEM model without periodic boundaries (the sphere-segment search does not wrap; "
+                             "tile a periodic bed block into a finite bed first)")
         if material.name in {m.name for m in dem_model.materials}:
             raise InputError("coupling.material.name", material.name,
                              f"a name different from the DEM materials {[m.name for m in dem_model.materials]}")

@@ -143,7 +143,7 @@ def build_candidates(sphere_position, sphere_radius, node_position, topology, sk
         return domain, start, np.zeros(0, np.int64)
     r_max = float(sphere_radius[domain].max())
     cell = r_max + float(rad.max()) + skin
-    grid = cell_grid(centre, lo, hi, cell, 8 * seg.shape[0] + 64)
+    grid = cell_grid(centre, lo, hi, cell, 8 * seg.shape[0] + 64, np.zeros(3))
     candidate_pairs(sphere_position, sphere_radius, domain, centre, rad, skin, grid, start,
                     np.zeros(0, np.int64), False)
     np.cumsum(start, out=start)

@@ -12,7 +12,8 @@ Stages (each a Numba kernel, all deterministic and independent of the thread cou
    Wall reactions are summed per fixed block of clumps and then over blocks, so they too are
    independent of the thread count.
 
-Geometry: n = (x_i - x_j)/|x_i - x_j| (j -> i), overlap delta = r_i + r_j - |x_i - x_j|,
+Geometry (x_i - x_j in the minimum image of a periodic domain, ``rutlab.dem.periodic``):
+n = (x_i - x_j)/|x_i - x_j| (j -> i), overlap delta = r_i + r_j - |x_i - x_j|,
 contact point c = x_j + (r_j - delta/2) n (middle of the overlap).  Wall: gap g and normal n
 (into the domain) from ``rutlab.dem.walls.wall_gap``, delta = r - g, contact point c = x - g n
 (on the wall surface), wall surface velocity from ``surface_velocity``.
@@ -30,6 +31,7 @@ from rutlab.contact.effective import reduced
 from rutlab.contact.laws.hertz_mindlin import epsd2_rolling
 from rutlab.contact.laws.pair import pair_response
 from rutlab.core.threads import FASTMATH
+from rutlab.dem.periodic import minimum_image
 from rutlab.dem.walls import surface_velocity, wall_gap
 
 GATHER_BLOCK = 1024
@@ -77,6 +79,8 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
     hist = contacts.pair_history
     roll = contacts.pair_rolling
     force = contacts.pair_force
+    period = spheres.domain_period
+    periodic = period[0] > 0.0 or period[1] > 0.0 or period[2] > 0.0
     n = xs.shape[0]
     for i in prange(n):
         xi = xs[i, 0]
@@ -90,6 +94,18 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
             dx = xi - xs[j, 0]
             dy = yi - xs[j, 1]
             dz = zi - xs[j, 2]
+            # the image of j next to i: x_j + (sx, sy, sz) (0 unless periodic)
+            sx = 0.0
+            sy = 0.0
+            sz = 0.0
+            if periodic:
+                ex, ey, ez = minimum_image(dx, dy, dz, period)
+                sx = dx - ex
+                sy = dy - ey
+                sz = dz - ez
+                dx = ex
+                dy = ey
+                dz = ez
             rj = rad[j]
             rsum = ri + rj
             d2 = dx * dx + dy * dy + dz * dz
@@ -103,17 +119,17 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
             nz = dz * inv
             delta = rsum - dist
             arm_j = rj - 0.5 * delta
-            cx = xs[j, 0] + arm_j * nx
-            cy = xs[j, 1] + arm_j * ny
-            cz = xs[j, 2] + arm_j * nz
+            cx = xs[j, 0] + sx + arm_j * nx
+            cy = xs[j, 1] + sy + arm_j * ny
+            cz = xs[j, 2] + sz + arm_j * nz
             bj = sbody[j]
             # contact-point velocity of i relative to j, lever arms from the clump centres
             aix = cx - xb[bi, 0]
             aiy = cy - xb[bi, 1]
             aiz = cz - xb[bi, 2]
-            ajx = cx - xb[bj, 0]
-            ajy = cy - xb[bj, 1]
-            ajz = cz - xb[bj, 2]
+            ajx = cx - (xb[bj, 0] + sx)
+            ajy = cy - (xb[bj, 1] + sy)
+            ajz = cz - (xb[bj, 2] + sz)
             wix = wb[bi, 0]
             wiy = wb[bi, 1]
             wiz = wb[bi, 2]
@@ -218,7 +234,7 @@ def wall_forces(spheres, bodies, pairs, walls, contacts, dt, rolling):
 
 
 @njit(cache=True, inline="always")
-def _sphere_sum(s, xs, rad, pairs, wall_contacts, walls, rolling):
+def _sphere_sum(s, xs, rad, period, periodic, pairs, wall_contacts, walls, rolling):
     """Force and torque (about the sphere centre) on sphere s from all its contacts."""
     start = pairs.pair_start
     col = pairs.pair_col
@@ -262,6 +278,8 @@ def _sphere_sum(s, xs, rad, pairs, wall_contacts, walls, rolling):
         dx = x - xs[o, 0]
         dy = y - xs[o, 1]
         dz = z - xs[o, 2]
+        if periodic:
+            dx, dy, dz = minimum_image(dx, dy, dz, period)
         dist = math.sqrt(dx * dx + dy * dy + dz * dz)
         arm = r - 0.5 * (r + rad[o] - dist)
         h = arm / dist
@@ -313,6 +331,8 @@ def gather(spheres, clumps, gravity, pairs, wall_contacts, walls, rolling, wall_
     """
     xs = spheres.sphere_position
     rad = spheres.sphere_radius
+    period = spheres.domain_period
+    periodic = period[0] > 0.0 or period[1] > 0.0 or period[2] > 0.0
     body_sphere_start = clumps.body_sphere_start
     xb = clumps.body_position
     mb = clumps.body_mass
@@ -337,7 +357,8 @@ def gather(spheres, clumps, gravity, pairs, wall_contacts, walls, rolling, wall_
             ty = 0.0
             tz = 0.0
             for s in range(body_sphere_start[b], body_sphere_start[b + 1]):
-                gx, gy, gz, ux, uy, uz = _sphere_sum(s, xs, rad, pairs, wall_contacts, walls, rolling)
+                gx, gy, gz, ux, uy, uz = _sphere_sum(s, xs, rad, period, periodic, pairs, wall_contacts, walls,
+                                                     rolling)
                 fx += gx
                 fy += gy
                 fz += gz

@@ -85,6 +85,7 @@ from rutlab.core.errors import InputError, require
 from rutlab.dem import records
 from rutlab.dem.diagnosis import (Context, check_walls_finite, energy_runaway, height_direction, non_finite,
                                   pair_overlap, wall_overlap)
+from rutlab.dem.periodic import minimum_image
 from rutlab.dem.walls import wall_gap
 
 BLOCK = 512
@@ -163,6 +164,8 @@ def _scan(clumps, spheres, pairs, wall_contacts, walls, gravity, h_top, e_base, 
     sphere_start = clumps.body_sphere_start
     xs = spheres.sphere_position
     rad = spheres.sphere_radius
+    period = spheres.domain_period
+    periodic = period[0] > 0.0 or period[1] > 0.0 or period[2] > 0.0
     pstart = pairs.pair_start
     pcol = pairs.pair_col
     wstart = wall_contacts.wall_start
@@ -234,6 +237,8 @@ def _scan(clumps, spheres, pairs, wall_contacts, walls, gravity, h_top, e_base, 
                 dx = xi - xs[j, 0]
                 dy = yi - xs[j, 1]
                 dz = zi - xs[j, 2]
+                if periodic:
+                    dx, dy, dz = minimum_image(dx, dy, dz, period)
                 sr = ri + rad[j]
                 d2 = dx * dx + dy * dy + dz * dz
                 if d2 < sr * sr:          # touching (most listed pairs of a loose bed are not)

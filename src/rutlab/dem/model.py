@@ -19,6 +19,8 @@ materials, ``pairs`` (:class:`rutlab.contact.materials.PairTable`), gravity (3,)
 skin (m, Verlet skin of the neighbour list), overlap_tolerance (relative initial overlap allowed),
 characteristic_speed (m/s, for the Hertz time-step estimate), parallel_threshold (spheres below
 which the kernels run on one thread).
+domain_origin (3,) m and domain_period (3,) m: periodic boundaries (``rutlab.dem.periodic``)
+along the axes with a period > 0 (0: not periodic).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import numpy as np
 from rutlab.contact.materials import Material, PairOverride, PairTable
 from rutlab.core.errors import InputError, require
 from rutlab.core.threads import PARALLEL_MIN_ITEMS, serial_below
+from rutlab.dem import periodic
 from rutlab.dem.state import State
 from rutlab.dem.templates import ClumpTemplate
 from rutlab.dem.walls import CYLINDER_INSIDE, CYLINDER_OUTSIDE, PLANE
@@ -91,6 +94,12 @@ class Model:
     overlap_tolerance: float
     characteristic_speed: float
     parallel_threshold: int
+    domain_origin: tuple = (0.0, 0.0, 0.0)
+    domain_period: tuple = (0.0, 0.0, 0.0)
+
+    @property
+    def periodic(self) -> bool:
+        return any(p > 0.0 for p in self.domain_period)
 
     @property
     def body_count(self) -> int:
@@ -151,6 +160,7 @@ class ModelBuilder:
     _walls: list[Wall] = field(default_factory=list)
     _particles: list[_Particle] = field(default_factory=list)
     _bulk: list[tuple] = field(default_factory=list)
+    _periodic: dict = field(default_factory=dict)
 
     # -- materials ------------------------------------------------------------------------
     def add_material(self, material: Material) -> str:
@@ -171,6 +181,21 @@ class ModelBuilder:
     def _check_material(self, name: str, field_name: str) -> None:
         if not any(m.name == name for m in self._materials):
             raise InputError(field_name, name, f"one of the added materials {[m.name for m in self._materials]}")
+
+    # -- domain ---------------------------------------------------------------------------
+    def set_periodic(self, axis: str, lower: float, upper: float) -> None:
+        """Periodic boundaries along ``axis`` ('x', 'y' or 'z'): x_d and x_d + (upper - lower)
+        are the same place (``rutlab.dem.periodic``); clump centres are wrapped into
+        [lower, upper)."""
+        require(axis in periodic.AXES and len(axis) == 1, "periodic.axis", axis, "one of 'x', 'y', 'z'")
+        f = f"periodic.{axis}"
+        try:
+            lo, hi = float(lower), float(upper)
+        except (TypeError, ValueError):
+            raise InputError(f, (lower, upper), "two real coordinates lower < upper, m") from None
+        require(math.isfinite(lo) and math.isfinite(hi) and hi > lo, f, (lower, upper),
+                "finite coordinates lower < upper, m")
+        self._periodic[axis] = (lo, hi)
 
     # -- walls ----------------------------------------------------------------------------
     def add_wall(self, point, normal, material: str, *, name: str | None = None, velocity=(0, 0, 0)) -> int:
@@ -345,6 +370,13 @@ class ModelBuilder:
         require(self.overlap_tolerance >= 0.0, "overlap_tolerance", self.overlap_tolerance, ">= 0")
         require(self.characteristic_speed > 0.0, "characteristic_speed", self.characteristic_speed,
                 "an impact speed > 0 m/s used for the Hertz time-step estimate")
+        origin = [0.0, 0.0, 0.0]
+        period = [0.0, 0.0, 0.0]
+        for axis, (lo, hi) in self._periodic.items():
+            d = periodic.AXES.index(axis)
+            origin[d], period[d] = lo, hi - lo
+        reach = 2.0 * float(sphere_radius.max()) + float(skin) if ns else 0.0
+        periodic.check_domain(period, self._walls, reach)
         model = Model(
             materials=tuple(self._materials), pairs=pairs, templates=tuple(self._templates),
             body_mass=body_mass, body_inertia=body_inertia, body_isotropic=iso,
@@ -358,6 +390,7 @@ class ModelBuilder:
             gravity=grav, skin=float(skin), overlap_tolerance=float(self.overlap_tolerance),
             characteristic_speed=float(self.characteristic_speed),
             parallel_threshold=int(self.parallel_threshold),
+            domain_origin=tuple(origin), domain_period=tuple(period),
         )
         for a in (model.body_mass, model.body_inertia, model.body_isotropic, model.body_free,
                   model.body_sphere_start, model.body_template, model.body_material, model.sphere_body,

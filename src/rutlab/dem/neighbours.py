@@ -5,7 +5,8 @@ whose centres are closer than r_i + r_j + skin; rows are filled in a fixed cell-
 so the list (and everything computed from it) does not depend on the thread count.  A reverse
 index (for every sphere, the pairs in which it is the second member) lets the force gather run
 per sphere without scatter-adds.  Sphere-wall list: the same CSR form for walls (planes,
-cylinders) closer than r + skin.  Cost: O(N) per build (counting sort into cells, 27-cell stencil), builds are rare.
+cylinders) closer than r + skin.  Cost: O(N) per build (counting sort into cells, 27-cell stencil), builds are rare.  Periodic
+domains (``rutlab.dem.periodic``): the grid spans one period and the stencil wraps.
 
 Contact history survives a rebuild: each new pair looks up its (i, j) in the old row i (rows
 are short) and inherits the tangential and rolling history; new pairs start at zero.
@@ -17,13 +18,26 @@ import numpy as np
 from numba import njit, prange
 
 from rutlab.core.cell_grid import cell_grid
+from rutlab.dem.periodic import minimum_image
 from rutlab.dem.walls import wall_gap
 
 
+@njit(cache=True, inline="always")
+def _stencil(c, n, periodic):
+    """The cell offsets to visit along one axis from cell c of n: -1..1 inside the grid, or
+    wrapped around a periodic axis (each distinct cell once when n < 3)."""
+    if periodic:
+        if n >= 3:
+            return -1, 2
+        return 0, n
+    return max(-1, -c), min(2, n - c)
+
+
 @njit(cache=True, parallel=True)
-def _pairs(position, radius, body, skin, grid, row_count, out_j, fill):
+def _pairs(position, radius, body, skin, grid, period, row_count, out_j, fill):
     """Count (fill=False) or fill (fill=True) the half list (``grid`` a
-    :class:`rutlab.core.cell_grid.CellGrid` of the sphere centres)."""
+    :class:`rutlab.core.cell_grid.CellGrid` of the sphere centres, periodic along the axes with
+    ``period`` > 0, distances in the minimum image)."""
     cell_of = grid.cell_of
     cell_start = grid.cell_start
     cell_items = grid.cell_items
@@ -32,6 +46,10 @@ def _pairs(position, radius, body, skin, grid, row_count, out_j, fill):
     nx = dims[0]
     ny = dims[1]
     nz = dims[2]
+    periodic_x = period[0] > 0.0
+    periodic_y = period[1] > 0.0
+    periodic_z = period[2] > 0.0
+    periodic_any = periodic_x or periodic_y or periodic_z
     for i in prange(n):
         c = cell_of[i]
         cx = c % nx
@@ -46,18 +64,15 @@ def _pairs(position, radius, body, skin, grid, row_count, out_j, fill):
         base = 0
         if fill:
             base = row_count[i]
-        for dz in range(-1, 2):
-            z = cz + dz
-            if z < 0 or z >= nz:
-                continue
-            for dy in range(-1, 2):
-                y = cy + dy
-                if y < 0 or y >= ny:
-                    continue
-                for dx in range(-1, 2):
-                    x = cx + dx
-                    if x < 0 or x >= nx:
-                        continue
+        z0, z1 = _stencil(cz, nz, periodic_z)
+        y0, y1 = _stencil(cy, ny, periodic_y)
+        x0, x1 = _stencil(cx, nx, periodic_x)
+        for dz in range(z0, z1):
+            z = (cz + dz) % nz
+            for dy in range(y0, y1):
+                y = (cy + dy) % ny
+                for dx in range(x0, x1):
+                    x = (cx + dx) % nx
                     cc = (z * ny + y) * nx + x
                     for m in range(cell_start[cc], cell_start[cc + 1]):
                         j = cell_items[m]
@@ -66,6 +81,8 @@ def _pairs(position, radius, body, skin, grid, row_count, out_j, fill):
                         ddx = position[j, 0] - xi
                         ddy = position[j, 1] - yi
                         ddz = position[j, 2] - zi
+                        if periodic_any:
+                            ddx, ddy, ddz = minimum_image(ddx, ddy, ddz, period)
                         cut = ri + radius[j]
                         if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
                             if fill:
@@ -146,8 +163,9 @@ def _walls(position, radius, skin, walls, row_count, out_w, start, fill):
 
 
 @njit(cache=True)
-def worst_overlap(position, radius, start, col):
-    """Largest overlap (r_i + r_j - d) / min(r_i, r_j) over the listed pairs, and the pair."""
+def worst_overlap(position, radius, start, col, period):
+    """Largest overlap (r_i + r_j - d) / min(r_i, r_j) over the listed pairs (d in the minimum
+    image of a domain of ``period``), and the pair."""
     worst = -np.inf
     wi = -1
     wj = -1
@@ -157,6 +175,7 @@ def worst_overlap(position, radius, start, col):
             dx = position[i, 0] - position[j, 0]
             dy = position[i, 1] - position[j, 1]
             dz = position[i, 2] - position[j, 2]
+            dx, dy, dz = minimum_image(dx, dy, dz, period)
             o = (radius[i] + radius[j] - np.sqrt(dx * dx + dy * dy + dz * dz)) / min(radius[i], radius[j])
             if o > worst:
                 worst = o
@@ -165,20 +184,23 @@ def worst_overlap(position, radius, start, col):
     return worst, wi, wj
 
 
-def build_pairs(position, radius, body, skin):
-    """Sphere-sphere half list: (start (n+1,), col (p,) int32, rstart, rk, ri)."""
+def build_pairs(position, radius, body, skin, origin=(0.0, 0.0, 0.0), period=(0.0, 0.0, 0.0)):
+    """Sphere-sphere half list: (start (n+1,), col (p,) int32, rstart, rk, ri); periodic along
+    the axes with ``period`` > 0 from ``origin`` (``rutlab.dem.periodic``)."""
     n = position.shape[0]
     if n == 0:
         z = np.zeros(1, np.int64)
         return z, np.zeros(0, np.int32), z.copy(), np.zeros(0, np.int32), np.zeros(0, np.int32)
     cell = 2.0 * float(radius.max()) + skin
-    grid = cell_grid(position, position.min(axis=0), position.max(axis=0), cell, 4 * n + 64)
+    period = np.asarray(period, dtype=np.float64)
+    lo = np.where(period > 0.0, np.asarray(origin, dtype=np.float64), position.min(axis=0))
+    grid = cell_grid(position, lo, position.max(axis=0), cell, 4 * n + 64, period)
     row_count = np.zeros(n, np.int64)
     dummy = np.zeros(0, np.int32)
-    _pairs(position, radius, body, skin, grid, row_count, dummy, False)
+    _pairs(position, radius, body, skin, grid, period, row_count, dummy, False)
     start = _prefix(row_count)
     col = np.empty(start[-1], np.int32)
-    _pairs(position, radius, body, skin, grid, start[:-1].copy(), col, True)
+    _pairs(position, radius, body, skin, grid, period, start[:-1].copy(), col, True)
     rstart, rk, ri = _reverse(start, col, n)
     return start, col, rstart, rk, ri
 

@@ -16,12 +16,15 @@ import numpy as np
 
 
 class Spheres(NamedTuple):
-    """Member spheres: centre (ns, 3) m, radius (ns,) m, clump (ns,), material (ns,)."""
+    """Member spheres: centre (ns, 3) m, radius (ns,) m, clump (ns,), material (ns,), and the
+    domain's period (3,) m (``rutlab.dem.periodic``: vectors between spheres in the minimum
+    image; 0 along a non-periodic axis)."""
 
     sphere_position: np.ndarray
     sphere_radius: np.ndarray
     sphere_body: np.ndarray
     sphere_material: np.ndarray
+    domain_period: np.ndarray
 
 
 class Bodies(NamedTuple):
@@ -104,7 +107,8 @@ class Placement(NamedTuple):
 
 
 def spheres(model, state) -> Spheres:
-    return Spheres(state.sphere_position, model.sphere_radius, model.sphere_body, model.sphere_material)
+    return Spheres(state.sphere_position, model.sphere_radius, model.sphere_body, model.sphere_material,
+                   np.asarray(model.domain_period, dtype=np.float64))
 
 
 def bodies(model, state) -> Bodies:

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rutlab.core.errors import InputError
-from rutlab.dem import forces, neighbours, records, walls
+from rutlab.dem import forces, neighbours, periodic, records, walls
 from rutlab.dem.integrate import place_spheres
 from rutlab.dem.quaternion import to_matrix
 
@@ -132,10 +132,12 @@ class State:
         The contact forces are recomputed after a rebuild, so their buffers are released first
         (lower peak memory while old and new lists coexist).
         """
+        periodic.wrap_bodies(model, self)
         x = self.sphere_position
         self.pair_force = None
         self.wall_force = None
-        start, col, rstart, rk, ri = neighbours.build_pairs(x, model.sphere_radius, model.sphere_body, model.skin)
+        start, col, rstart, rk, ri = neighbours.build_pairs(x, model.sphere_radius, model.sphere_body, model.skin,
+                                                            model.domain_origin, model.domain_period)
         wstart, wcol = neighbours.build_walls(x, model.sphere_radius, model.skin, records.walls(model, self))
         width_r = 3 if model.rolling_enabled else 0
         if inherit:
@@ -178,7 +180,8 @@ class State:
         """Reject initially interpenetrating clumps and particles outside a wall."""
         tol = model.overlap_tolerance
         x, r = self.sphere_position, model.sphere_radius
-        worst, i, j = neighbours.worst_overlap(x, r, self.pair_start, self.pair_col)
+        worst, i, j = neighbours.worst_overlap(x, r, self.pair_start, self.pair_col,
+                                               np.asarray(model.domain_period, dtype=np.float64))
         if worst > tol:
             bi, bj = int(model.sphere_body[i]), int(model.sphere_body[j])
             raise InputError(f"particle[{bi}] and particle[{bj}]", f"overlap {worst:.3g} of the smaller radius",
