@@ -83,8 +83,15 @@ from numba import njit, prange
 
 from rutlab.core.errors import InputError, require
 from rutlab.dem import records
-from rutlab.dem.diagnosis import (Context, check_walls_finite, energy_runaway, height_direction, non_finite,
-                                  pair_overlap, wall_overlap)
+from rutlab.dem.diagnosis import (
+    Context,
+    check_walls_finite,
+    energy_runaway,
+    height_direction,
+    non_finite,
+    pair_overlap,
+    wall_overlap,
+)
 from rutlab.dem.periodic import minimum_image
 from rutlab.dem.walls import wall_gap
 
