@@ -132,6 +132,12 @@ class BedSection(_Section):
                       "bed.h5 in the run directory (a relative path is relative to the scenario file)")
     checkpoint_interval: float = Field(0.05, gt=0.0, le=1e4, description="bed-checkpoint.h5 interval of simulated "
                                        "preparation time, s (the bed does not depend on it)")
+    block_length: float = Field(0.0, ge=0.0, le=100.0, description="prepare one x-periodic block of the bin's width "
+                                "and depth this long and tile the bin with copies of it, m (0: prepare the whole "
+                                "bin); preparation then costs the block, not the bin length")
+    block_file: str = Field("", description="block file (HDF5, bed-block.h5 of an earlier run) to tile instead of "
+                            "preparing the block; its gravel, bin width and bed keys must match (a relative path is "
+                            "relative to the scenario file)")
 
 
 class TireSection(_Section):
@@ -279,18 +285,28 @@ def check_consistency(s: Scenario) -> None:
     if s.tire.mass_scaling_time_step and s.run.dt and s.tire.mass_scaling_time_step > s.run.dt:
         raise InputError("tire.mass_scaling_time_step", s.tire.mass_scaling_time_step,
                          f"<= run.dt = {s.run.dt} s (the FE step is a sub-step of the coupled step)")
+    if s.bed.block_length > b.length:
+        raise InputError("bed.block_length", s.bed.block_length, f"<= bin.length = {b.length:g} m (0: no blocks)")
+    if 0.0 < s.bed.block_length < 6 * d_max:
+        raise InputError("bed.block_length", s.bed.block_length, f"0 (no blocks) or a block at least 6 particle "
+                         f"diameters ({6 * d_max:.3g} m) long")
+    if s.bed.block_file and not s.bed.block_length:
+        raise InputError("bed.block_file", s.bed.block_file, "empty unless bed.block_length > 0 (the block's length)")
     if s.test.start_gap + 0.0 > s.tire.outer_radius:
         raise InputError("test.start_gap", t.start_gap, "< tire.outer_radius")
 
 
 def absolute_bed_file(scenario, scenario_dir: Path | None):
-    """The scenario with ``bed.file`` made absolute (relative paths are relative to the scenario
-    file), so that the run directory's scenario.toml works from anywhere (resume, sweeps)."""
-    f = scenario.bed.file
-    if not f or Path(f).is_absolute() or scenario_dir is None:
+    """The scenario with ``bed.file`` and ``bed.block_file`` made absolute (relative paths are
+    relative to the scenario file), so that the run directory's scenario.toml works from anywhere
+    (resume, sweeps)."""
+    if scenario_dir is None:
         return scenario
-    bed = scenario.bed.model_copy(update={"file": str((scenario_dir / f).resolve())})
-    return scenario.model_copy(update={"bed": bed})
+    update = {key: str((scenario_dir / f).resolve()) for key in ("file", "block_file")
+              if (f := getattr(scenario.bed, key)) and not Path(f).is_absolute()}
+    if not update:
+        return scenario
+    return scenario.model_copy(update={"bed": scenario.bed.model_copy(update=update)})
 
 
 def load_scenario(path: str | Path | None = None) -> Scenario:

@@ -20,6 +20,15 @@ Protocol (``prepare_bed``; keys of the scenario's ``[gravel]``, ``[bin]`` and ``
 4. **Trim** the particles whose centre lies above ``height`` and settle again, now with the
    gravel's own friction.
 
+**Bed blocks** (``block_length`` > 0, issue 16 §1): steps 1-4 make one block of the bin's width
+and depth, ``block_length`` long and periodic along x (``rutlab.dem.periodic``: no end walls,
+clumps straddle the boundary), or ``block_file`` gives one made before.  5. **Tile**: copies of
+the block at x = 0, L_b, 2 L_b, ... fill the bin (a periodic block's copies meet without a seam);
+the particles that cross the bin's end walls are removed and the bed settles once more.  The
+cost of steps 1-4 is that of the block, whatever the bin length; the block is saved beside the
+bed (``bed-block.h5``, reusable for any bin length), and the bed's report records the block and
+the tiling (``block``).
+
 A preparation given :class:`BedCheckpoints` saves a :class:`Preparation` (phase, Model, State,
 what was measured) every ``bed.checkpoint_interval`` of simulated time and on SIGINT/SIGTERM, and
 continues from it when run again: the bed is bit-identical to an uninterrupted preparation.
@@ -72,6 +81,8 @@ INSERT_ATTEMPTS = 4
 INSERT_GROWTH = 1.25
 """A random insertion that finds no place is retried in a column this much taller, at most
 ``INSERT_ATTEMPTS`` times in all."""
+BLOCK_FILE = "bed-block.h5"
+"""The periodic block of a tiled bed, written beside its bed file (reusable: ``bed.block_file``)."""
 CHARACTERISTIC_SPEED = 2.0
 """Impact speed (m/s) for the Hertz time-step estimate of the tire test's particles."""
 
@@ -85,6 +96,8 @@ class Bed:
     state: object
     signature: dict
     report: dict = field(default_factory=dict)
+    block: Bed | None = None
+    """The periodic block the bed was tiled from (``bed.block_length`` > 0), else None."""
 
 
 LINEAR_LAW_KEYS = ("contact_law", "normal_stiffness", "tangential_stiffness_ratio")
@@ -95,13 +108,27 @@ change (so the beds of versions before them still load)."""
 def signature(scenario) -> dict:
     """The scenario keys a bed depends on (see the module docstring)."""
     bed = scenario.bed.model_dump()
-    bed.pop("file")
-    bed.pop("checkpoint_interval")
+    for key in ("file", "block_file", "checkpoint_interval"):
+        bed.pop(key, None)
+    if not bed["block_length"]:
+        bed.pop("block_length")          # an untiled bed: the signature of the versions before blocks
     gravel = scenario.gravel.model_dump()
     if gravel["contact_law"] == "hertz_mindlin":
         for key in LINEAR_LAW_KEYS:
             gravel.pop(key)
     return {"gravel": gravel, "bin": scenario.bin.model_dump(), "bed": bed, "seed": scenario.run.seed}
+
+
+def block_signature(scenario) -> dict:
+    """The keys a bed block depends on: the bed's, less the bin length."""
+    sig = signature(scenario)
+    sig["bin"].pop("length")
+    return sig
+
+
+def block_scenario(scenario):
+    """The scenario of the block of a tiled bed: the bin ``bed.block_length`` long."""
+    return scenario.model_copy(update={"bin": scenario.bin.model_copy(update={"length": scenario.bed.block_length})})
 
 
 def distribution(scenario) -> SizeDistribution:
@@ -110,10 +137,11 @@ def distribution(scenario) -> SizeDistribution:
 
 
 def bin_builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 1e-3,
-             friction: float | None = None) -> tuple[ModelBuilder, Material]:
+                friction: float | None = None, periodic: bool = False) -> tuple[ModelBuilder, Material]:
     """Builder with the gravel and the bin walls (floor z = 0, 0 <= x <= L, |y| <= W/2).
     ``overlap_tolerance``: the initial overlaps allowed (a settled bed has contact overlaps);
-    ``friction``: particle friction to use instead of the gravel's (deposition)."""
+    ``friction``: particle friction to use instead of the gravel's (deposition); ``periodic``:
+    periodic along x over [0, L) instead of the end walls (a bed block)."""
     b_ = scenario.bin
     mat = scenario.gravel.material()
     if friction is not None:
@@ -132,22 +160,30 @@ def bin_builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 
     b.set_pair("gravel", "floor", friction=b_.floor_friction)
     w = 0.5 * b_.width
     b.add_wall((0.0, 0.0, 0.0), (0, 0, 1), "floor", name="floor")
-    b.add_wall((0.0, 0.0, 0.0), (1, 0, 0), "wall", name="x_min")
-    b.add_wall((b_.length, 0.0, 0.0), (-1, 0, 0), "wall", name="x_max")
+    if periodic:
+        b.set_periodic("x", 0.0, b_.length)
+    else:
+        b.add_wall((0.0, 0.0, 0.0), (1, 0, 0), "wall", name="x_min")
+        b.add_wall((b_.length, 0.0, 0.0), (-1, 0, 0), "wall", name="x_max")
     b.add_wall((0.0, -w, 0.0), (0, 1, 0), "wall", name="y_min")
     b.add_wall((0.0, w, 0.0), (0, -1, 0), "wall", name="y_max")
     return b, mat
 
 
-def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int = 1000):
+def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int = 1000, periodic_x: bool = False):
     """Random sequential addition of clumps: for every template (largest first) a random centre
     and orientation such that every member sphere lies inside the box [lower, upper] and
     overlaps no member sphere placed before.  Returns (centres (n, 3), quaternions (n, 4)).
+    ``periodic_x``: the box is periodic along x (centres uniform in [lower_x, upper_x), member
+    spheres may cross, overlaps in the minimum image).
     Raises InputError when a particle finds no place in ``tries`` attempts (box too full)."""
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
     n = len(templates)
     r_max = max(float(t.sphere_radius.max()) for t in templates)
     cell = 2.0 * r_max
+    period = float(upper[0] - lower[0]) if periodic_x else 0.0
+    nx = max(1, int(period / cell)) if periodic_x else 0
+    edge = np.array([period / nx if periodic_x else cell, cell, cell])
     grid: dict[tuple, list[int]] = {}
     placed_x: list[np.ndarray] = []
     placed_r: list[float] = []
@@ -163,18 +199,25 @@ def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int 
             off = np.asarray(tpl.sphere_offset) @ to_matrix(q).T
             lo = (lower + rr[:, None] - off).max(axis=0)
             hi = (upper - rr[:, None] - off).min(axis=0)
+            if periodic_x:
+                lo[0], hi[0] = lower[0], upper[0]
             if np.any(hi <= lo):
                 continue
             c = rng.uniform(lo, hi)
             xs = c + off
-            keys = np.floor(xs / cell).astype(np.int64)
+            keys = np.floor((xs - lower) / edge).astype(np.int64)
+            if periodic_x:
+                keys[:, 0] %= nx
             near = {j for k in keys for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)
-                    for j in grid.get((k[0] + dx, k[1] + dy, k[2] + dz), ())}
+                    for j in grid.get(((k[0] + dx) % nx if periodic_x else k[0] + dx, k[1] + dy, k[2] + dz), ())}
             if near:
                 idx = np.fromiter(near, np.int64)
                 other = np.asarray([placed_x[j] for j in idx])
                 orad = np.asarray([placed_r[j] for j in idx])
-                d2 = ((xs[:, None, :] - other[None]) ** 2).sum(axis=2)
+                sep = xs[:, None, :] - other[None]
+                if periodic_x:
+                    sep[..., 0] -= period * np.floor(sep[..., 0] / period + 0.5)
+                d2 = (sep ** 2).sum(axis=2)
                 if np.any(d2 < (rr[:, None] + orad[None]) ** 2):
                     continue
             pos[i], quat[i] = c, q
@@ -216,8 +259,8 @@ def settle(model, state, dt: float, rest: float, limit: float, progress=None, la
 
 def _rebuild(scenario, model, state, keep: np.ndarray, friction: float | None = None):
     """A new model and state with the particles ``keep`` only (at their current poses, at rest;
-    their contact overlaps are allowed, up to the DEM health bound)."""
-    b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=friction)
+    their contact overlaps are allowed, up to the DEM health bound), periodic if ``model`` is."""
+    b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=friction, periodic=model.periodic)
     tpl = [model.templates[k] for k in model.body_template[keep]]
     b.add_particles(tpl, mat.name, state.body_position[keep], quaternion=state.body_quaternion[keep])
     return b.build()
@@ -236,6 +279,8 @@ class Preparation:
     dt: float
     rest: float
     info: dict
+    block: Bed | None = None
+    """The finished periodic block, once a tiled bed's block is done (phase ``tile`` on)."""
 
 
 @dataclass
@@ -263,8 +308,12 @@ def prepare_bed(scenario, progress=None, checkpoints: BedCheckpoints | None = No
     t_wall = time.perf_counter()
     sig = signature(scenario)
     prep = _load_preparation(checkpoints, sig) if checkpoints is not None else None
-    if prep is None:
-        prep = _insert(scenario)
+    if prep is None and scenario.bed.block_file:
+        block = _load_block(scenario)
+        prep = _tile_preparation(scenario, block)
+        prep.block = block
+    elif prep is None:
+        prep = _insert(block_scenario(scenario) if scenario.bed.block_length else scenario)
     wall_before = prep.info.get("wall_s", 0.0)
 
     def tick():
@@ -281,24 +330,54 @@ def prepare_bed(scenario, progress=None, checkpoints: BedCheckpoints | None = No
                              checkpoints.stop.signal_number)
 
     while prep.phase != "done":
-        _PHASE_RUNNERS[prep.phase](scenario, prep, progress, tick)
-    model, state, info = prep.model, prep.state, prep.info
+        # the phases before the tiling prepare the block: a bin block_length long, periodic
+        in_block = prep.model.periodic and prep.phase != "tile"
+        if prep.phase == "tile":
+            prep.info["wall_s"] = wall_before + time.perf_counter() - t_wall
+        _PHASE_RUNNERS[prep.phase](block_scenario(scenario) if in_block else scenario, prep, progress, tick)
+    report = _measure(scenario, prep.model, prep.state, prep.info, prep.dt,
+                      wall_s=wall_before + time.perf_counter() - t_wall)
+    if prep.block is not None:
+        report["block"] = dict(prep.info["tiling"], block=prep.block.report)
+    return Bed(prep.model, prep.state, sig, report, prep.block)
+
+
+def _measure(scenario, model, state, info: dict, dt: float, wall_s: float) -> dict:
+    """The report of a finished bed (module docstring); its clock is reset to zero."""
     bn = scenario.bin
     d = 2.0 * 0.5 * (scenario.gravel.radius_min + scenario.gravel.radius_max)
     h = surface_height(model, state, 2.0 * d, 2.0 * d, bn.length, bn.width)
     bulk = bulk_packing(model, state, bn.length, bn.width, d)
     state.time = 0.0
     state.step_count = 0
-    report = {
+    return {
         "particles": model.body_count, "spheres": model.sphere_count, "inserted": info["inserted"],
         "surface_height_m": h, "packing_fraction": bulk.packing_fraction, "equivalent_height_m": bulk.height,
         "insertion_column_m": info["column"],
-        "settled": bool(info["settled"] and info["settled2"]), "settle_time_s": info["t_settle"],
-        "compaction_time_s": info.get("t_compact", 0.0), "trim_settle_time_s": info["t_settle2"], "dt_s": prep.dt,
-        "wall_s": wall_before + time.perf_counter() - t_wall, **info.get("compaction", {}),
+        "settled": bool(info["settled"] and info["settled2"] and info.get("tiling", {}).get("settled", True)),
+        "settle_time_s": info["t_settle"],
+        "compaction_time_s": info.get("t_compact", 0.0), "trim_settle_time_s": info["t_settle2"], "dt_s": dt,
+        "wall_s": wall_s, **info.get("compaction", {}),
         "shapes": shape_counts(model),
     }
-    return Bed(model, state, sig, report)
+
+
+def _load_block(scenario) -> Bed:
+    """The block of ``bed.block_file``, checked against the scenario (gravel, bin width, bed)."""
+    from pathlib import Path
+
+    path = Path(scenario.bed.block_file)
+    if not path.is_file():
+        raise InputError("bed.block_file", str(path), "an existing block file (bed-block.h5 of an earlier run), "
+                         "or empty to prepare the block")
+    saved = load_checkpoint(path)
+    if any(k not in saved for k in ("model", "state", "signature")) or not getattr(saved["model"], "periodic", False):
+        raise InputError("bed.block_file", str(path), "a periodic bed block written by rutlab (bed-block.h5)")
+    diff = _differences(saved["signature"], block_signature(scenario))
+    if diff:
+        raise InputError("bed.block_file", str(path), "a block made with the scenario's [gravel], bin width, [bed] "
+                         "and run.seed; this one differs in " + "; ".join(diff))
+    return Bed(saved["model"], saved["state"], saved["signature"], saved.get("report", {}))
 
 
 def _load_preparation(checkpoints: BedCheckpoints, sig: dict) -> Preparation | None:
@@ -317,7 +396,9 @@ def _load_preparation(checkpoints: BedCheckpoints, sig: dict) -> Preparation | N
 
 
 def _insert(scenario) -> Preparation:
-    """Phase 1: random sequential addition in the insertion column; the settling phase next."""
+    """Phase 1: random sequential addition in the insertion column; the settling phase next.
+    With ``bed.block_length`` > 0 (``scenario`` the block's) the bin is periodic along x."""
+    periodic = scenario.bed.block_length > 0.0
     g, bn, bd = scenario.gravel, scenario.bin, scenario.bed
     rng = np.random.default_rng(scenario.run.seed)
     dist = distribution(scenario)
@@ -334,13 +415,14 @@ def _insert(scenario) -> Preparation:
         # the walls exclude a layer one particle radius thick, so in a narrow bin the nominal
         # fraction can be out of reach: a taller column then (reported as insertion_column_m)
         try:
-            pos, quat = insert_random(tpls, (0.0, -0.5 * bn.width, 0.0), (bn.length, 0.5 * bn.width, column), rng)
+            pos, quat = insert_random(tpls, (0.0, -0.5 * bn.width, 0.0), (bn.length, 0.5 * bn.width, column), rng,
+                                      periodic_x=periodic)
             break
         except InputError:
             if attempt == INSERT_ATTEMPTS - 1:
                 raise
             column *= INSERT_GROWTH
-    b, mat = bin_builder(scenario, column, friction=bd.deposition_friction)
+    b, mat = bin_builder(scenario, column, friction=bd.deposition_friction, periodic=periodic)
     b.add_particles(tpls, mat.name, pos, quaternion=quat)
     model, state = b.build()
     dt = TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
@@ -367,7 +449,8 @@ def _phase_compact(scenario, prep, progress, tick):
     bd = scenario.bed
     model, state = prep.model, prep.state
     top = float((state.sphere_position[:, 2] + model.sphere_radius).max())
-    b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=bd.deposition_friction)
+    b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=bd.deposition_friction,
+                         periodic=model.periodic)
     b.add_material(Material("plate", young=2.0e11, poisson=0.3, density=7850.0, friction=0.0,
                             restitution=mat.restitution, contact_law=mat.contact_law))
     plate = b.add_wall((0.0, 0.0, top + 1e-3), (0, 0, -1), "plate", name="plate")
@@ -449,17 +532,78 @@ def _phase_trim_settle(scenario, prep, progress, tick):
     settled, t = settle(prep.model, prep.state, prep.dt, prep.rest, scenario.bed.max_settle_time, progress, "trim",
                         t0=prep.phase_start, tick=tick)
     prep.info.update(settled2=settled, t_settle2=t)
+    _next(prep, "tile" if prep.model.periodic else "done")
+
+
+def _phase_tile(scenario, prep, progress, tick):
+    """Phase 5a: the finished block is kept (``prep.block``, measured as a bed of its own) and
+    the bin is filled with copies of it (:func:`_tile_preparation`)."""
+    block = Bed(prep.model, prep.state, block_signature(scenario),
+                _measure(block_scenario(scenario), prep.model, prep.state, prep.info, prep.dt,
+                         wall_s=prep.info.get("wall_s", 0.0)))
+    tiled = _tile_preparation(scenario, block, prep.info)
+    prep.model, prep.state, prep.phase, prep.phase_start = tiled.model, tiled.state, tiled.phase, tiled.phase_start
+    prep.info, prep.block = tiled.info, block
+
+
+def _tile_preparation(scenario, block: Bed, info: dict | None = None) -> Preparation:
+    """Copies k = 0, 1, ... of the periodic ``block`` at x + k L_b fill the bin [0, L]; the
+    particles with a member sphere beyond x = 0 or x = L are removed (the end walls); the
+    ``tile_settle`` phase next."""
+    bm, bs = block.model, block.state
+    lb = float(bm.domain_period[0])
+    length = scenario.bin.length
+    copies = int(math.ceil(length / lb - 1e-9))
+    r = bm.sphere_radius
+    xs_lo = np.minimum.reduceat(bs.sphere_position[:, 0] - r, bm.body_sphere_start[:-1])
+    xs_hi = np.maximum.reduceat(bs.sphere_position[:, 0] + r, bm.body_sphere_start[:-1])
+    pos, quat, tpl, removed = [], [], [], 0
+    for k in range(copies):
+        shift = k * lb
+        keep = (xs_lo + shift >= 0.0) & (xs_hi + shift <= length)
+        removed += int((~keep & (xs_lo + shift < length)).sum())
+        pos.append(bs.body_position[keep] + (shift, 0.0, 0.0))
+        quat.append(bs.body_quaternion[keep])
+        tpl += [bm.templates[t] for t in bm.body_template[keep]]
+    b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP)
+    b.add_particles(tpl, mat.name, np.concatenate(pos), quaternion=np.concatenate(quat))
+    model, state = b.build()
+    dt = block.report.get("dt_s") or TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
+    d = scenario.gravel.radius_min + scenario.gravel.radius_max
+    rest = scenario.bed.rest_energy * float(model.body_mass.mean()) * GRAVITY * d
+    info = dict(info) if info is not None else {
+        "inserted": block.report.get("inserted", bm.body_count), "column": block.report.get("insertion_column_m"),
+        "settled": block.report.get("settled", True), "settled2": True, "t_settle": block.report.get("settle_time_s"),
+        "t_settle2": block.report.get("trim_settle_time_s")}
+    info["tiling"] = {"block_length_m": lb, "copies": copies, "block_particles": bm.body_count,
+                      "removed_at_end_walls": removed, "block_file": scenario.bed.block_file or None}
+    return Preparation("tile_settle", model, state, state.time, dt, rest, info)
+
+
+def _phase_tile_settle(scenario, prep, progress, tick):
+    """Phase 5b: settle the tiled bed against its end walls."""
+    settled, t = settle(prep.model, prep.state, prep.dt, prep.rest, scenario.bed.max_settle_time, progress, "tile",
+                        t0=prep.phase_start, tick=tick)
+    prep.info["tiling"].update(settled=settled, settle_time_s=t)
     _next(prep, "done")
 
 
 _PHASE_RUNNERS = {"settle": _phase_settle, "compact": _phase_compact, "compact_press": _phase_compact_press,
                   "compact_lift": _phase_compact_lift, "compact_settle": _phase_compact_settle,
-                  "trim": _phase_trim, "trim_settle": _phase_trim_settle}
+                  "trim": _phase_trim, "trim_settle": _phase_trim_settle, "tile": _phase_tile,
+                  "tile_settle": _phase_tile_settle}
 
 
 def save_bed(path, bed: Bed) -> None:
-    """Write the bed (atomic HDF5 checkpoint)."""
+    """Write the bed (atomic HDF5 checkpoint); a tiled bed's block goes beside it, in
+    ``bed-block.h5`` (:data:`BLOCK_FILE`), unless it came from ``bed.block_file``."""
+    from pathlib import Path
+
     save_checkpoint(path, model=bed.model, state=bed.state, signature=bed.signature, report=bed.report)
+    if bed.block is not None and not bed.report.get("block", {}).get("block_file"):
+        block = bed.block
+        save_checkpoint(Path(path).with_name(BLOCK_FILE), model=block.model, state=block.state,
+                        signature=block.signature, report=block.report)
 
 
 def _differences(saved: dict, wanted: dict) -> list[str]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rutlab.dem.packing import BedPacking, bed_packing
+from rutlab.dem.packing import BedPacking, bed_packing, solid_fraction_profile
 
 WALL_MARGIN = 2.0
 """The bulk packing is measured this many mean diameters clear of the side and end walls."""
@@ -51,3 +51,27 @@ def shape_counts(model) -> dict[str, int]:
 def particle_volumes(model) -> np.ndarray:
     """Volume of every particle (its template's union volume), m^3."""
     return np.array([model.templates[k].volume for k in model.body_template])
+
+
+def x_profile(model, state, width: float, height: float, diameter: float, slices) -> dict:
+    """Profiles along x of a bed (the seam check of a tiled bed, issue 16 §1): for every slice
+    (x0, x1) of ``slices``, the solid fraction of the union of the spheres in the box
+    x0..x1, ``WALL_MARGIN`` diameters clear of the side walls, one diameter clear of the floor
+    and of the surface ``height`` (``rutlab.dem.packing.solid_fraction_profile``, voxels of d/8),
+    and the floor pressure: the normal force of the spheres on the floor wall whose centre lies
+    in the slice over the slice's floor area (Pa).  Returns x (slice centres), packing, floor_pressure."""
+    floor = next(k for k, w in enumerate(model.walls) if w.name == "floor")
+    margin = WALL_MARGIN * diameter
+    x_s = state.sphere_position[:, 0]
+    rows = np.repeat(np.arange(model.sphere_count), np.diff(state.wall_start))
+    on_floor = state.wall_col == floor
+    centre, packing, pressure = [], [], []
+    for x0, x1 in slices:
+        _, phi, _ = solid_fraction_profile(state.sphere_position, model.sphere_radius,
+                                           (x0, -0.5 * width + margin, diameter),
+                                           (x1, 0.5 * width - margin, height - diameter), diameter / 8.0)
+        inside = on_floor & (x_s[rows] >= x0) & (x_s[rows] < x1)
+        centre.append(0.5 * (x0 + x1))
+        packing.append(float(phi.mean()))
+        pressure.append(float(state.wall_force[inside, 2].sum()) / ((x1 - x0) * width))
+    return {"x": np.array(centre), "packing": np.array(packing), "floor_pressure": np.array(pressure)}
