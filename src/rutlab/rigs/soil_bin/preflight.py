@@ -16,8 +16,11 @@ Errors (:class:`InputError`, exit status 2), on top of the schema's types and ra
   (``rutlab.coupling.timestep``); the rig checks the exact limit of the
   prepared bed again;
 * a bed whose estimated memory exceeds this machine's memory;
-* a ``bed.file`` that does not exist (give the scenario with ``bed.file`` made absolute, as
-  ``run_scenario`` does).
+* a ``bed.file`` or ``bed.block_file`` that does not exist (give the scenario with the files
+  made absolute, as ``run_scenario`` does).
+
+Warnings include an end clearance shorter than the passive zone the tire pushes ahead of it
+(:func:`passive_zone`).
 
 The limits use the smallest particles, so they are a lower bound on the limits of any bed the
 scenario can produce (the Rayleigh time and the collision time both grow with the radius).
@@ -54,6 +57,13 @@ memory without contacts (50,000 spheres); doubled for the contact lists and hist
 dense bed."""
 UNSCALED_FE_STEP = 0.85e-6
 """FE stable step of the tire's unscaled cord layers (s), for the estimate without mass scaling."""
+TILE_SETTLE_TIME = 0.2
+"""Simulated time (s) the settle of a tiled bed typically needs (measured 0.18 s, issue 16)."""
+PASSIVE_SINKAGE = 0.0536
+"""Sinkage (m) for the passive-zone estimate: the seed paper's steady sinkage at 20 % slip."""
+PASSIVE_FRICTION_ANGLE = 45.0
+"""Bulk friction angle (deg) for the passive-zone estimate: dense gravel (peak 40-50 deg, the
+calibration targets of docs/calibration.md)."""
 STEP_MARGIN = 0.9
 """A set ``run.dt`` above this fraction of the stable limit is legal but warned about."""
 
@@ -103,8 +113,12 @@ def estimate(scenario, limits: dict | None = None) -> dict:
     dt_fe = tire_test.FE_SUBSTEP_SAFETY * (scenario.tire.mass_scaling_time_step or UNSCALED_FE_STEP)
     substeps = max(1, math.ceil(dt / dt_fe))
     steps = scenario.end_time / dt
-    bed_s = 0.0 if scenario.bed.file else (PREPARATION_TIME / (BED_FACTOR * limits["max_stable"]) * spheres
-                                           * DEM_SECONDS_PER_SPHERE_STEP)
+    bed = scenario.bed
+    # a tiled bed prepares its block (unless given) and settles the whole bin once
+    prepared = spheres * (bed.block_length / b.length if bed.block_length else 1.0)
+    prep_time = (0.0 if bed.block_file else PREPARATION_TIME * prepared) + (TILE_SETTLE_TIME * spheres
+                                                                           if bed.block_length else 0.0)
+    bed_s = 0.0 if bed.file else (prep_time / (BED_FACTOR * limits["max_stable"]) * DEM_SECONDS_PER_SPHERE_STEP)
     test_s = steps * (spheres * DEM_SECONDS_PER_SPHERE_STEP + substeps * scenario.tire.elements
                       * FE_SECONDS_PER_ELEMENT_STEP)
     total = bed_s + test_s
@@ -119,6 +133,9 @@ def preflight(scenario) -> dict:
     if scenario.bed.file and not Path(scenario.bed.file).is_file():
         raise InputError("bed.file", scenario.bed.file, "an existing bed file written by rutlab (relative paths "
                          "are relative to the scenario file), or empty to prepare a bed")
+    if scenario.bed.block_file and not scenario.bed.file and not Path(scenario.bed.block_file).is_file():
+        raise InputError("bed.block_file", scenario.bed.block_file, "an existing block file (bed-block.h5 of an "
+                         "earlier run; relative paths are relative to the scenario file), or empty to prepare one")
     limits = time_step_limits(scenario)
     r = scenario.run
     if r.dt is not None and r.dt > limits["coupled_max_stable"]:
@@ -133,6 +150,16 @@ def preflight(scenario) -> dict:
                          f"{memory / 2**30:.1f} GiB (reduce bin.length, bin.width or bed.height, or use larger "
                          f"gravel.radius_min/radius_max)")
     return {"limits": limits, "estimate": est, "warnings": warnings(scenario, limits, est, memory)}
+
+
+def passive_zone(scenario) -> float:
+    """Length (m) of the zone ahead of the contact that the tire pushes: the Rankine passive
+    wedge of a wall of height z, z tan(45 deg + phi / 2) (Terzaghi, Theoretical Soil Mechanics
+    1943, ch. 4; the bulldozing zone of Bekker's wheel theory), with z the paper's sinkage
+    :data:`PASSIVE_SINKAGE` (at most the bed depth) and phi :data:`PASSIVE_FRICTION_ANGLE`, plus two
+    particle diameters."""
+    z = min(PASSIVE_SINKAGE, scenario.bed.height)
+    return z * math.tan(math.radians(45.0 + 0.5 * PASSIVE_FRICTION_ANGLE)) + 4.0 * scenario.gravel.radius_max
 
 
 def warnings(scenario, limits: dict, est: dict, memory: float) -> list[str]:
@@ -169,6 +196,11 @@ def warnings(scenario, limits: dict, est: dict, memory: float) -> list[str]:
     if scenario.bin.width < t.section_width + 10.0 * d_max:
         out.append(f"bin.width = {scenario.bin.width:g} m leaves under 5 particle diameters each side of the "
                    "tire: the side walls confine the berms")
+    zone = passive_zone(scenario)
+    if test.end_clearance < zone:
+        out.append(f"test.end_clearance = {test.end_clearance:g} m is shorter than the passive zone ahead of the "
+                   f"tire (about {zone:.3g} m at {1e3 * PASSIVE_SINKAGE:.1f} mm sinkage, phi "
+                   f"{PASSIVE_FRICTION_ANGLE:g} deg): the end wall stands in the gravel the tire pushes")
     if bed.insertion_fraction > 0.35:
         out.append(f"bed.insertion_fraction = {bed.insertion_fraction:g}: random insertion may not place "
                    "all particles")
