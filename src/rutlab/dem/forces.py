@@ -12,6 +12,10 @@ Stages (each a Numba kernel, all deterministic and independent of the thread cou
    Wall reactions are summed per fixed block of clumps and then over blocks, so they too are
    independent of the thread count.
 
+Frozen clumps (``rutlab.dem.active``): rows without an active sphere, pairs of two frozen spheres
+and frozen spheres' wall contacts are skipped (their history and force kept); frozen clumps get
+no gather (force and torque zero).
+
 Geometry (x_i - x_j in the minimum image of a periodic domain, ``rutlab.dem.periodic``):
 n = (x_i - x_j)/|x_i - x_j| (j -> i), overlap delta = r_i + r_j - |x_i - x_j|,
 contact point c = x_j + (r_j - delta/2) n (middle of the overlap).  Wall: gap g and normal n
@@ -81,16 +85,23 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
     force = contacts.pair_force
     period = spheres.domain_period
     periodic = period[0] > 0.0 or period[1] > 0.0 or period[2] > 0.0
+    act = spheres.sphere_active
+    live = spheres.sphere_live
     n = xs.shape[0]
     for i in prange(n):
+        if not live[i]:
+            continue              # no active sphere in this row (rutlab.dem.active)
         xi = xs[i, 0]
         yi = xs[i, 1]
         zi = xs[i, 2]
         ri = rad[i]
         bi = sbody[i]
         mi = smat[i]
+        act_i = act[i]
         for k in range(start[i], start[i + 1]):
             j = col[k]
+            if not act_i and not act[j]:
+                continue          # two frozen spheres: history and force kept
             dx = xi - xs[j, 0]
             dy = yi - xs[j, 1]
             dz = zi - xs[j, 2]
@@ -192,8 +203,11 @@ def wall_forces(spheres, bodies, pairs, walls, contacts, dt, rolling):
     hist = contacts.wall_history
     roll = contacts.wall_rolling
     force = contacts.wall_force
+    act = spheres.sphere_active
     n = xs.shape[0]
     for i in prange(n):
+        if not act[i]:
+            continue              # frozen: history and force kept
         ri = rad[i]
         bi = sbody[i]
         mi = smat[i]
@@ -334,6 +348,7 @@ def gather(spheres, clumps, gravity, pairs, wall_contacts, walls, rolling, wall_
     period = spheres.domain_period
     periodic = period[0] > 0.0 or period[1] > 0.0 or period[2] > 0.0
     body_sphere_start = clumps.body_sphere_start
+    body_active = clumps.body_active
     xb = clumps.body_position
     mb = clumps.body_mass
     body_force = clumps.body_force
@@ -350,6 +365,11 @@ def gather(spheres, clumps, gravity, pairs, wall_contacts, walls, rolling, wall_
             wall_reaction_blocks[blk, w, 1] = 0.0
             wall_reaction_blocks[blk, w, 2] = 0.0
         for b in range(blk * GATHER_BLOCK, min(nb, (blk + 1) * GATHER_BLOCK)):
+            if not body_active[b]:
+                for d in range(3):
+                    body_force[b, d] = 0.0
+                    body_torque[b, d] = 0.0
+                continue          # frozen (rutlab.dem.active)
             fx = mb[b] * gravity[0]
             fy = mb[b] * gravity[1]
             fz = mb[b] * gravity[2]

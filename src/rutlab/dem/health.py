@@ -168,6 +168,7 @@ def _scan(clumps, spheres, pairs, wall_contacts, walls, gravity, h_top, e_base, 
     torque = clumps.body_torque
     mass = clumps.body_mass
     free = clumps.body_free
+    body_active = clumps.body_active
     sphere_start = clumps.body_sphere_start
     xs = spheres.sphere_position
     rad = spheres.sphere_radius
@@ -217,7 +218,7 @@ def _scan(clumps, spheres, pairs, wall_contacts, walls, gravity, h_top, e_base, 
                 elif bad_f < 0.0:
                     bad_f = b
                 continue
-            if not free[b]:
+            if not free[b] or not body_active[b]:
                 continue
             e = 0.5 * (v[b, 0] * v[b, 0] + v[b, 1] * v[b, 1] + v[b, 2] * v[b, 2]) + 0.5 * (
                 omega[b, 0] * angmom[b, 0] + omega[b, 1] * angmom[b, 1] + omega[b, 2] * angmom[b, 2]) / mass[b]

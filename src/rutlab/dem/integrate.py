@@ -172,7 +172,7 @@ def _place_sphere(s, b, sphere_offset, body_position, body_quaternion, sphere_po
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def kick(clumps, h):
-    """Half kick of all free bodies: v += h F/m, L += h T (``clumps`` a
+    """Half kick of all free, active bodies: v += h F/m, L += h T (``clumps`` a
     :class:`rutlab.dem.records.Clumps` record)."""
     x = clumps.body_position
     q = clumps.body_quaternion
@@ -185,14 +185,16 @@ def kick(clumps, h):
     inertia = clumps.body_inertia
     iso = clumps.body_isotropic
     body_free = clumps.body_free
+    body_active = clumps.body_active
     for b in prange(x.shape[0]):
-        if body_free[b]:
+        if body_free[b] and body_active[b]:
             _kick_body(b, v, lm, w, f, t, m, inertia, iso, q, h)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def kick_drift_place(clumps, placement, h, dt):
-    """First half kick, drift and rotation of every free body, then its spheres' positions
+    """First half kick, drift and rotation of every free, active body, then the spheres' positions
+    of every active body
     (records :class:`rutlab.dem.records.Clumps` and ``Placement``).  One pass over the clumps
     (one kernel launch) for stages 1-3 of the step.
     """
@@ -212,7 +214,10 @@ def kick_drift_place(clumps, placement, h, dt):
     xs = placement.sphere_position
     xs0 = placement.sphere_build_position
     disp2 = placement.sphere_displacement2
+    body_active = clumps.body_active
     for b in prange(x.shape[0]):
+        if not body_active[b]:
+            continue                  # frozen (rutlab.dem.active): at rest, its spheres in place
         if body_free[b]:
             _kick_body(b, v, lm, w, f, t, m, inertia, iso, q, h)
             _drift_body(b, x, q, v, lm, w, inertia, iso, dt)

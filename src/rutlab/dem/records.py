@@ -14,17 +14,22 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rutlab.dem import active
+
 
 class Spheres(NamedTuple):
     """Member spheres: centre (ns, 3) m, radius (ns,) m, clump (ns,), material (ns,), and the
     domain's period (3,) m (``rutlab.dem.periodic``: vectors between spheres in the minimum
-    image; 0 along a non-periodic axis)."""
+    image; 0 along a non-periodic axis); whether each sphere is active and whether its row of
+    the neighbour list holds an active sphere (ns,) bool (``rutlab.dem.active``)."""
 
     sphere_position: np.ndarray
     sphere_radius: np.ndarray
     sphere_body: np.ndarray
     sphere_material: np.ndarray
     domain_period: np.ndarray
+    sphere_active: np.ndarray
+    sphere_live: np.ndarray
 
 
 class Bodies(NamedTuple):
@@ -80,7 +85,8 @@ class WallContacts(NamedTuple):
 
 class Clumps(NamedTuple):
     """What the velocity-Verlet kernels read and write per clump (``rutlab.dem.integrate``):
-    pose, momenta, forces, mass properties, and which clumps move."""
+    pose, momenta, forces, mass properties, and which clumps move: the free ones (Model) that
+    are active (State, ``rutlab.dem.active``)."""
 
     body_position: np.ndarray
     body_quaternion: np.ndarray
@@ -93,6 +99,7 @@ class Clumps(NamedTuple):
     body_inertia: np.ndarray
     body_isotropic: np.ndarray
     body_free: np.ndarray
+    body_active: np.ndarray
     body_sphere_start: np.ndarray
 
 
@@ -107,8 +114,9 @@ class Placement(NamedTuple):
 
 
 def spheres(model, state) -> Spheres:
+    active.ensure(model, state)
     return Spheres(state.sphere_position, model.sphere_radius, model.sphere_body, model.sphere_material,
-                   np.asarray(model.domain_period, dtype=np.float64))
+                   np.asarray(model.domain_period, dtype=np.float64), state.sphere_active, state.sphere_live)
 
 
 def bodies(model, state) -> Bodies:
@@ -130,9 +138,11 @@ def wall_contacts(state) -> WallContacts:
 
 
 def clumps(model, state) -> Clumps:
+    active.ensure(model, state)
     return Clumps(state.body_position, state.body_quaternion, state.body_velocity, state.body_angular_momentum,
                   state.body_angular_velocity, state.body_force, state.body_torque, model.body_mass,
-                  model.body_inertia, model.body_isotropic, model.body_free, model.body_sphere_start)
+                  model.body_inertia, model.body_isotropic, model.body_free, state.body_active,
+                  model.body_sphere_start)
 
 
 def placement(model, state) -> Placement:

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rutlab.core.errors import InputError
-from rutlab.dem import forces, neighbours, periodic, records, walls
+from rutlab.dem import active, forces, neighbours, periodic, records, walls
 from rutlab.dem.integrate import place_spheres
 from rutlab.dem.quaternion import to_matrix
 
@@ -67,6 +67,9 @@ class State:
     wall_history: np.ndarray = None
     wall_rolling: np.ndarray = None
     wall_force: np.ndarray = None
+    body_active: np.ndarray = None
+    sphere_active: np.ndarray = None
+    sphere_live: np.ndarray = None
     neighbour_builds: int = 0
     health_record: object = None
     forces_current: bool = False
@@ -161,6 +164,7 @@ class State:
         self.wall_force = np.zeros((wcol.shape[0], 3))
         self.sphere_build_position[:] = x
         self.sphere_displacement2[:] = 0.0
+        active.update_live_rows(model, self)
         self.wall_build_point[:] = self.wall_point
         self.wall_build_radius[:] = self.wall_radius
         self.neighbour_builds += 1

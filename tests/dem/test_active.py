@@ -1,0 +1,134 @@
+"""Active and frozen clumps (rutlab.dem.active), issue 16 §2.
+
+* A frozen clump is an immovable body at rest: it does not move, the contacts between frozen
+  spheres keep their history and force, and the active clumps move exactly as they move against
+  the same clumps held fixed (``fixed=True``, a model-level immovable body): bit for bit, since
+  both see a partner of zero velocity at the same place.
+* Hand-over: a settled bed frozen outside a box and activated again carries on from the
+  contact state it had (histories kept), so nothing jumps: the kinetic energy after the
+  reactivation stays at the settled level (measured 0.63 x the peak of the bed left alone,
+  bound 2 x), while dropping the histories instead (the bed's tangential springs lost) makes
+  the bed slump (measured 40 x, bound 10 x): the test can tell a hand-over that loses the
+  contact state.
+"""
+
+import numpy as np
+import pytest
+
+from rutlab.contact.materials import Material
+from rutlab.core.errors import InputError
+from rutlab.dem import ModelBuilder, run, step, templates
+from rutlab.dem import active as act
+from rutlab.dem.quaternion import random_unit
+
+GRAVEL = Material("gravel", young=1e8, poisson=0.3, density=2600.0, friction=0.6, restitution=0.4)
+DT = 1e-5
+
+
+def _bed(fixed_mask=None, seed=2):
+    """192 dimers and spheres dropped in a 0.2 x 0.1 m box."""
+    rng = np.random.default_rng(seed)
+    b = ModelBuilder(gravity=(0.0, 0.0, -9.81))
+    b.add_material(GRAVEL)
+    b.add_box((0.0, 0.0, 0.0), (0.2, 0.1, 0.5), "gravel")
+    g = np.stack(np.meshgrid(np.arange(8), np.arange(4), np.arange(6), indexing="ij"), -1).reshape(-1, 3)
+    pos = (g + 0.5) * 0.025
+    dimer = templates.from_spheres([[-0.004, 0.0, 0.0], [0.004, 0.0, 0.0]], [0.007, 0.007])
+    quat = random_unit(len(pos), rng)
+    for k, (x, q) in enumerate(zip(pos, quat)):
+        fixed = bool(fixed_mask[k]) if fixed_mask is not None else False
+        b.add_particle(dimer if k % 2 else templates.sphere(0.008), "gravel", x, quaternion=q, fixed=fixed)
+    return b.build()
+
+
+@pytest.fixture(scope="module")
+def settled():
+    m, s = _bed()
+    run(m, s, 0.6, DT)
+    return m, s
+
+
+def test_frozen_clumps_hold_still_and_keep_their_contacts(settled):
+    import copy
+
+    m, s = settled
+    s = copy.deepcopy(s)
+    frozen = s.body_position[:, 0] < 0.1
+    woken, fz = act.set_active(m, s, ~frozen)
+    assert (woken, fz) == (0, int(frozen.sum())) and fz > 50
+    x0 = s.body_position.copy()
+    q0 = s.body_quaternion.copy()
+    rows = np.repeat(np.arange(m.sphere_count), np.diff(s.pair_start))
+    both = ~s.sphere_active[rows] & ~s.sphere_active[s.pair_col]
+    hist0, force0 = s.pair_history[both].copy(), s.pair_force[both].copy()
+    builds = s.neighbour_builds
+    # drop a sphere onto the active half so that it moves
+    s.body_velocity[~frozen & (s.body_position[:, 2] > s.body_position[:, 2].max() - 0.02)] = (0.0, 0.0, -1.0)
+    run(m, s, s.time + 0.05, DT)
+    assert np.array_equal(s.body_position[frozen], x0[frozen]) and np.array_equal(s.body_quaternion[frozen], q0[frozen])
+    assert not np.any(s.body_velocity[frozen]) and not np.any(s.body_force[frozen])
+    if s.neighbour_builds == builds:               # same list: the frozen pairs' state untouched
+        assert np.array_equal(s.pair_history[both], hist0) and np.array_equal(s.pair_force[both], force0)
+    assert np.abs(s.body_position[~frozen] - x0[~frozen]).max() > 1e-4     # the active half moved
+    assert act.counts(m, s)["frozen_particles"] == int(frozen.sum())
+
+
+def test_active_clumps_move_as_against_the_same_clumps_held_fixed():
+    m, s = _bed()
+    run(m, s, 0.1, DT)                              # still falling and colliding
+    frozen = s.body_position[:, 0] < 0.1
+    s.body_velocity[frozen] = 0.0                  # what set_active does to the frozen ones
+    s.body_angular_momentum[frozen] = 0.0
+    s.body_angular_velocity[frozen] = 0.0
+    # the twin: the same poses, the frozen ones as fixed particles of the model
+    mf, sf = _bed(fixed_mask=frozen)
+    for name in ("body_position", "body_quaternion", "body_velocity", "body_angular_momentum",
+                 "body_angular_velocity"):
+        getattr(sf, name)[:] = getattr(s, name)
+    sf.place_spheres(mf)
+    sf.rebuild_neighbours(mf, inherit=False)
+    s.pair_history[:] = 0.0
+    s.rebuild_neighbours(m, inherit=False)
+    act.set_active(m, s, ~frozen)
+    s.forces_current = sf.forces_current = False
+    for _ in range(2000):
+        step(m, s, DT)
+        step(mf, sf, DT)
+    assert np.array_equal(s.body_position[~frozen], sf.body_position[~frozen])
+    assert np.array_equal(s.body_velocity[~frozen], sf.body_velocity[~frozen])
+    assert np.abs(s.body_position[~frozen] - sf.body_position[~frozen]).max() == 0.0
+
+
+def _peak_energy(m, s, ms):
+    """Largest kinetic energy of the bed over the next ``ms`` milliseconds, less the one most
+    energetic clump (a sphere that spins freely on the settled bed: 5e-6 J, 99 % of the total)."""
+    peak = 0.0
+    for _ in range(ms):
+        run(m, s, s.time + 0.001, DT)
+        peak = max(peak, float(np.sort(s.body_kinetic_energy(m))[:-1].sum()))
+    return peak
+
+
+def test_reactivating_a_settled_region_does_not_jump(settled):
+    import copy
+
+    m, s = settled
+    reference = _peak_energy(m, copy.deepcopy(s), 40)           # the bed left alone: 3.1e-8 J
+    s = copy.deepcopy(s)
+    outside = (s.body_position[:, 0] > 0.12) & act.at_rest(m, s, 1e-4 * m.body_mass.mean() * 9.81 * 0.016)
+    assert outside.sum() > 50
+    act.set_active(m, s, ~outside)
+    _peak_energy(m, s, 20)
+    act.set_active(m, s, np.ones(m.body_count, bool))
+    assert _peak_energy(m, s, 20) <= 2.0 * reference                  # measured 0.63 x
+    # the same bed with its contact histories dropped (tangential springs lost) slumps
+    lost = copy.deepcopy(settled[1])
+    lost.pair_history[:] = 0.0
+    lost.wall_history[:] = 0.0
+    assert _peak_energy(m, lost, 20) > 10.0 * reference               # measured 40 x
+
+
+def test_a_wrong_activity_array_is_refused(settled):
+    m, s = settled
+    with pytest.raises(InputError, match="active"):
+        act.set_active(m, s, np.ones(3, bool))
