@@ -169,3 +169,39 @@ def test_speed_and_slip_from_the_rim_kinematics(run):
     dtheta = float(np.sum(0.5 * (spin[w][1:] + spin[w][:-1]) * np.diff(t[w])))
     assert dx / (t[w][-1] - t[w][0]) == pytest.approx(test.velocity, rel=1e-9)
     assert 1.0 - dx / (scenario.reference_radius * dtheta) == pytest.approx(test.slip, rel=1e-9)
+
+
+ACTIVE_BOX = {"enabled": True, "ahead": 0.35, "behind": 0.3}
+"""A moving active region for the small case: 0.35 m ahead of the axle (front contact half-length
+0.14 m + passive zone 0.2 m) and 0.3 m behind it."""
+
+
+@pytest.fixture(scope="module")
+def boxed(run, tmp_path_factory):
+    """The small case again on the same bed (its bed.h5), with only the particles in
+    :data:`ACTIVE_BOX` integrated."""
+    _, _, out = run
+    case = {k: dict(v) for k, v in CASE.items()}
+    case["bed"]["file"] = str(out / "bed.h5")
+    case["active"] = ACTIVE_BOX
+    summary = run_scenario(scenario_from_dict(case), tmp_path_factory.mktemp("boxed"))
+    return summary
+
+
+@pytest.mark.slow
+def test_a_large_enough_active_region_gives_the_same_steady_means(run, boxed):
+    """Issue 16 §2: the tire test with the moving active region gives the steady means of the
+    fully active bed within their standard deviations, |m_box - m_full| <= sqrt(s_box^2 +
+    s_full^2).  Measured when written (full / box, mean +- std): vertical force 10,201 +- 1,274 /
+    10,062 +- 1,034 N, drawbar pull -908 +- 673 / -515 +- 895 N, torque 441 +- 161 / 601 +- 313
+    N m, sinkage 37.7 +- 1.4 / 38.0 +- 2.1 mm: differences 0.08-0.45 of the bound.  The region
+    did freeze particles (1,239 of 1,435 active on average over the window) and the tire never
+    touched a frozen one."""
+    _, full, _ = run
+    for key in ("vertical_force_N", "tractive_force_N", "torque_Nm", "sinkage_m"):
+        a, b = full["steady"][key], boxed["steady"][key]
+        assert abs(a["mean"] - b["mean"]) <= math.hypot(a["std"], b["std"]), (key, a, b)
+    region = boxed["active_region"]
+    assert region["enabled"] and region["active_particles_window_max"] < region["particles"] == full["particles"]
+    assert region["frozen_tire_contacts_max"] == 0
+    assert full["active_region"]["active_particles_window_mean"] == full["particles"]

@@ -202,6 +202,21 @@ class TestSection(_Section):
         return self
 
 
+class ActiveSection(_Section):
+    """The moving active region (issue 16 §2): only the particles near the tire move."""
+
+    enabled: bool = Field(False, description="move only the particles in a box that travels with the tire; the "
+                          "others are frozen at rest (rutlab.dem.active)")
+    ahead: float = Field(0.6, gt=0.0, le=100.0, description="the box reaches this far ahead of the axle, m")
+    behind: float = Field(0.6, gt=0.0, le=100.0, description="the box reaches this far behind the axle, m")
+    side: float = Field(0.0, ge=0.0, le=100.0, description="half-width of the box about the tire's centre plane, m "
+                        "(0: the whole bin width)")
+    depth: float = Field(0.0, ge=0.0, le=100.0, description="the box reaches this far below the bed surface, m "
+                         "(0: the whole bed depth)")
+    rest_energy: float = Field(1e-3, gt=0.0, le=1e3, description="a particle the box has left is frozen once its "
+                               "kinetic energy is below this x m g d (m, d: mean particle mass and diameter), -")
+
+
 class Scenario(_Section):
     """A soil-bin tire test (see the module docstring)."""
 
@@ -211,6 +226,7 @@ class Scenario(_Section):
     bed: BedSection = Field(default_factory=BedSection, description="bed preparation")
     tire: TireSection = Field(default_factory=TireSection, description="FE tire")
     test: TestSection = Field(default_factory=TestSection, description="test protocol")
+    active: ActiveSection = Field(default_factory=ActiveSection, description="moving active region")
 
     @field_validator("*", mode="before")
     @classmethod

@@ -201,6 +201,21 @@ def warnings(scenario, limits: dict, est: dict, memory: float) -> list[str]:
         out.append(f"test.end_clearance = {test.end_clearance:g} m is shorter than the passive zone ahead of the "
                    f"tire (about {zone:.3g} m at {1e3 * PASSIVE_SINKAGE:.1f} mm sinkage, phi "
                    f"{PASSIVE_FRICTION_ANGLE:g} deg): the end wall stands in the gravel the tire pushes")
+    act = scenario.active
+    if act.enabled:
+        half = scenario.contact_half_length()
+        if act.ahead < half + zone:
+            out.append(f"active.ahead = {act.ahead:g} m does not cover the front half of the contact and the passive "
+                       f"zone ahead of it (about {half + zone:.3g} m): the tire pushes frozen gravel")
+        if act.behind < half + 2.0 * d_max:
+            out.append(f"active.behind = {act.behind:g} m does not cover the rear half of the contact (about "
+                       f"{half:.3g} m) and two particle diameters: the rut recovers against frozen gravel")
+        if 0.0 < act.side < 0.5 * t.section_width + 5.0 * d_max:
+            out.append(f"active.side = {act.side:g} m leaves under 5 particle diameters beside the tire: the "
+                       "berms form against frozen gravel")
+        if 0.0 < act.depth < 0.5 * bed.height:
+            out.append(f"active.depth = {act.depth:g} m is under half the bed depth: the load spreads into "
+                       "frozen gravel")
     if bed.insertion_fraction > 0.35:
         out.append(f"bed.insertion_fraction = {bed.insertion_fraction:g}: random insertion may not place "
                    "all particles")

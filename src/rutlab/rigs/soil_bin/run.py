@@ -56,7 +56,7 @@ from rutlab.coupling import step
 from rutlab.coupling.health import CouplingHealthBounds
 from rutlab.dem.health import HealthBounds
 from rutlab.fem import element_stress
-from rutlab.rigs.soil_bin import tire_test
+from rutlab.rigs.soil_bin import active_region, tire_test
 from rutlab.rigs.soil_bin.bed import Bed, BedCheckpoints, load_bed, prepare_bed, save_bed
 from rutlab.rigs.soil_bin.preflight import preflight
 from rutlab.rigs.protocol import Schedule, run_loop
@@ -358,6 +358,7 @@ class _TireTestLoop:
         row = tire_test.measure(self.scenario, self.model, state, self.rig, tire_test.previous_row(self.history))
         for c in tire_test.HISTORY_COLUMNS:
             self.history[c].append(row[c])
+        active_region.update(self.scenario, self.model, state, self.rig.surface_height)
         self.session["timing"].append([row["time_s"], (now - self.t_row) / (k - self.k_row)])
         self.t_row, self.k_row = now, k
         _write_tables(self.run_dir, self.history, self.session)
@@ -466,5 +467,19 @@ def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
         "ms_per_step": 1e3 * session["loop_wall_s"] / max(state.step_count, 1),
         "bed": session["bed"], "wall_s": session["bed"]["setup_wall_s"] + session["loop_wall_s"],
         "run_segments": session["segments"], "warnings": session["warnings"], "pid": os.getpid(),
+        "active_region": _active_summary(scenario, h, window, dm.body_count),
     }
     return summary
+
+
+def _active_summary(scenario, h: dict, window, particles: int) -> dict:
+    """The moving active region's keys, the active particles over the steady window (mean and
+    largest) against the bed's, and the most tire contacts seen on frozen particles."""
+    sel = (h["time_s"] >= window[0]) & (h["time_s"] <= window[1])
+    act = h["active_particles"][sel]
+    act = act[np.isfinite(act)]
+    frozen = h["frozen_tire_contacts"]
+    return {**scenario.active.model_dump(), "particles": particles,
+            "active_particles_window_mean": float(act.mean()) if act.size else None,
+            "active_particles_window_max": int(act.max()) if act.size else None,
+            "frozen_tire_contacts_max": int(np.nanmax(frozen)) if np.isfinite(frozen).any() else 0}

@@ -33,6 +33,9 @@ Measured every ``run.output_interval`` (``HISTORY_COLUMNS``):
   the undisturbed bed surface h_s (h_s + R when a node lies at the bottom) (m);
 * deflection: R - (z_rim - lowest outer node z) (m; negative when inflation grew the tire);
 * slip: 1 - v_x / (omega R) from the rim's actual motion;
+* active particles: the clumps integrated (all, unless the moving active region
+  ``rutlab.rigs.soil_bin.active_region`` is enabled), and the tire's contacts on frozen ones (0
+  in a large enough box);
 * damper force: the rig's vertical damper on the rim, -c v_z with c = ``test.vertical_damping``
   (N; 0 by default). It damps the loaded tire's bounce on the bed (a dashpot in the loading
   carriage, as a soil-bin rig's vertical guidance has) and vanishes in the steady state, where
@@ -52,12 +55,14 @@ from rutlab.coupling.timestep import estimates as coupling_time_step_limits
 from rutlab.fem import FemOptions, init_state, stable_time_step
 from rutlab.fem.damping import relative_damping_force
 from rutlab.fem.tire import TireParameters, build_tire_model, generate_tire
+from rutlab.rigs.soil_bin import active_region
 
 HISTORY_COLUMNS = (
     "time_s", "pressure_Pa", "rim_x_m", "rim_z_m", "rim_vx_m_s", "rim_vz_m_s", "spin_rad_s", "slip",
     "vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "damper_force_N", "sinkage_m",
     "deflection_m",
     "contacts", "kinetic_energy_J", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms",
+    "active_particles", "frozen_tire_contacts",
 )
 """Columns of history.csv (name_unit): physics only, so that the file is bit-identical between
 runs of the same scenario (the wall time per step goes to timing.csv)."""
@@ -145,6 +150,7 @@ def build_rig(scenario, bed):
               fe_substeps=substeps, body_start=ds.body_position.copy(),
               outer_nodes=np.unique(mesh.surfaces["outer"]), time_step=limits,
               mass_scaling=dict(fm.mass_scaling))
+    active_region.update(scenario, model, state, h_s)
     return model, state, rig
 
 
@@ -209,6 +215,8 @@ def measure(scenario, model, state, rig: Rig, previous: dict | None = None) -> d
         "deflection_m": R - (float(x_rim[2]) - z_low),
         "contacts": int(cs.contact_count), "kinetic_energy_J": ke_dem + fs.energy_kinetic,
         "rim_impulse_x_Ns": impulse_x, "rim_angular_impulse_y_Nms": impulse_y,
+        "active_particles": int(ds.body_active.sum()) if ds.body_active is not None else dm.body_count,
+        "frozen_tire_contacts": active_region.frozen_tire_contacts(model, state),
     }
 
 
