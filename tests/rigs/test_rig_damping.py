@@ -35,6 +35,13 @@ def test_rim_damper_and_relative_damping():
     assert np.all(f[tied, :2] == 0.0)
     # relative damping after the drive ramp: alpha = tire.damping = 80 1/s
     np.testing.assert_allclose(f[free], -80.0 * fm.node_mass[free, None] * u[free], rtol=1e-12, atol=1e-15)
+    # released (issue 16 §3): from test.damper_release on the damper carries nothing
+    released = Scenario.model_validate({"test": {"vertical_damping": 5000.0, "damper_release": 0.5},
+                                        "tire": {"damping": 80.0}})
+    assert damper_force(released, model, SimpleNamespace(fem=fs, time=0.4999)) == 2000.0
+    f[:] = 0.0
+    apply_damping(released, model, state)
+    assert damper_force(released, model, state) == 0.0 and np.all(f[tied, 2] == 0.0)
 
 
 def test_tread_keys_are_the_gravel_tire_pair_values():

@@ -345,3 +345,28 @@ def test_soil_bin_benchmark_starts_from_the_runs_own_state_after_the_load_ramp(r
         assert result["ms_per_step"] == pytest.approx(result["dem_only_ms_per_step"] * result["coupled_over_dem"])
         assert all(0.0 <= v <= 1.0 for k, v in result["shares"].items() if k != "python_and_launch")
         assert sum(v for k, v in result["shares"].items() if k != "python_and_launch") <= 1.0 + 1e-9
+
+
+def test_a_run_until_steady_ends_at_the_first_steady_row_and_says_so(reference, bed_file, tmp_path, monkeypatch):
+    """``test.until_steady``: the run ends after the history row at which its window is steady
+    (here made steady at t >= 8 ms by replacing the test with a clock), checkpointed, with its
+    last ParaView frame, status finished and ``ended`` = "steady"; the rows up to there are the
+    uninterrupted run's, bit for bit.  A run whose window never becomes steady ends at its
+    longest travel, ``ended`` = "end of travel"."""
+    import rutlab.rigs.soil_bin.run as run_module
+
+    monkeypatch.setattr(run_module, "_steady_now", lambda scenario, history, state: state.time >= 0.008)
+    data = {k: dict(v) for k, v in CASE.items()}
+    data["bed"]["file"] = str(bed_file)
+    data["test"]["until_steady"] = True
+    summary = run_scenario(scenario_from_dict(data), tmp_path / "steady")
+    assert summary["ended"] == "steady" and summary["until_steady"]
+    assert 0.008 <= summary["simulated_s"] < 0.008 + CASE["run"]["output_interval"] + 1e-9
+    ref_rows = (reference[0] / "history.csv").read_text().splitlines()
+    rows = (tmp_path / "steady" / "history.csv").read_text().splitlines()
+    assert rows == ref_rows[:len(rows)] and len(rows) < len(ref_rows)
+    assert json.loads((tmp_path / "steady" / "status.json").read_text())["status"] == "finished"
+    frames = [ds.get("timestep") for ds in ET.parse(tmp_path / "steady" / "vtk" / "run.pvd").getroot().iter("DataSet")]
+    assert float(frames[-1]) == pytest.approx(summary["simulated_s"], rel=1e-12)
+    assert load_checkpoint(tmp_path / "steady" / "checkpoint.h5")["state"].time == summary["simulated_s"]
+    assert reference[1]["ended"] == "end of travel" and not reference[1]["until_steady"]

@@ -90,3 +90,15 @@ def test_contact_length_is_the_extent_of_the_loaded_contacts():
     forces = np.array([[0, 0, 1.0], [0, 0, 2.0], [1.0, 0, 0], [0, 0, 0]])   # the last carries nothing
     assert contact_length(points, forces) == pytest.approx(0.21)
     assert contact_length(points[:1], forces[:1]) == 0.0
+
+
+def test_a_run_until_steady_waits_for_a_complete_window_after_the_drive_ramp():
+    """``test.until_steady`` ends a run only once its last ``steady_window`` m of travel all lie
+    after the drive ramp (rutlab.rigs.soil_bin.steadiness.window_complete) and are steady."""
+    from rutlab.rigs.soil_bin.steadiness import window_complete
+
+    h = _history(np.random.default_rng(0))          # 0.6 m of travel from t = 0, x from 0.2 m
+    assert window_complete(h, 0.5, drive_end=0.0) and window_complete(h, 0.6, drive_end=0.0)
+    assert not window_complete(h, 0.61, drive_end=0.0)
+    assert not window_complete(h, 0.5, drive_end=0.2)          # only 0.4 m after the ramp
+    assert not window_complete({"time_s": [0.0, 0.1], "rim_x_m": [0.0, 0.1]}, 0.05, drive_end=0.2)

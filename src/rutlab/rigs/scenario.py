@@ -179,6 +179,9 @@ class TestSection(_Section):
     drive_end: float = Field(0.015, gt=0.0, le=100.0, description="end of the velocity and spin ramp, s")
     vertical_damping: float = Field(0.0, ge=0.0, le=1e7, description="viscous damper of the loading carriage on the "
                                     "rim's vertical motion, N s/m (0: the paper's free rim)")
+    damper_release: float | None = Field(None, gt=0.0, le=100.0, description="the vertical damper is released "
+                                         "(carries no force) from this time on, s, so that the steady window carries "
+                                         "the whole load through the gravel; automatic: never released")
     velocity: float = Field(1.0, ge=0.01, le=20.0, description="forward rim velocity, m/s (paper: not given)")
     slip: float = Field(0.2, ge=-1.0, le=0.9, description="slip s = 1 - v / (omega R), -")
     reference_radius: float | None = Field(None, gt=0.0, le=2.0, description="R in the slip, m; automatic: "
@@ -186,6 +189,9 @@ class TestSection(_Section):
     travel: float = Field(1.0, gt=0.0, le=100.0, description="distance travelled after the velocity ramp, m")
     duration: float | None = Field(None, gt=0.0, le=100.0, description="total simulated time, s; overrides travel")
     steady_window: float = Field(0.3, gt=0.0, le=100.0, description="the last this many metres of travel are the steady window, m")
+    until_steady: bool = Field(False, description="end the run at the first history row whose steady window (the "
+                               "last steady_window m, all after the drive ramp) is steady (summary.json "
+                               "'steadiness'); test.travel is then the longest travel")
     start_gap: float = Field(0.0, ge=0.0, le=0.2, description="gap between the tire's lowest point and the bed surface "
                              "at the start (0: touching; the rim is free vertically, so the inflation growth lifts it), m")
     end_clearance: float = Field(0.1, ge=0.0, le=10.0, description="clearance between the contact zone and the bin's "
@@ -197,6 +203,9 @@ class TestSection(_Section):
             raise ValueError(f"test.load_end = {self.load_end} must be > test.load_start = {self.load_start}")
         if self.drive_end <= self.drive_start:
             raise ValueError(f"test.drive_end = {self.drive_end} must be > test.drive_start = {self.drive_start}")
+        if self.damper_release is not None and self.damper_release < self.load_end:
+            raise ValueError(f"test.damper_release = {self.damper_release} must be >= test.load_end = "
+                             f"{self.load_end} (release the damper after the load bounce)")
         if self.duration is not None and self.duration <= self.drive_end:
             raise ValueError(f"test.duration = {self.duration} must be > test.drive_end = {self.drive_end}")
         return self

@@ -101,8 +101,9 @@ def estimate(scenario, limits: dict | None = None) -> dict:
     """Rough size and wall time of a run before it starts: particle and sphere counts from the
     bed volume at a packing of :data:`PACKING`, the step from the stable limit, the FE sub-steps
     from the mass-scaling step, times the measured costs per sphere-step and element-step on a
-    2-core machine; a 16-core workstation is taken as 8x faster (ideal scaling of the Numba
-    kernels, an optimistic bound); memory at :data:`BYTES_PER_SPHERE`."""
+    2-core machine, the DEM part for the spheres of the moving active box (:func:`active_fraction`);
+    a 16-core workstation is taken as 8x faster (ideal scaling of the Numba kernels, an
+    optimistic bound); memory at :data:`BYTES_PER_SPHERE`."""
 
     limits = limits or time_step_limits(scenario)
     g, b = scenario.gravel, scenario.bin
@@ -119,12 +120,28 @@ def estimate(scenario, limits: dict | None = None) -> dict:
     prep_time = (0.0 if bed.block_file else PREPARATION_TIME * prepared) + (TILE_SETTLE_TIME * spheres
                                                                            if bed.block_length else 0.0)
     bed_s = 0.0 if bed.file else (prep_time / (BED_FACTOR * limits["max_stable"]) * DEM_SECONDS_PER_SPHERE_STEP)
-    test_s = steps * (spheres * DEM_SECONDS_PER_SPHERE_STEP + substeps * scenario.tire.elements
+    moving = spheres * active_fraction(scenario)
+    test_s = steps * (moving * DEM_SECONDS_PER_SPHERE_STEP + substeps * scenario.tire.elements
                       * FE_SECONDS_PER_ELEMENT_STEP)
     total = bed_s + test_s
-    return {"particles": int(particles), "spheres": int(spheres), "dt_s": dt, "steps": int(steps),
+    return {"particles": int(particles), "spheres": int(spheres), "active_spheres": int(moving), "dt_s": dt,
+            "steps": int(steps),
             "fe_substeps": substeps, "bed_s": bed_s, "test_s": test_s, "this_machine_s": total,
             "workstation_16_core_s": total / 8.0, "memory_bytes": spheres * BYTES_PER_SPHERE}
+
+
+def active_fraction(scenario) -> float:
+    """The share of the bed inside the moving active box (1 without one): its length, width and
+    depth over the bin's, each at most 1."""
+    a, b = scenario.active, scenario.bin
+    if not a.enabled:
+        return 1.0
+    f = min(1.0, (a.ahead + a.behind) / b.length)
+    if a.side > 0.0:
+        f *= min(1.0, 2.0 * a.side / b.width)
+    if a.depth > 0.0:
+        f *= min(1.0, a.depth / scenario.bed.height)
+    return f
 
 
 def preflight(scenario) -> dict:

@@ -62,7 +62,7 @@ from rutlab.rigs.soil_bin.preflight import preflight
 from rutlab.rigs.protocol import Schedule, run_loop
 from rutlab.rigs.scenario import absolute_bed_file
 from rutlab.rigs.soil_bin.plots import plot_displacement_map, plot_histories
-from rutlab.rigs.soil_bin.steadiness import contact_length, steadiness
+from rutlab.rigs.soil_bin.steadiness import contact_length, steadiness, window_complete
 
 PAPER_SINKAGE = 0.0536
 """Steady rim sinkage at 20 % slip reported by the seed paper (m)."""
@@ -394,6 +394,8 @@ def _run_test(scenario, run_dir, model, state, rig, history, series, session, pr
     def halt(state, k):
         if stop.requested or (stop_at is not None and state.time >= stop_at - 0.5 * dt):
             return stop.name or f"stop_at {stop_at:g} s"
+        if scenario.test.until_steady and k % schedule.output_every == 0 and _steady_now(scenario, history, state):
+            return STEADY
         return None
 
     try:
@@ -407,13 +409,31 @@ def _run_test(scenario, run_dir, model, state, rig, history, series, session, pr
         _write_status(run_dir, "failed", state, reason=exc.summary,
                       checkpoint_time_s=session["checkpoint_time_s"])
         raise
-    if reason:
+    if reason == STEADY:
+        loop.frame(state)                     # the last frame of a run that ended when steady
+    elif reason:
         _write_status(run_dir, "stopped", state, reason=reason, checkpoint_time_s=state.time)
         raise RunStopped(run_dir, state.time, state.step_count, reason, stop.signal_number)
+    session["ended"] = "steady" if reason == STEADY else "end of travel"
     summary = finite_or_null(_finish(scenario, run_dir, model, state, rig, history, session))
     write_json_atomic(run_dir / "summary.json", summary)
     _write_status(run_dir, "finished", state, checkpoint_time_s=state.time)
     return summary
+
+
+STEADY = "steady"
+"""The reason a ``test.until_steady`` run ends before its longest travel."""
+
+
+def _steady_now(scenario, history: dict, state) -> bool:
+    """A ``test.until_steady`` run's test at a history row: its steady window is complete
+    (after the drive ramp) and steady."""
+    if not window_complete(history, scenario.test.steady_window, scenario.test.drive_end):
+        return False
+    contacts = state.coupling.contacts()
+    report = steadiness(history, tire_test.steady_window(scenario, history), scenario.test.load,
+                        contact_length(contacts["point"], contacts["force"]))
+    return report["steady"]
 
 
 def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
@@ -467,6 +487,7 @@ def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
         "ms_per_step": 1e3 * session["loop_wall_s"] / max(state.step_count, 1),
         "bed": session["bed"], "wall_s": session["bed"]["setup_wall_s"] + session["loop_wall_s"],
         "run_segments": session["segments"], "warnings": session["warnings"], "pid": os.getpid(),
+        "ended": session.get("ended", "end of travel"), "until_steady": scenario.test.until_steady,
         "active_region": _active_summary(scenario, h, window, dm.body_count),
     }
     return summary

@@ -115,3 +115,12 @@ def failed(report: dict) -> list[str]:
                 out.append(f"{name}: {c['value']:.3g} {c['unit']} (95 % interval {c['ci95'][0]:.3g} to "
                            f"{c['ci95'][1]:.3g}), steady means within +-{c['threshold']:.3g}")
     return out
+
+
+def window_complete(history: dict, window_travel: float, drive_end: float) -> bool:
+    """The last ``window_travel`` m of travel all lie after ``drive_end`` (the steady window of a
+    run that may end now: ``test.until_steady``)."""
+    t = np.asarray(history["time_s"], dtype=float)
+    x = np.asarray(history["rim_x_m"], dtype=float)
+    after = t >= drive_end
+    return bool(after.any() and x[-1] - x[after][0] >= window_travel)

@@ -39,7 +39,9 @@ Measured every ``run.output_interval`` (``HISTORY_COLUMNS``):
 * damper force: the rig's vertical damper on the rim, -c v_z with c = ``test.vertical_damping``
   (N; 0 by default). It damps the loaded tire's bounce on the bed (a dashpot in the loading
   carriage, as a soil-bin rig's vertical guidance has) and vanishes in the steady state, where
-  v_z = 0: its steady-window mean is reported to show that it does not carry load.
+  v_z = 0: its steady-window mean is reported to show that it does not carry load; with
+  ``test.damper_release`` it is released (0) from that time on, so that the whole load goes
+  through the gravel in the steady window.
 """
 
 from __future__ import annotations
@@ -155,7 +157,10 @@ def build_rig(scenario, bed):
 
 
 def damper_force(scenario, model, state) -> float:
-    """Force of the rig's vertical damper on the rim, -c v_z (N)."""
+    """Force of the rig's vertical damper on the rim, -c v_z (N); 0 from ``test.damper_release``."""
+    release = scenario.test.damper_release
+    if release is not None and state.time >= release:
+        return 0.0
     b = model.fem.body_index("rim")
     return -scenario.test.vertical_damping * float(state.fem.body_velocity[b, 2])
 
