@@ -33,6 +33,9 @@ def test_builtin_and_paper_scenarios_load():
     load_scenario(DEFAULT_SCENARIO)
     paper = load_scenario(ROOT / "examples" / "paper.toml")
     assert paper.gravel.radius_min == 0.005 and paper.test.slip == 0.2 and paper.tire.outer_radius == 0.445
+    steady = load_scenario(ROOT / "examples" / "steady.toml")
+    assert steady.active.enabled and steady.test.until_steady and steady.bed.block_length > 0.0
+    assert paper.active.enabled and paper.test.until_steady and paper.bed.block_length > 0.0
 
 
 def test_bin_too_short_is_named():

@@ -5,7 +5,9 @@
 Run directory (``DESIGN.md`` contract; every file written atomically):
 
 * ``scenario.toml``: the fully resolved scenario;
-* ``bed.h5``: the prepared bed (unless ``bed.file`` named an existing one);
+* ``bed.h5``: the prepared bed (unless ``bed.file`` named an existing one), and beside it
+  ``bed-block.h5``, the periodic block a tiled bed was made of (``bed.block_length``, unless
+  ``bed.block_file`` named one);
 * ``history.csv``: one row per ``run.output_interval``, the columns
   :data:`rutlab.rigs.soil_bin.tire_test.HISTORY_COLUMNS` (units in the names); physics only, bit-identical
   between runs of the same scenario, whether resumed or not;
@@ -17,7 +19,8 @@ Run directory (``DESIGN.md`` contract; every file written atomically):
 * ``plots/``: vertical force, tractive force, torque and sinkage against time (the paper's
   Figs. 8-10) and ``displacement_map.png`` (Fig. 7: vertical displacement of the near-surface
   particles, rut and berms);
-* ``vtk/``: ``particles_NNNNNN.vtp`` (spheres: clump id, shape, displacement, velocity),
+* ``vtk/``: ``particles_NNNNNN.vtp`` (spheres: clump id, shape, displacement, velocity, active
+  (1) or frozen (0)),
   ``tire_NNNNNN.vtu`` (displacement, contact force and pressure, von Mises stress) and
   ``run.pvd`` (the series for ParaView), every ``run.vtk_interval``;
 * ``checkpoint.h5``: the coupled Model and State, rig, history and output counters at the
@@ -54,6 +57,7 @@ from rutlab.core.vtk import PvdSeries, write_hex_vtu, write_spheres_vtp
 from rutlab.coupling import health as coupling_health
 from rutlab.coupling import step
 from rutlab.coupling.health import CouplingHealthBounds
+from rutlab.dem import active as dem_active
 from rutlab.dem.health import HealthBounds
 from rutlab.fem import element_stress
 from rutlab.rigs.soil_bin import active_region, tire_test
@@ -100,13 +104,14 @@ def _node_area(model, state) -> np.ndarray:
 def write_vtk(model, state, rig, vtk_dir: Path, series: PvdSeries, frame: int) -> None:
     """One ParaView frame: particles (.vtp) and tire (.vtu), added to ``series``."""
     dm, ds, fm, fs = model.dem, state.dem, model.fem, state.fem
+    dem_active.ensure(dm, ds)
     body = dm.sphere_body
     codes = np.array([SHAPE_CODES.get(t.name, -1) for t in dm.templates], dtype=np.int32)
     shape = codes[dm.body_template][body]
     disp = (ds.body_position - rig.body_start)[body]
     write_spheres_vtp(vtk_dir / f"particles_{frame:06d}.vtp", ds.sphere_position, dm.sphere_radius,
                       {"clump_id": body.astype(np.int64), "shape": shape, "displacement": disp,
-                       "velocity": ds.body_velocity[body]})
+                       "velocity": ds.body_velocity[body], "active": ds.sphere_active.astype(np.int8)})
     sigma, _ = element_stress(fm, fs)
     s = sigma - np.einsum("eii->e", sigma)[:, None, None] / 3.0 * np.eye(3)
     mises = np.sqrt(1.5 * np.einsum("eij,eij->e", s, s))
