@@ -132,3 +132,36 @@ def test_a_wrong_activity_array_is_refused(settled):
     m, s = settled
     with pytest.raises(InputError, match="active"):
         act.set_active(m, s, np.ones(3, bool))
+
+
+@pytest.mark.parametrize("period", [(0.0, 0.0, 0.0), (0.3, 0.0, 0.0)])
+def test_a_rebuild_searches_near_the_active_spheres_and_keeps_the_frozen_rows(period):
+    """rutlab.dem.neighbours.build_pairs with frozen spheres: every pair with an active sphere is
+    found as by a full search (the active spheres moved since the last list), the rows of frozen
+    spheres far from active ones are the previous list's."""
+    from rutlab.dem.neighbours import build_pairs
+
+    rng = np.random.default_rng(8)
+    n = 3000
+    x = rng.uniform(0.0, 1.0, (n, 3)) * [0.3, 0.2, 0.1]
+    r = rng.uniform(0.004, 0.008, n)
+    body = np.arange(n)
+    skin = 0.002
+    origin = (0.0, 0.0, 0.0)
+    s0, c0, *_ = build_pairs(x, r, body, skin, origin, period)
+    active = x[:, 0] < 0.1
+    moved = x.copy()
+    moved[active] += rng.uniform(-0.5, 0.5, (int(active.sum()), 3)) * skin      # under skin / 2 each
+    s1, c1, *_ = build_pairs(moved, r, body, skin, origin, period, sphere_active=active, old_start=s0, old_col=c0)
+    full, cf, *_ = build_pairs(moved, r, body, skin, origin, period)
+
+    def pairs(start, col, keep):
+        rows = np.repeat(np.arange(n), np.diff(start))
+        sel = keep(rows, col)
+        return set(zip(rows[sel].tolist(), col[sel].tolist()))
+
+    with_active = lambda i, j: active[i] | active[j]                             # noqa: E731
+    assert pairs(s1, c1, with_active) == pairs(full, cf, with_active) and len(pairs(full, cf, with_active)) > 500
+    far = x[:, 0] > 0.15 if period[0] == 0.0 else (x[:, 0] > 0.15) & (x[:, 0] < 0.25)
+    for i in np.flatnonzero(far)[:200]:
+        assert np.array_equal(c1[s1[i]:s1[i + 1]], c0[s0[i]:s0[i + 1]])

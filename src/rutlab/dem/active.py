@@ -15,8 +15,9 @@ A frozen clump (``State.body_active[b]`` False) is an immovable body at rest:
   sphere-wall kernel skips frozen spheres, the gather skips frozen clumps (wall reactions then
   count the active clumps only).
 
-What is left per step for a frozen particle is a flag test in each loop: the cost of a step
-follows the active particles, up to those O(N) tests and the O(N) neighbour rebuild.
+What is left per step for a frozen particle is a flag test in each loop, and in a neighbour
+rebuild its binning and the copy of its row (``rutlab.dem.neighbours.build_pairs`` searches only
+the spheres near active ones): the cost of a step follows the active particles.
 
 :func:`set_active` changes the region between steps.  Freezing is for clumps at rest (the caller
 tests :func:`at_rest`: their remaining velocity is set to zero); a clump activated starts from
@@ -82,6 +83,10 @@ def set_active(model, state, active: np.ndarray) -> tuple[int, int]:
         a[frozen | woken] = 0.0
     state.body_active[:] = active
     state.sphere_active[:] = active[model.sphere_body]
+    if woken.any() and state.pair_start is not None:
+        # a full search around the woken clumps: pairs of frozen spheres are not searched
+        # while they are frozen (rutlab.dem.neighbours.build_pairs)
+        state.rebuild_neighbours(model)
     update_live_rows(model, state)
     return int(woken.sum()), int(frozen.sum())
 

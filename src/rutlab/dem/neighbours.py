@@ -33,11 +33,41 @@ def _stencil(c, n, periodic):
     return max(-1, -c), min(2, n - c)
 
 
+@njit(cache=True)
+def _quiet_spheres(grid, period, sphere_active, out):
+    """out[i]: sphere i is frozen and no active sphere lies in its cell or a neighbouring one
+    (``rutlab.dem.active``): its row can be kept from the previous list."""
+    dims = grid.dims
+    nx = dims[0]
+    ny = dims[1]
+    nz = dims[2]
+    hot = np.zeros(nx * ny * nz, np.bool_)
+    seen = np.zeros(nx * ny * nz, np.bool_)
+    for i in range(sphere_active.shape[0]):
+        c = grid.cell_of[i]
+        if not sphere_active[i] or seen[c]:
+            continue
+        seen[c] = True
+        cx = c % nx
+        cy = (c // nx) % ny
+        cz = c // (nx * ny)
+        z0, z1 = _stencil(cz, nz, period[2] > 0.0)
+        y0, y1 = _stencil(cy, ny, period[1] > 0.0)
+        x0, x1 = _stencil(cx, nx, period[0] > 0.0)
+        for dz in range(z0, z1):
+            for dy in range(y0, y1):
+                for dx in range(x0, x1):
+                    hot[(((cz + dz) % nz) * ny + (cy + dy) % ny) * nx + (cx + dx) % nx] = True
+    for i in range(sphere_active.shape[0]):
+        out[i] = not sphere_active[i] and not hot[grid.cell_of[i]]
+
+
 @njit(cache=True, parallel=True)
-def _pairs(position, radius, body, skin, grid, period, row_count, out_j, fill):
+def _pairs(position, radius, body, skin, grid, period, quiet, old_start, old_col, row_count, out_j, fill):
     """Count (fill=False) or fill (fill=True) the half list (``grid`` a
     :class:`rutlab.core.cell_grid.CellGrid` of the sphere centres, periodic along the axes with
-    ``period`` > 0, distances in the minimum image)."""
+    ``period`` > 0, distances in the minimum image).  The rows of the ``quiet`` spheres are
+    copied from the previous list (``old_start``, ``old_col``)."""
     cell_of = grid.cell_of
     cell_start = grid.cell_start
     cell_items = grid.cell_items
@@ -51,6 +81,14 @@ def _pairs(position, radius, body, skin, grid, period, row_count, out_j, fill):
     periodic_z = period[2] > 0.0
     periodic_any = periodic_x or periodic_y or periodic_z
     for i in prange(n):
+        if quiet[i]:
+            a = old_start[i]
+            if fill:
+                for m in range(old_start[i + 1] - a):
+                    out_j[row_count[i] + m] = old_col[a + m]
+            else:
+                row_count[i] = old_start[i + 1] - a
+            continue
         c = cell_of[i]
         cx = c % nx
         cy = (c // nx) % ny
@@ -184,9 +222,17 @@ def worst_overlap(position, radius, start, col, period):
     return worst, wi, wj
 
 
-def build_pairs(position, radius, body, skin, origin=(0.0, 0.0, 0.0), period=(0.0, 0.0, 0.0)):
+def build_pairs(position, radius, body, skin, origin=(0.0, 0.0, 0.0), period=(0.0, 0.0, 0.0), *,
+                sphere_active=None, old_start=None, old_col=None):
     """Sphere-sphere half list: (start (n+1,), col (p,) int32, rstart, rk, ri); periodic along
-    the axes with ``period`` > 0 from ``origin`` (``rutlab.dem.periodic``)."""
+    the axes with ``period`` > 0 from ``origin`` (``rutlab.dem.periodic``).
+
+    With ``sphere_active`` (some spheres frozen, ``rutlab.dem.active``) and the previous list
+    ``old_start``/``old_col``, the rows of the frozen spheres with no active sphere in their cell
+    or a neighbouring cell are copied from the previous list instead of searched: they cannot
+    gain an active partner (one would lie within a cell edge), and pairs of frozen spheres do
+    not change while they stay frozen (a clump woken again gets a full search,
+    ``rutlab.dem.active.set_active``).  The search then costs the active region, not the bed."""
     n = position.shape[0]
     if n == 0:
         z = np.zeros(1, np.int64)
@@ -195,12 +241,17 @@ def build_pairs(position, radius, body, skin, origin=(0.0, 0.0, 0.0), period=(0.
     period = np.asarray(period, dtype=np.float64)
     lo = np.where(period > 0.0, np.asarray(origin, dtype=np.float64), position.min(axis=0))
     grid = cell_grid(position, lo, position.max(axis=0), cell, 4 * n + 64, period)
+    quiet = np.zeros(n, np.bool_)
+    if sphere_active is not None and old_start is not None and not sphere_active.all():
+        _quiet_spheres(grid, period, sphere_active, quiet)
+    else:
+        old_start, old_col = np.zeros(1, np.int64), np.zeros(0, np.int32)
     row_count = np.zeros(n, np.int64)
     dummy = np.zeros(0, np.int32)
-    _pairs(position, radius, body, skin, grid, period, row_count, dummy, False)
+    _pairs(position, radius, body, skin, grid, period, quiet, old_start, old_col, row_count, dummy, False)
     start = _prefix(row_count)
     col = np.empty(start[-1], np.int32)
-    _pairs(position, radius, body, skin, grid, period, start[:-1].copy(), col, True)
+    _pairs(position, radius, body, skin, grid, period, quiet, old_start, old_col, start[:-1].copy(), col, True)
     rstart, rk, ri = _reverse(start, col, n)
     return start, col, rstart, rk, ri
 

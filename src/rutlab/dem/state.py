@@ -139,8 +139,11 @@ class State:
         x = self.sphere_position
         self.pair_force = None
         self.wall_force = None
-        start, col, rstart, rk, ri = neighbours.build_pairs(x, model.sphere_radius, model.sphere_body, model.skin,
-                                                            model.domain_origin, model.domain_period)
+        keep = inherit and self.pair_start is not None and self.sphere_active is not None
+        start, col, rstart, rk, ri = neighbours.build_pairs(
+            x, model.sphere_radius, model.sphere_body, model.skin, model.domain_origin, model.domain_period,
+            sphere_active=self.sphere_active if keep else None, old_start=self.pair_start if keep else None,
+            old_col=self.pair_col if keep else None)
         wstart, wcol = neighbours.build_walls(x, model.sphere_radius, model.skin, records.walls(model, self))
         width_r = 3 if model.rolling_enabled else 0
         if inherit:
