@@ -174,6 +174,7 @@ def _scan(clumps, spheres, pairs, wall_contacts, walls, gravity, h_top, e_base, 
     rad = spheres.sphere_radius
     period = spheres.domain_period
     periodic = period[0] > 0.0 or period[1] > 0.0 or period[2] > 0.0
+    live = spheres.sphere_live
     pstart = pairs.pair_start
     pcol = pairs.pair_col
     wstart = wall_contacts.wall_start
@@ -236,6 +237,8 @@ def _scan(clumps, spheres, pairs, wall_contacts, walls, gravity, h_top, e_base, 
         ws = -1.0
         ww = -1.0
         for i in range(sphere_start[lo], sphere_start[hi]):
+            if not live[i]:
+                continue          # frozen, with frozen partners only: nothing moves here
             ri = rad[i]
             xi = xs[i, 0]
             yi = xs[i, 1]
