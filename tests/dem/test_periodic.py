@@ -19,7 +19,6 @@ from rutlab.contact.materials import Material
 from rutlab.core.errors import InputError
 from rutlab.dem import ModelBuilder, step, templates
 from rutlab.dem.neighbours import build_pairs
-from rutlab.dem.periodic import minimum_image_array
 from rutlab.dem.quaternion import random_unit
 
 L = 0.2
@@ -76,6 +75,14 @@ def test_a_pair_across_the_boundary_moves_as_the_same_pair_inside(dimer):
     assert np.all((sp.body_position[:, 0] >= 0.0) & (sp.body_position[:, 0] < L))
     np.testing.assert_allclose(sp.body_velocity, si.body_velocity, rtol=0, atol=1e-12)
     np.testing.assert_allclose(sp.body_angular_velocity, si.body_angular_velocity, rtol=0, atol=1e-9)
+
+
+def minimum_image_array(d, period):
+    """The reference: d - L round(d / L) along the periodic axes (NumPy, vectorised)."""
+    d = np.array(d, dtype=float)
+    on = np.asarray(period) > 0.0
+    d[..., on] -= period[on] * np.floor(d[..., on] / period[on] + 0.5)
+    return d
 
 
 @pytest.mark.parametrize("axes", ["x", "xy", "xyz"])

@@ -85,9 +85,10 @@ def set_active(model, state, active: np.ndarray) -> tuple[int, int]:
     state.sphere_active[:] = active[model.sphere_body]
     if woken.any() and state.pair_start is not None:
         # a full search around the woken clumps: pairs of frozen spheres are not searched
-        # while they are frozen (rutlab.dem.neighbours.build_pairs)
+        # while they are frozen (rutlab.dem.neighbours.build_pairs); it updates the live rows
         state.rebuild_neighbours(model)
-    update_live_rows(model, state)
+    else:
+        update_live_rows(model, state)
     return int(woken.sum()), int(frozen.sum())
 
 

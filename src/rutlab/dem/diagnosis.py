@@ -12,7 +12,7 @@ import numpy as np
 
 from rutlab.core.errors import NumericalError
 from rutlab.dem import records, timestep
-from rutlab.dem.periodic import minimum_image_array
+from rutlab.dem.periodic import minimum_image
 from rutlab.dem.walls import wall_gap
 
 
@@ -109,7 +109,7 @@ def pair_overlap(ctx, res, bound) -> NumericalError:
     bi, bj = int(m.sphere_body[i]), int(m.sphere_body[j])
     xi, xj = st.sphere_position[i], st.sphere_position[j]
     ri, rj = float(m.sphere_radius[i]), float(m.sphere_radius[j])
-    xj = xi - minimum_image_array(xi - xj, m.domain_period)      # the image of j next to i
+    xj = xi - np.array(minimum_image(*(xi - xj), np.asarray(m.domain_period, float)))   # j's image next to i
     d = float(np.linalg.norm(xi - xj))
     n = (xj - xi) / d if d > 0 else np.zeros(3)
     point = xi + n * (ri - 0.5 * (ri + rj - d))   # middle of the overlap

@@ -43,15 +43,6 @@ def minimum_image(dx, dy, dz, period):
     return dx, dy, dz
 
 
-def minimum_image_array(d: np.ndarray, period) -> np.ndarray:
-    """:func:`minimum_image` of an array of vectors (..., 3) (NumPy; diagnostics and tests)."""
-    d = np.array(d, dtype=float)
-    p = np.asarray(period, dtype=float)
-    on = p > 0.0
-    d[..., on] -= p[on] * np.floor(d[..., on] / p[on] + 0.5)
-    return d
-
-
 def wrap_bodies(model, state) -> bool:
     """Wrap the clump centres into [origin, origin + L) along the periodic axes and place their
     spheres again; True when a clump was moved."""

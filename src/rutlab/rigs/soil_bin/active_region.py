@@ -22,8 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from rutlab.dem import active as dem_active
-
-GRAVITY = 9.81
+from rutlab.rigs.soil_bin.bed import rest_threshold
 
 
 def box_mask(scenario, positions: np.ndarray, x_rim: float, surface: float) -> np.ndarray:
@@ -40,8 +39,7 @@ def box_mask(scenario, positions: np.ndarray, x_rim: float, surface: float) -> n
 
 def rest_energy(scenario, dem_model) -> float:
     """The freezing threshold ``rest_energy`` x m g d (J)."""
-    g = scenario.gravel
-    return scenario.active.rest_energy * float(dem_model.body_mass.mean()) * GRAVITY * (g.radius_min + g.radius_max)
+    return rest_threshold(scenario.active.rest_energy, scenario, dem_model)
 
 
 def update(scenario, model, state, surface: float) -> None:

@@ -131,6 +131,13 @@ def block_scenario(scenario):
     return scenario.model_copy(update={"bin": scenario.bin.model_copy(update={"length": scenario.bed.block_length})})
 
 
+def rest_threshold(factor: float, scenario, model) -> float:
+    """A settling threshold: ``factor`` x m g d (J), m the model's mean particle mass, d the
+    gravel's mean diameter."""
+    d = 2.0 * 0.5 * (scenario.gravel.radius_min + scenario.gravel.radius_max)
+    return factor * float(model.body_mass.mean()) * GRAVITY * d
+
+
 def distribution(scenario) -> SizeDistribution:
     g = scenario.gravel
     return SizeDistribution([SizeClass(f, shape, g.radius_min, g.radius_max) for shape, f in g.fractions().items()])
@@ -426,7 +433,7 @@ def _insert(scenario) -> Preparation:
     b.add_particles(tpls, mat.name, pos, quaternion=quat)
     model, state = b.build()
     dt = TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
-    rest = bd.rest_energy * float(model.body_mass.mean()) * GRAVITY * d
+    rest = rest_threshold(bd.rest_energy, scenario, model)
     return Preparation("settle", model, state, state.time, dt, rest, {"inserted": n, "column": column})
 
 
@@ -569,8 +576,7 @@ def _tile_preparation(scenario, block: Bed, info: dict | None = None) -> Prepara
     b.add_particles(tpl, mat.name, np.concatenate(pos), quaternion=np.concatenate(quat))
     model, state = b.build()
     dt = block.report.get("dt_s") or TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
-    d = scenario.gravel.radius_min + scenario.gravel.radius_max
-    rest = scenario.bed.rest_energy * float(model.body_mass.mean()) * GRAVITY * d
+    rest = rest_threshold(scenario.bed.rest_energy, scenario, model)
     info = dict(info) if info is not None else {
         "inserted": block.report.get("inserted", bm.body_count), "column": block.report.get("insertion_column_m"),
         "settled": block.report.get("settled", True), "settled2": True, "t_settle": block.report.get("settle_time_s"),
