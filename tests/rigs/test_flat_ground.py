@@ -15,7 +15,7 @@ Reference values and where they come from
   (higher pressure -> stiffer; the band is set before the run, not fitted to it).  The numbers at
   a finer mesh are reported in the closing note of the issue.
 
-Run time: one shared run (~40 s on one core).  Numba runs on one thread here: results do not
+Run time: one shared run (~17 s on one core; 85 s before the cord layers got their eigenvalue-bound step).  Numba runs on one thread here: results do not
 depend on the thread count (deterministic gathers), and the suite runs under pytest-xdist -n 2 on
 two cores, where two threads per process would oversubscribe the machine.
 """
@@ -39,7 +39,7 @@ def result():
     numba.set_num_threads(1)
     try:
         return inflate_and_load(COARSE, hold_time=0.004, load_speed=0.5, acceleration_time=0.004,
-                                overshoot=1.05, final_hold=0.010, mass_scaling_time_step=1.2e-6)
+                                overshoot=1.05, final_hold=0.010, mass_scaling_time_step=5.5e-6)
     finally:
         numba.set_num_threads(threads)
 

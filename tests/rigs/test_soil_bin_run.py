@@ -31,7 +31,7 @@ CASE = {
     "gravel": {"radius_min": 0.016, "radius_max": 0.020},
     "bin": {"length": 0.8, "width": 0.48},
     "bed": {"height": 0.15, "rest_energy": 5e-4, "deposition_friction": 0.1},
-    "tire": {"elements": 1500, "mass_scaling_time_step": 2e-6},
+    "tire": {"elements": 1500, "mass_scaling_time_step": 5.5e-6},
     "test": {"velocity": 1.0, "slip": 0.2, "travel": 0.2, "vertical_damping": 3000.0, "steady_window": 0.08,
              "end_clearance": 0.05},
 }

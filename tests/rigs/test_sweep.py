@@ -36,7 +36,7 @@ CASE = {
     "gravel": {"radius_min": 0.014, "radius_max": 0.016, "sphere": 0.5, "cylinder": 0.0, "cone": 0.0, "cube": 0.5},
     "bin": {"length": 0.62, "width": 0.44},
     "bed": {"height": 0.1, "rest_energy": 1e-3, "deposition_friction": 0.1},
-    "tire": {"elements": 500, "mass_scaling_time_step": 2e-6},
+    "tire": {"elements": 500, "mass_scaling_time_step": 5.5e-6},
     "test": {"inflation_time": 0.004, "load_start": 0.004, "load_end": 0.005, "drive_start": 0.005,
              "drive_end": 0.006, "duration": 0.01, "steady_window": 0.002, "end_clearance": 0.0,
              "vertical_damping": 3000.0},

@@ -17,6 +17,7 @@ from rutlab.fem.materials import PARAM_WIDTH, Material, param_row
 from rutlab.fem.mesh import HexMesh
 from rutlab.fem.model import RIGID_DOFS, FemModel, FemOptions, rigid_elements
 from rutlab.fem.tables import TablePacker
+from rutlab.fem.wave_speed import element_step_factor
 
 
 def _csr(entries_node: np.ndarray, node_count: int) -> tuple[np.ndarray, np.ndarray]:
@@ -127,7 +128,8 @@ class FemModelBuilder:
 
     def set_mass_scaling(self, target_time_step: float, element_sets: Sequence[str] | None = None) -> "FemModelBuilder":
         """Selective mass scaling: every element (of ``element_sets``, all if None) whose stable
-        step safety * L_e / c (reference geometry, no bulk viscosity) is below the target gets its
+        step safety * phi_e L_e / c (reference geometry, no bulk viscosity; phi_e the factor of
+        anisotropic elements, :mod:`rutlab.fem.wave_speed`) is below the target gets its
         density raised by (target / dt_e)^2 so that its step equals the target.  The added mass
         is reported in ``model.mass_scaling``."""
         require(target_time_step > 0.0, "mass_scaling.target_time_step", target_time_step, "> 0 s")
@@ -155,11 +157,12 @@ class FemModelBuilder:
         dens = np.array([m.density for m in mats])[element_material]
         wave = np.array([m.wave_modulus for m in mats])[element_material]
         shear = np.array([m.shear_modulus for m in mats])[element_material]
-        dens, scaling = self._scaled_density(names, geo, dens, wave)
-        node_mass = np.zeros(nn)
-        np.add.at(node_mass, mesh.element_nodes.ravel(), (dens[:, None] * geo["node_volume"]).ravel())
         bb = np.einsum("eai,eai->e", geo["b0"], geo["b0"])
         hg_k = opts.hourglass_coefficient * 2.0 * shear * bb / vol
+        step_factor = element_step_factor(geo, element_material, mats, frame, hg_k)
+        dens, scaling = self._scaled_density(names, geo, dens, wave, step_factor)
+        node_mass = np.zeros(nn)
+        np.add.at(node_mass, mesh.element_nodes.ravel(), (dens[:, None] * geo["node_volume"]).ravel())
         node_elem_ptr, node_elem_entry = _csr(mesh.element_nodes.ravel(), nn)
         tp = TablePacker()
         node_dof_table = self._prescribed_dofs(tp)
@@ -179,7 +182,7 @@ class FemModelBuilder:
             element_gamma=ro(geo["gamma"]), element_hourglass_stiffness=ro(hg_k),
             element_material=ro(element_material), material_kind=ro(material_kind),
             material_param=ro(material_param), element_frame=ro(frame), element_density=ro(dens),
-            element_wave_modulus=ro(wave), node_elem_ptr=ro(node_elem_ptr), node_elem_entry=ro(node_elem_entry),
+            element_wave_modulus=ro(wave), element_step_factor=ro(step_factor), node_elem_ptr=ro(node_elem_ptr), node_elem_entry=ro(node_elem_entry),
             node_dof_table=ro(node_dof_table), face_nodes=ro(fc["face_nodes"]), face_table=ro(fc["face_table"]),
             face_scale=ro(fc["face_scale"]), node_face_ptr=ro(fc["node_face_ptr"]),
             node_face_entry=ro(fc["node_face_entry"]),
@@ -264,7 +267,7 @@ class FemModelBuilder:
                              f"{elen[e].min() / max(elen[e].max(), 1e-300):.3g}, nodes {en[e].tolist()})")
         return geo
 
-    def _scaled_density(self, names, geo, dens, wave) -> tuple[np.ndarray, dict]:
+    def _scaled_density(self, names, geo, dens, wave, step_factor) -> tuple[np.ndarray, dict]:
         """Element densities after the optional selective mass scaling (``set_mass_scaling``):
         rho_e (dt_target / dt_e)^2 where the element's stable step dt_e is below the target (not
         in elements held by one rigid body, :func:`rigid_elements`), and the report of the added mass (total and by set)."""
@@ -286,7 +289,7 @@ class FemModelBuilder:
         for b, spec in enumerate(self._bodies):
             node_body[spec.nodes] = b
         sel &= ~rigid_elements(mesh.element_nodes, node_body)      # no stable-step limit to raise
-        dt_e = opts.time_step_safety * geo["char_length"] / np.sqrt(wave / dens)
+        dt_e = opts.time_step_safety * step_factor * geo["char_length"] / np.sqrt(wave / dens)
         factor = np.where(sel & (dt_e < target), (target / dt_e) ** 2, 1.0)
         dens = dens * factor
         added = dens * vol - mass0

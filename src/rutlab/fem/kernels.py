@@ -29,7 +29,8 @@ Bulk viscosity (LS-DYNA / Wilkins form), for volumetric strain rate d = tr(D) = 
     q = rho L (C_quad L d^2 - C_lin c d)  if d < 0,  else 0     (Pa, added as -q I to Cauchy)
 
 with rho = rho0/J, L = J V0 / A_max (current), c = sqrt(M/rho0) (M = P-wave modulus).
-Element stable step: dt_e = L / (Q + sqrt(Q^2 + c^2)), Q = C_lin c + C_quad L |d| (d < 0), else 0.
+Element stable step: dt_e = phi L / (Q + sqrt(Q^2 + c^2)), Q = C_lin c + C_quad L |d| (d < 0), else 0,
+with phi the element's factor (the eigenvalue bound of anisotropic elements, 1 for isotropic ones; :mod:`rutlab.fem.wave_speed`).
 """
 
 from __future__ import annotations
@@ -67,6 +68,7 @@ def element_forces(x, v, geom, mat, visc, out):
     element_frame = mat.element_frame
     density = mat.element_density
     wave_modulus = mat.element_wave_modulus
+    step_factor = mat.element_step_factor
     c_quad = visc.bulk_viscosity_quadratic
     c_lin = visc.bulk_viscosity_linear
     force = out.element_force
@@ -138,7 +140,7 @@ def element_forces(x, v, geom, mat, visc, out):
             if trd < 0.0:
                 q = (rho0 / J) * length * (c_quad * length * trd * trd - c_lin * cw * trd)
                 qdt = c_lin * cw - c_quad * length * trd
-            dt_out[e] = length / (qdt + np.sqrt(qdt * qdt + cw * cw))
+            dt_out[e] = step_factor[e] * length / (qdt + np.sqrt(qdt * qdt + cw * cw))
             visc_power[e] = -q * J * trd * volume[e]
             # P_total = P - q cof
             P[0, 0] -= q * k00; P[0, 1] -= q * k01; P[0, 2] -= q * k02

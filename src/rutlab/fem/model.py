@@ -77,7 +77,8 @@ class FemModel:
     element_gamma (E, 4, 8), element_hourglass_stiffness (E,) N/m,
     element_material (E,) index into material_kind (M,) / material_param (M, 36),
     element_frame (E, 3, 3) fibre frame rows, element_density (E,) kg/m^3 (after scaling),
-    element_wave_modulus (E,) Pa, node_elem_ptr / node_elem_entry: node -> element-slot CSR,
+    element_wave_modulus (E,) Pa, element_step_factor (E,) the factor on the element's
+    stable step (:mod:`rutlab.fem.wave_speed`; None in models saved before it: 1), node_elem_ptr / node_elem_entry: node -> element-slot CSR,
     node_dof_table (N, 3): prescribed-velocity table id per component (-1 free),
     face_nodes (F, 4), face_table (F,), face_scale (F,), node_face_ptr / node_face_entry,
     body_*: rigid bodies (see :func:`rutlab.fem.rigid_bodies.rigid_body_update`), node_slot (N,)
@@ -126,6 +127,7 @@ class FemModel:
     table_time: np.ndarray
     table_value: np.ndarray
     mass_scaling: dict = field(default_factory=dict)
+    element_step_factor: np.ndarray | None = None
 
     @property
     def node_count(self) -> int:
@@ -154,6 +156,13 @@ class FemModel:
         body = np.searchsorted(self.body_node_ptr, self.node_slot, side="right") - 1
         return rigid_elements(self.element_nodes, np.where(self.node_slot >= 0, body, -1))
 
+    @cached_property
+    def step_factor(self) -> np.ndarray:
+        """(E,) ``element_step_factor``, ones for a model saved before it existed."""
+        if self.element_step_factor is None:
+            return np.ones(self.element_count)
+        return self.element_step_factor
+
     def body_index(self, name: str) -> int:
         if name not in self.body_names:
             raise InputError("rigid_body", name, f"one of {list(self.body_names)}")
@@ -166,7 +175,7 @@ class FemModel:
 
     def mat(self) -> ElementMaterials:
         return ElementMaterials(self.element_material, self.material_kind, self.material_param, self.element_frame,
-                                self.element_density, self.element_wave_modulus)
+                                self.element_density, self.element_wave_modulus, self.step_factor)
 
     def tables(self) -> Tables:
         return Tables(self.table_offset, self.table_time, self.table_value)

@@ -22,7 +22,8 @@ class ElementGeometry(NamedTuple):
 
 class ElementMaterials(NamedTuple):
     """element_material (E,) material ids, material_kind (M,), material_param (M, 36),
-    element_frame (E, 3, 3), element_density (E,) kg/m^3, element_wave_modulus (E,) Pa."""
+    element_frame (E, 3, 3), element_density (E,) kg/m^3, element_wave_modulus (E,) Pa,
+    element_step_factor (E,) the factor on the stable step of anisotropic elements (``rutlab.fem.wave_speed``)."""
 
     element_material: np.ndarray
     material_kind: np.ndarray
@@ -30,6 +31,7 @@ class ElementMaterials(NamedTuple):
     element_frame: np.ndarray
     element_density: np.ndarray
     element_wave_modulus: np.ndarray
+    element_step_factor: np.ndarray
 
 
 class Viscosity(NamedTuple):

@@ -146,8 +146,14 @@ class TireSection(_Section):
     outer_radius: float = Field(0.445, gt=0.1, le=2.0, description="unloaded outer radius, m (paper: 445 mm)")
     section_width: float = Field(0.310, gt=0.05, le=1.5, description="section width, m (paper: 310 mm)")
     elements: int = Field(4320, ge=500, le=500000, description="approximate number of hexahedra")
-    mass_scaling_time_step: float = Field(0.0, ge=0.0, le=1e-3, description="selective mass scaling of the cord layers "
-                                          "to this FE time step, s (0: none); the added mass is reported")
+    mass_scaling_time_step: float = Field(0.0, ge=0.0, le=1e-3, description="selective mass scaling of the element "
+                                          "sets tire.mass_scaling_sets to this FE time step, s (0: none); the added "
+                                          "mass is reported")
+    mass_scaling_sets: list[Literal["tread", "sidewall", "bead", "carcass", "belt1", "belt2"]] = Field(
+        default_factory=lambda: ["bead", "carcass", "belt1", "belt2"], min_length=1,
+        description="element sets the mass scaling may raise, of tread, sidewall, bead, carcass, belt1, belt2 (the "
+                    "deforming bead elements next to the rim have the tire's smallest step; the cord layers' "
+                    "eigenvalue-bound step is above the rubber's, rutlab.fem.wave_speed)")
     rim_mass: float = Field(20.0, ge=0.0, le=1e4, description="rigid rim mass, kg (assumed HMMWV 16.5 x 8.25 rim)")
     inflation_damping: float = Field(300.0, ge=0.0, le=1e5, description="relative damping of the tire's deformation "
                                      "until the end of the drive ramp (inflation, load, spin-up), 1/s")

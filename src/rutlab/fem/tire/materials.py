@@ -43,8 +43,10 @@ Cord layers: smeared orthotropic elastic (cords + rubber skim) in the local fibr
       HMMWV ANCF tread layup: belts at -20 / +20 deg).  Rule of mixtures with steel cord
       Ec = 180 GPa ([T] Chrono belt material E1) and Vf = 0.2 ([I]) gives E1 = 36 GPa and a
       dilatational wave speed of 3.8 km/s, i.e. a 0.4 us step for a 1.5 mm layer.
-      MODERATION [I]: we use E1 = 10 GPa (factor 3.6 softer) so that the explicit step of a 2 mm
-      belt is ~1 us.  The belt hoop stiffness then stays >40x the sidewall's, so the vertical
+      MODERATION [I]: we use E1 = 10 GPa (factor 3.6 softer), chosen when the explicit step of a
+      2 mm belt was estimated from its thickness (~1 us).  Since the cord layers get the element
+      eigenvalue bound (:mod:`rutlab.fem.wave_speed`, 32.6 us at 10 GPa, about 17 us at 36 GPa),
+      the moderation no longer buys time step; it is kept so that results stay comparable.  The belt hoop stiffness then stays >40x the sidewall's, so the vertical
       stiffness (set mainly by inflation pressure and sidewall) is little affected; the crown's
       inflation growth is larger than for a real steel belt (reported by the tire test).
 """

@@ -11,14 +11,15 @@ from rutlab.fem.tire.mesh import TireMesh
 
 
 def build_tire_model(tire: TireMesh, *, pressure_table, options=None, mass_scaling_time_step: float | None = None,
-                     mass_scaling_sets=("belt1", "belt2", "carcass"), rim_mass: float = 20.0,
+                     mass_scaling_sets=("bead", "carcass", "belt1", "belt2"), rim_mass: float = 20.0,
                      rim_velocity=None, rim_load=None, rim_center=(0.0, 0.0, 0.0)):
     """FE model of a generated (or imported) tire: materials by element set, fibre frames,
     follower pressure ``pressure_table`` (Pa, time table) on surface "inner", and a rigid rim
     "rim" holding node set "bead".  By default every rim DOF is prescribed at zero velocity
     (rim fixed); ``rim_velocity`` / ``rim_load`` dicts override (see FemModelBuilder).
-    ``mass_scaling_time_step``: optional selective mass scaling of the cord layers (report in
-    ``model.mass_scaling``).  rim_mass [T]: 20 kg, an assumed HMMWV 16.5 x 8.25 rim (only used if
+    ``mass_scaling_time_step``: optional selective mass scaling of ``mass_scaling_sets`` (report
+    in ``model.mass_scaling``; the deforming bead elements next to the rim have the tire's
+    smallest step, the cord layers' is set by their rubber, :mod:`rutlab.fem.wave_speed`).  rim_mass [T]: 20 kg, an assumed HMMWV 16.5 x 8.25 rim (only used if
     a rim DOF is free).  ``rim_center``: the rim's reference point (m), the axle centre of a mesh
     that was moved from the origin."""
     b = FemModelBuilder(tire.mesh, tire.materials, fibre_frame=tire.element_frame,

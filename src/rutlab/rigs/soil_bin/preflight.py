@@ -55,8 +55,9 @@ BYTES_PER_SPHERE = 2000.0
 """Memory per sphere (bytes): ``rutlab bench dem`` measures 1.0 kB per sphere of resident
 memory without contacts (50,000 spheres); doubled for the contact lists and histories of a
 dense bed."""
-UNSCALED_FE_STEP = 0.85e-6
-"""FE stable step of the tire's unscaled cord layers (s), for the estimate without mass scaling."""
+UNSCALED_FE_STEP = 2.5e-6
+"""FE stable step of the unscaled built-in tire (s; its deforming bead elements, 2,520-element
+mesh, safety factor included), for the estimate without mass scaling."""
 TILE_SETTLE_TIME = 0.2
 """Simulated time (s) the settle of a tiled bed typically needs (measured 0.18 s, issue 16)."""
 PASSIVE_SINKAGE = 0.0536

@@ -479,7 +479,7 @@ def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
         "fe_substeps": rig.fe_substeps, "time_step_limits_s": rig.time_step,
         "coupling_scheme": (f"DEM step {rig.dt:.3g} s, {rig.fe_substeps} FE sub-steps of "
                             f"{rig.dt / rig.fe_substeps:.3g} s with the contact force held; "
-                            + ("selective mass scaling of the cord layers to "
+                            + (f"selective mass scaling of {', '.join(scenario.tire.mass_scaling_sets)} to "
                                f"{scenario.tire.mass_scaling_time_step:.3g} s, added mass "
                                f"{rig.mass_scaling.get('added_mass', 0.0):.3g} kg "
                                f"({rig.mass_scaling.get('added_mass_percent', 0.0):.3g} % of the tire)"

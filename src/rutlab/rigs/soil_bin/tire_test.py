@@ -123,6 +123,7 @@ def build_rig(scenario, bed):
     opts = FemOptions(hourglass_coefficient=tire_cfg.hourglass)
     fm = build_tire_model(tire, pressure_table=[(0.0, 0.0), (test.inflation_time, test.pressure)], options=opts,
                           mass_scaling_time_step=tire_cfg.mass_scaling_time_step or None,
+                          mass_scaling_sets=tuple(tire_cfg.mass_scaling_sets),
                           rim_mass=tire_cfg.rim_mass, rim_velocity=velocity, rim_load=load,
                           rim_center=(x0, 0.0, z_axle))
     fs = init_state(fm)
