@@ -6,6 +6,12 @@ import numba
 import pytest
 
 os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(os.path.dirname(__file__), "..", ".numba_cache"))
+# Idle OpenMP threads sleep instead of spinning: a test that starts a two-thread run (a module
+# fixture, or a `rutlab` subprocess) beside the other xdist worker puts more threads than cores on
+# the machine, and spinning threads then hold every parallel barrier for a time slice (measured:
+# 42 ms instead of about 5 ms per coupled step, the suite past 25 minutes).  Inherited by the
+# subprocesses; read by libgomp when Numba loads its OpenMP layer, after this file.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
 @pytest.fixture(autouse=True)
