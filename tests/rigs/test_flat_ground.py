@@ -15,7 +15,8 @@ Reference values and where they come from
   (higher pressure -> stiffer; the band is set before the run, not fitted to it).  The numbers at
   a finer mesh are reported in the closing note of the issue.
 
-Run time: one shared run (~17 s on one core; 85 s before the cord layers got their eigenvalue-bound step).  Numba runs on one thread here: results do not
+Run time: one shared run (~17 s on one core; 85 s before the cord layers got their
+eigenvalue-bound step).  Numba runs on one thread here: results do not
 depend on the thread count (deterministic gathers), and the suite runs under pytest-xdist -n 2 on
 two cores, where two threads per process would oversubscribe the machine.
 """

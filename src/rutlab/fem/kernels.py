@@ -30,7 +30,8 @@ Bulk viscosity (LS-DYNA / Wilkins form), for volumetric strain rate d = tr(D) = 
 
 with rho = rho0/J, L = J V0 / A_max (current), c = sqrt(M/rho0) (M = P-wave modulus).
 Element stable step: dt_e = phi L / (Q + sqrt(Q^2 + c^2)), Q = C_lin c + C_quad L |d| (d < 0), else 0,
-with phi the element's factor (the eigenvalue bound of anisotropic elements, 1 for isotropic ones; :mod:`rutlab.fem.wave_speed`).
+with phi the element's factor (the eigenvalue bound of anisotropic elements, 1 for isotropic
+ones; :mod:`rutlab.fem.wave_speed`).
 """
 
 from __future__ import annotations

@@ -78,7 +78,8 @@ class FemModel:
     element_material (E,) index into material_kind (M,) / material_param (M, 36),
     element_frame (E, 3, 3) fibre frame rows, element_density (E,) kg/m^3 (after scaling),
     element_wave_modulus (E,) Pa, element_step_factor (E,) the factor on the element's
-    stable step (:mod:`rutlab.fem.wave_speed`; None in models saved before it: 1), node_elem_ptr / node_elem_entry: node -> element-slot CSR,
+    stable step (:mod:`rutlab.fem.wave_speed`; None in models saved before it: 1),
+    node_elem_ptr / node_elem_entry: node -> element-slot CSR,
     node_dof_table (N, 3): prescribed-velocity table id per component (-1 free),
     face_nodes (F, 4), face_table (F,), face_scale (F,), node_face_ptr / node_face_entry,
     body_*: rigid bodies (see :func:`rutlab.fem.rigid_bodies.rigid_body_update`), node_slot (N,)

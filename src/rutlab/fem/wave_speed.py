@@ -18,7 +18,7 @@ alone, each with its own share of the lumped mass::
 
 with the one-point element's stiffness at the reference configuration and F = I::
 
-    K_e(ai, bk) = b_aj C_ijkl b_bk' / V0  (b the Flanagan-Belytschko gradient vectors, C rotated
+    K_e(ai, bk) = b_aj C_ijkl b_bl / V0   (b the Flanagan-Belytschko gradient vectors, C rotated
                   from the fibre frame)  +  k_hg sum_alpha gamma_alpha,a gamma_alpha,b delta_ik
     M_e         = diag(rho V_a) over the element's eight nodes (the node volumes of the lumping)
 
@@ -39,13 +39,6 @@ strains of a tire's cords) is covered by the safety factor.
 from __future__ import annotations
 
 import numpy as np
-
-
-def isotropic_tensor(lame_lambda: float, shear: float) -> np.ndarray:
-    """C_ijkl = lambda d_ij d_kl + mu (d_ik d_jl + d_il d_jk), Pa."""
-    d = np.eye(3)
-    return (lame_lambda * np.einsum("ij,kl->ijkl", d, d)
-            + shear * (np.einsum("ik,jl->ijkl", d, d) + np.einsum("il,jk->ijkl", d, d)))
 
 
 def element_eigen_steps(tensor: np.ndarray, frames: np.ndarray, b0: np.ndarray, volume: np.ndarray,

@@ -169,13 +169,6 @@ class Orthotropic:
         d = self.stiffness()
         return d[voigt[:, :, None, None], voigt[None, None, :, :]]
 
-    def acoustic_modulus(self, directions: np.ndarray) -> np.ndarray:
-        """Largest eigenvalue of the acoustic tensor Q(n)_ik = C_ijkl n_j n_l (Pa) for each unit
-        direction n (k, 3) in the fibre frame: rho c^2 of the fastest plane wave along n."""
-        n = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
-        q = np.einsum("ijkl,nj,nl->nik", self.tensor(), n, n)
-        return np.linalg.eigvalsh(q)[:, -1]
-
     def params(self) -> np.ndarray:
         return self.stiffness().ravel().copy()
 

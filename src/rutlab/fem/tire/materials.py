@@ -46,8 +46,9 @@ Cord layers: smeared orthotropic elastic (cords + rubber skim) in the local fibr
       MODERATION [I]: we use E1 = 10 GPa (factor 3.6 softer), chosen when the explicit step of a
       2 mm belt was estimated from its thickness (~1 us).  Since the cord layers get the element
       eigenvalue bound (:mod:`rutlab.fem.wave_speed`, 32.6 us at 10 GPa, about 17 us at 36 GPa),
-      the moderation no longer buys time step; it is kept so that results stay comparable.  The belt hoop stiffness then stays >40x the sidewall's, so the vertical
-      stiffness (set mainly by inflation pressure and sidewall) is little affected; the crown's
+      the moderation no longer buys time step; it is kept so that results stay comparable.  The
+      belt hoop stiffness then stays >40x the sidewall's, so the vertical stiffness (set mainly
+      by inflation pressure and sidewall) is little affected; the crown's
       inflation growth is larger than for a real steel belt (reported by the tire test).
 """
 

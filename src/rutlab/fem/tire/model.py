@@ -19,9 +19,11 @@ def build_tire_model(tire: TireMesh, *, pressure_table, options=None, mass_scali
     (rim fixed); ``rim_velocity`` / ``rim_load`` dicts override (see FemModelBuilder).
     ``mass_scaling_time_step``: optional selective mass scaling of ``mass_scaling_sets`` (report
     in ``model.mass_scaling``; the deforming bead elements next to the rim have the tire's
-    smallest step, the cord layers' is set by their rubber, :mod:`rutlab.fem.wave_speed`).  rim_mass [T]: 20 kg, an assumed HMMWV 16.5 x 8.25 rim (only used if
-    a rim DOF is free).  ``rim_center``: the rim's reference point (m), the axle centre of a mesh
-    that was moved from the origin."""
+    smallest step, the cord layers' is set by their rubber, :mod:`rutlab.fem.wave_speed`).
+    rim_mass [T]: 20 kg, an assumed HMMWV 16.5 x 8.25 rim (only used if a rim DOF is free).
+    ``rim_center``: the rim's reference point (m), the axle centre of a mesh that was moved from the
+    origin.
+    """
     b = FemModelBuilder(tire.mesh, tire.materials, fibre_frame=tire.element_frame,
                         options=options or FemOptions())
     b.add_pressure("inner", pressure_table)
