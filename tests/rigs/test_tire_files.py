@@ -29,10 +29,18 @@ def files(tmp_path_factory):
     """A small lugged tire from the scenario keys, written to lugged.inp (and in mm to lugged_mm.inp)."""
     d = tmp_path_factory.mktemp("tire_files")
     tire = tire_test.tire_mesh(scenario_from_dict({"tire": LUGS}))
-    write_hex_mesh(d / "lugged.inp", tire.mesh)
+    frames = {s: tire.element_frame[tire.mesh.element_sets[s]] for s in tire.cord_sets()}
+    write_hex_mesh(d / "lugged.inp", tire.mesh, element_frames=frames)      # the cord frames per element too
     tire.mesh.node_position *= 1e3
     write_hex_mesh(d / "lugged_mm.inp", tire.mesh)
     return d
+
+
+FROM_FILE = [{"set": "tread", "material": "tread"},
+             {"set": "bead", "material": "bead"}, {"set": "carcass", "material": "carcass", "orientation": "file"},
+             {"set": "belt1", "material": "belt", "orientation": "file"},
+             {"set": "belt2", "material": "belt", "orientation": "file"}]
+"""The built-in materials with every cord set's fibre frames read from the file."""
 
 
 def _file_tire(files, **keys):
@@ -83,6 +91,16 @@ def test_material_table(files):
         tire_test.tire_mesh(_file_tire(files, materials=[{"set": "tread", "material": "tread"}]))
 
 
+def test_fibre_frames_from_the_file(files):
+    """[[tire.materials]] orientation = "file": the frames the file gives per element (here the
+    generator's, written as Abaqus *DISTRIBUTION / *ORIENTATION) are the model's, to round-off."""
+    generated = tire_test.tire_mesh(scenario_from_dict({"tire": LUGS}))
+    s = _file_tire(files, materials=FROM_FILE)
+    assert all(m.frames_from_file for n, m in tire_test.set_materials(s).items() if n in generated.cord_sets())
+    read = tire_test.tire_mesh(s)
+    np.testing.assert_allclose(read.element_frame, generated.element_frame, rtol=0.0, atol=1e-15)
+
+
 @pytest.mark.parametrize("tire, match", [
     ({"materials": [{"set": "tread", "material": "tread"}]}, "apply to a tire mesh file"),
     ({"mesh": "t.inp", "lug_count": 4}, "applies to the generated tire"),
@@ -91,6 +109,10 @@ def test_material_table(files):
     ({"mesh": "t.inp", "materials": [{"set": "A", "material": "belt", "c10": 1e6}]}, "c10 do not apply to the orthotropic"),
     ({"mesh": "t.inp", "materials": [{"set": "A", "material": "tread"}, {"set": "A", "material": "bead"}]},
      "name a set twice"),
+    ({"mesh": "t.inp", "materials": [{"set": "A", "material": "tread", "orientation": "file"}]},
+     "orientation do not apply to the rubber"),
+    ({"mesh": "t.inp", "materials": [{"set": "A", "material": "belt", "orientation": "file", "cord_angle": 20.0}]},
+     "give cord_angle or orientation = \"file\", not both"),
     ({"lug_count": 200, "lug_width": 0.05}, "tire.lug_width .*below the lug pitch"),
 ])
 def test_bad_keys_name_the_key(tire, match):
@@ -146,8 +168,8 @@ deposition_friction = 0.1
 max_settle_time = 0.05
 {bed_file}
 [tire]
-{tire}
 mass_scaling_time_step = 5.5e-6
+{tire}
 
 [test]
 inflation_time = 0.002
@@ -175,13 +197,15 @@ def _run(case, out, cwd):
 @pytest.mark.xdist_group("tire_files_run")
 def test_rutlab_run_with_a_lugged_tire_and_with_a_tire_file(files):
     """``rutlab run`` on a tiny bin: the generated lugged tire (6 lugs, 504 elements), then the same
-    tire read from lugged.inp (a relative path) on the bed the first run prepared."""
+    tire read from lugged.inp (a relative path, its cord frames from the file) on the bed the
+    first run prepared."""
     tire = "\n".join(f"{k} = {v}" for k, v in LUGS.items())
     (files / "lugged.toml").write_text(TINY.format(name="lugged", bed_file="", tire=tire))
     first, _ = _run(files / "lugged.toml", files / "run_lugged", files.parent)
     assert first["bed"]["particles"] > 0
     s = _file_tire(files)
     tire = f'mesh = "lugged.inp"\nouter_radius = {s.tire.outer_radius}\nsection_width = {s.tire.section_width}'
+    tire += "".join("\n[[tire.materials]]\n" + "\n".join(f'{k} = "{v}"' for k, v in m.items()) for m in FROM_FILE)
     bed = f'file = "{files / "run_lugged" / "bed.h5"}"\n'
     (files / "from_file.toml").write_text(TINY.format(name="from-file", bed_file=bed, tire=tire))
     second, err = _run(files / "from_file.toml", files / "run_file", files.parent)
@@ -190,14 +214,16 @@ def test_rutlab_run_with_a_lugged_tire_and_with_a_tire_file(files):
 
 
 def test_the_example_file_is_the_example_generated_tire():
-    """examples/tire_file.toml reads examples/lugged_tire.inp: the tire of examples/lugged.toml."""
+    """examples/tire_file.toml reads examples/lugged_tire.inp: the tire of examples/lugged.toml, its
+    cord frames from the file's orientations (round-off of the 17-digit text)."""
     root = Path(__file__).resolve().parents[2] / "examples"
     generated = tire_test.tire_mesh(load_scenario(root / "lugged.toml"))
     scenario = absolute_paths(load_scenario(root / "tire_file.toml"), root)
     read = tire_test.tire_mesh(scenario)
     np.testing.assert_array_equal(read.mesh.node_position, generated.mesh.node_position)
     np.testing.assert_array_equal(read.mesh.element_nodes, generated.mesh.element_nodes)
-    np.testing.assert_array_equal(read.element_frame, generated.element_frame)
+    assert all(m.frames_from_file for n, m in tire_test.set_materials(scenario).items() if n in read.cord_sets())
+    np.testing.assert_allclose(read.element_frame, generated.element_frame, rtol=0.0, atol=1e-15)
     assert faces(read.mesh.surfaces["outer"]) == faces(generated.mesh.surfaces["outer"])
     assert preflight.preflight(scenario)["estimate"]["tire_elements"] == 2628
 

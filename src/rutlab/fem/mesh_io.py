@@ -31,6 +31,7 @@ import numpy as np
 
 from rutlab.core.errors import InputError
 from rutlab.fem.mesh import HEX_FACES, HexMesh
+from rutlab.fem.mesh_orientation import FIELDS, orientation_keywords
 
 _VOLUME_TYPES = {"tetra", "tetra10", "wedge", "wedge15", "pyramid", "pyramid13", "hexahedron20",
                  "hexahedron27", "wedge18", "pyramid14", "hexahedron24"}
@@ -335,24 +336,53 @@ def map_materials(mesh: HexMesh, mapping: Mapping[str, object], element_id: np.n
     return {name: mesh.element_sets[name] for name in mapping}
 
 
-def write_hex_mesh(path: str | os.PathLike, mesh: HexMesh, file_format: str | None = None) -> None:
+def write_hex_mesh(path: str | os.PathLike, mesh: HexMesh, file_format: str | None = None,
+                   element_frames: Mapping[str, np.ndarray] | None = None) -> None:
     """Write ``mesh`` (nodes, hexahedra, element and node sets) with meshio, e.g. to ``.inp``; an
     Abaqus file also gets every surface as an element-based ``*SURFACE`` (which meshio does not
-    write), so that :func:`read_hex_mesh` reads the same mesh back."""
+    write), so that :func:`read_hex_mesh` reads the same mesh back.  ``element_frames`` (set name
+    -> (n, 3, 3) material axes of its elements, rows e1, e2, e3): written per element, as
+    ``*DISTRIBUTION`` / ``*ORIENTATION`` / ``*SOLID SECTION`` in Abaqus, else as the cell data
+    ``fibre_a`` = e1 and ``fibre_b`` = e2 (zero for other elements); :mod:`rutlab.fem.mesh_orientation`
+    reads them back."""
     import meshio
 
+    abaqus = Path(path).suffix.lower() == ".inp" and file_format in (None, "abaqus")
     cell_sets = {n: [np.asarray(v)] for n, v in mesh.element_sets.items() if len(v)}  # empty sets: not representable
+    cell_data = {}
+    if element_frames and not abaqus:
+        points = np.zeros((2, mesh.element_count, 3))
+        for name, frames in element_frames.items():
+            points[:, mesh.element_sets[name]] = np.moveaxis(np.asarray(frames)[:, :2], 1, 0)
+        cell_data = {f: [points[k]] for k, f in enumerate(FIELDS)}
     out = meshio.Mesh(mesh.node_position, [("hexahedron", mesh.element_nodes)], cell_sets=cell_sets,
-                      point_sets=dict(mesh.node_sets))
+                      point_sets=dict(mesh.node_sets), cell_data=cell_data)
     out.write(str(path), file_format=file_format)
-    if Path(path).suffix.lower() == ".inp" and mesh.surfaces:
+    if not abaqus:
+        return
+    lines = []
+    if mesh.surfaces:
         lookup = _face_lookup(mesh.element_nodes)
         face_of_row = {row: face for face, row in _ABAQUS_FACE_TO_HEX_FACE.items()}
-        lines = []
         for name, faces in mesh.surfaces.items():
             lines.append(f"*SURFACE, TYPE=ELEMENT, NAME={name}")
             for q in faces:     # meshio numbers the elements 1, 2, ... in order
                 e, row = lookup[tuple(sorted(q.tolist()))]
                 lines.append(f"{e + 1}, S{face_of_row[row]}")
+    if element_frames:
+        lines += orientation_keywords(mesh.element_sets, element_frames)
+    if lines:
         with open(path, "a") as fh:
             fh.write("\n".join(lines) + "\n")
+
+
+def read_hex_cell_data(path: str | os.PathLike, names: tuple[str, ...],
+                       file_format: str | None = None) -> dict[str, np.ndarray]:
+    """The cell data fields ``names`` that the file holds, over its hexahedra in file order
+    (element_count, ...), for formats whose cell data meshio reads (not Abaqus)."""
+    import meshio
+
+    raw = meshio.read(str(path), file_format=file_format)
+    blocks = [k for k, b in enumerate(raw.cells) if b.type == "hexahedron"]
+    return {n: np.concatenate([np.asarray(raw.cell_data[n][k], dtype=np.float64) for k in blocks])
+            for n in names if n in raw.cell_data}

@@ -225,6 +225,11 @@ class TireSetMaterial(_Section):
     cord_angle: float | None = Field(None, ge=-90.0, le=90.0, description="carcass and belt only: cord angle "
                                      "from the circumferential direction about the layer normal, deg; automatic: "
                                      "90 (radial) for carcass, 20 for belt (give -20 for the second belt)")
+    orientation: Literal["cord_angle", "file"] = Field(
+        "cord_angle", description="carcass and belt only: where the fibre frames come from: the cord angle, or "
+        "\"file\": per element from the mesh file (Abaqus: the *ORIENTATION of the set's *SOLID SECTION, per "
+        "element through a *DISTRIBUTION; other formats: the cell data fibre_a, fibre_b), local axis 1 along the "
+        "cords, 3 through the layer (rutlab.fem.mesh_orientation)")
     c10: float | None = Field(None, gt=0.0, le=1e9, description="rubber only: Mooney-Rivlin C10, Pa; automatic: the "
                               "built-in material's")
     c01: float | None = Field(None, ge=0.0, le=1e9, description="rubber only: Mooney-Rivlin C01, Pa; automatic: the "
@@ -256,9 +261,13 @@ class TireSetMaterial(_Section):
     def _check(self):
         cord = self.material in ("carcass", "belt")
         wrong = [k for k in (RUBBER_KEYS if cord else CORD_KEYS + ("cord_angle",)) if getattr(self, k) is not None]
+        if not cord and self.orientation == "file":
+            wrong.append("orientation")
         if wrong:
             kind = "the orthotropic " + self.material if cord else "the rubber " + self.material
             raise ValueError(f"set {self.set!r}: {', '.join(wrong)} do not apply to {kind}")
+        if self.orientation == "file" and self.cord_angle is not None:
+            raise ValueError(f"set {self.set!r}: give cord_angle or orientation = \"file\", not both")
         return self
 
 

@@ -19,7 +19,10 @@ What the file must give, and what is made of it:
 * coordinates in file units, times ``scale`` (metres per file unit: 1e-3 for a mesh in mm); the
   rim axis must be the y axis and the tire's mid-plane y = 0 (the generated tire's frame).
 
-Fibre frames of the cord layers (``SetMaterial.cord_angle``, rad, the cord's angle from the
+Fibre frames of the cord layers, per element from the file (``SetMaterial.frames_from_file``:
+the Abaqus ``*ORIENTATION`` of the set's ``*SOLID SECTION``, per element through a
+``*DISTRIBUTION``, or the cell data ``fibre_a``, ``fibre_b`` of other formats;
+:mod:`rutlab.fem.mesh_orientation`), or from a cord angle (``SetMaterial.cord_angle``, rad, the cord's angle from the
 circumferential direction about the layer normal; radial carcass pi/2, belts +-20 deg): per
 element, with g_xi, g_eta, g_zeta the sums of its four edges along each natural direction, the
 circumferential tangent t is the g most nearly parallel to the geometric circumferential
@@ -48,7 +51,8 @@ import numpy as np
 from rutlab.core.errors import InputError
 from rutlab.fem.materials import MooneyRivlin, Orthotropic, fibre_frames
 from rutlab.fem.mesh import HEX_FACES, HexMesh
-from rutlab.fem.mesh_io import map_materials, read_hex_mesh_ids
+from rutlab.fem.mesh_io import map_materials, read_hex_cell_data, read_hex_mesh_ids
+from rutlab.fem.mesh_orientation import FIELDS, read_set_frames
 from rutlab.fem.tire.materials import DEFAULT_MATERIALS
 from rutlab.fem.tire.mesh import TireMesh
 from rutlab.fem.tire.parameters import TireParameters
@@ -60,11 +64,14 @@ the sine of the largest tilt of its axis from y (0.29 deg)."""
 
 @dataclass(frozen=True)
 class SetMaterial:
-    """The material of one element set and, for a cord layer, its cord angle (rad) from the
-    circumferential direction about the layer normal (None for rubber)."""
+    """The material of one element set and, for a cord layer, its fibre frames: either a cord
+    angle (rad) from the circumferential direction about the layer normal, or, with
+    ``frames_from_file``, the material axes per element that the mesh file gives
+    (:mod:`rutlab.fem.mesh_orientation`); neither for rubber."""
 
     material: MooneyRivlin | Orthotropic
     cord_angle: float | None = None
+    frames_from_file: bool = False
 
 
 def default_set_materials() -> dict[str, SetMaterial]:
@@ -90,9 +97,13 @@ def read_tire(path: str | os.PathLike, materials: dict[str, SetMaterial] | None 
                              "element sets named tread, sidewall, bead, carcass, belt1, belt2, or a material "
                              "table (tire.materials) naming the file's sets")
     for s, m in materials.items():
-        if isinstance(m.material, Orthotropic) == (m.cord_angle is None):
+        cord = isinstance(m.material, Orthotropic)
+        if m.cord_angle is not None and m.frames_from_file:
             raise InputError(f"tire.materials[{s}].cord_angle", m.cord_angle,
-                             "a cord angle for an orthotropic set and none for rubber")
+                             "no cord angle where the fibre frames come from the file (orientation = \"file\")")
+        if cord != (m.cord_angle is not None or m.frames_from_file):
+            raise InputError(f"tire.materials[{s}].cord_angle", m.cord_angle,
+                             "a cord angle or frames from the file for an orthotropic set, neither for rubber")
     sets = map_materials(raw, materials, element_id, key="tire.materials")
     x = raw.node_position * scale
     if bead_set not in raw.node_sets:
@@ -120,6 +131,11 @@ def read_tire(path: str | os.PathLike, materials: dict[str, SetMaterial] | None 
         if m.cord_angle is not None:
             angle[sets[s]] = m.cord_angle
     frame = file_fibre_frames(mesh, angle, bead)
+    from_file = [s for s, m in materials.items() if m.frames_from_file]
+    if from_file:
+        data = None if Path(path).suffix.lower() == ".inp" else read_hex_cell_data(path, FIELDS)
+        for s, frames in read_set_frames(path, sets, element_id, from_file, data).items():
+            frame[sets[s]] = frames
     return TireMesh(mesh=mesh, element_frame=frame, materials={s: m.material for s, m in materials.items()},
                     parameters=None)
 

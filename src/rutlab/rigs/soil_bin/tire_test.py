@@ -127,10 +127,15 @@ def set_materials(scenario) -> dict[str, SetMaterial] | None:
     out = {}
     for entry in scenario.tire.materials:
         given = {k: v for k, v in entry.model_dump().items() if v is not None and k not in ("set", "material",
-                                                                                              "cord_angle")}
-        cord = entry.material in angle
-        deg = entry.cord_angle if entry.cord_angle is not None else angle.get(entry.material)
-        out[entry.set] = SetMaterial(replace(base[entry.material], **given), math.radians(deg) if cord else None)
+                                                                                              "cord_angle", "orientation")}
+        material = replace(base[entry.material], **given)
+        if entry.material not in angle:
+            out[entry.set] = SetMaterial(material)
+        elif entry.orientation == "file":
+            out[entry.set] = SetMaterial(material, frames_from_file=True)
+        else:
+            deg = entry.cord_angle if entry.cord_angle is not None else angle[entry.material]
+            out[entry.set] = SetMaterial(material, math.radians(deg))
     return out
 
 
