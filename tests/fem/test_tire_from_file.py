@@ -120,7 +120,7 @@ def test_errors_name_the_key_and_the_file_ids(tmp_path):
         mesh.element_sets["bead"] = np.union1d(mesh.element_sets["bead"], mesh.element_sets["carcass"][:3])
     with pytest.raises(InputError, match=r"in two mapped sets.*is in \['bead', 'carcass'\]"):
         read_tire(_ring(tmp_path, "two", overlap))
-    with pytest.raises(InputError, match="cord angle for an orthotropic set"):
+    with pytest.raises(InputError, match="a cord angle or frames from the file for an orthotropic set"):
         read_tire(good, {n: SetMaterial(v.material, None) for n, v in default_set_materials().items()})
 
     def invert(mesh):

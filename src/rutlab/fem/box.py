@@ -2,8 +2,9 @@
 
 ``box_mesh(shape, size, origin)`` returns a HexMesh of nx x ny x nz hexahedra with node sets
 "x0", "x1", "y0", "y1", "z0", "z1" (nodes on each face of the box), element set "all" and
-surfaces of the same names (outward normals).  ``ring_mesh`` makes a plane (one element thick)
-sector of a thick-walled cylinder, or with ``closed=True`` the full ring without a seam.
+surfaces of the same names (outward normals).  ``ring_mesh`` makes a sector of a thick-walled
+cylinder (one element thick in z, or a tube with ``n_axial``), or with ``closed=True`` the full
+ring without a seam.
 """
 
 from __future__ import annotations
@@ -49,11 +50,12 @@ def box_mesh(shape=(1, 1, 1), size=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0)) -> H
 
 
 def ring_mesh(inner_radius: float, outer_radius: float, angle: float, n_radial: int, n_angular: int,
-              thickness: float, *, closed: bool = False) -> HexMesh:
+              thickness: float, *, closed: bool = False, n_axial: int = 1) -> HexMesh:
     """Sector 0 <= theta <= angle of a thick-walled cylinder, A <= r <= B, 0 <= z <= thickness,
-    n_radial x n_angular x 1 elements.  Node sets: "x0" = r = A ("inner"), "x1" = r = B
-    ("outer"), "y0" = theta = 0, "y1" = theta = angle, "z0", "z1"; surface "x0" is the inner
-    surface (outward normal towards the axis).
+    n_radial x n_angular x n_axial elements (one element thick in z by default: a plane ring;
+    more make a tube).  Node sets: "x0" = r = A ("inner"), "x1" = r = B ("outer"), "y0" =
+    theta = 0, "y1" = theta = angle, "z0", "z1"; surface "x0" is the inner surface (outward
+    normal towards the axis).
 
     closed: a full ring (``angle`` must be 2 pi): the nodes at theta = 2 pi are the nodes at
     theta = 0, so the last element column shares them with the first (no seam), and there are
@@ -62,12 +64,12 @@ def ring_mesh(inner_radius: float, outer_radius: float, angle: float, n_radial: 
         raise InputError("ring_mesh.angle", angle, "2 pi for a closed ring")
     r = np.linspace(inner_radius, outer_radius, n_radial + 1)
     th = np.linspace(0.0, angle, n_angular + 1)
-    z = np.array([0.0, thickness])
+    z = np.linspace(0.0, thickness, n_axial + 1)
     R, T, Z = np.meshgrid(r, th, z, indexing="ij")
     R, T, Z = R.transpose(2, 1, 0).ravel(), T.transpose(2, 1, 0).ravel(), Z.transpose(2, 1, 0).ravel()
     pos = np.stack([R * np.cos(T), R * np.sin(T), Z], axis=1)
-    mesh = _structured(pos, n_radial, n_angular, 1)
-    return _closed(mesh, n_radial, n_angular, 1) if closed else mesh
+    mesh = _structured(pos, n_radial, n_angular, n_axial)
+    return _closed(mesh, n_radial, n_angular, n_axial) if closed else mesh
 
 
 def _closed(mesh: HexMesh, nx: int, ny: int, nz: int) -> HexMesh:

@@ -31,10 +31,18 @@ Bulk viscosity (LS-DYNA / Wilkins form), for volumetric strain rate d = tr(D) = 
 
     q = rho L (C_quad L d^2 - C_lin c d)  if d < 0,  else 0     (Pa, added as -q I to Cauchy)
 
-with rho = rho0/J, L = J V0 / A_max (current), c = sqrt(M/rho0) (M = P-wave modulus).
-Element stable step: dt_e = phi L / (Q + sqrt(Q^2 + c^2)), Q = C_lin c + C_quad L |d| (d < 0), else 0,
-with phi the element's factor (the eigenvalue bound of anisotropic elements, 1 for isotropic
-ones; :mod:`rutlab.fem.wave_speed`).
+with rho = rho0/J, L = J V0 / A_max (current), c = sqrt(M/rho0) / phi (M = P-wave modulus, phi the
+element's step factor: the eigenvalue bound of anisotropic elements, 1 for isotropic ones;
+:mod:`rutlab.fem.wave_speed`).  Element stable step: dt_e = L / (Q + sqrt(Q^2 + c^2)),
+Q = C_lin c + C_quad L |d| (d < 0), else 0: the step of central differences for a mode of
+frequency 2 c / L with the viscosity's damping.  For an isotropic element c is the dilatational
+speed (LS-DYNA's form).  For an anisotropic one, c = L / dt_eig is the speed of the element's
+highest mode: the speed of its stiffest direction (cords, E1) paired with its smallest height
+(the layer's thickness) would give the linear term a damping rate C_lin sqrt(E1/rho) / L, up to
+phi times the element's highest frequency, and explicit steps of the eigenvalue bound then grow
+without limit (a thin cord layer whose through-thickness mode is soft:
+``tests/fem/test_netting_tube.py``).  With c / phi the linear term damps the highest mode at the
+fraction C_lin of critical, as for isotropic elements, and the step accounts for it.
 """
 
 from __future__ import annotations
@@ -145,13 +153,13 @@ def element_forces(x, v, geom, mat, visc, out):
                    + d20 * k20 + d21 * k21 + d22 * k22) / J
             length = J * volume[e] / max_face_area(xe)
             rho0 = density[e]
-            cw = np.sqrt(wave_modulus[e] / rho0)
+            cw = np.sqrt(wave_modulus[e] / rho0) / step_factor[e]      # c / phi: exact for phi = 1
             q = 0.0
             qdt = 0.0
             if trd < 0.0:
                 q = (rho0 / J) * length * (c_quad * length * trd * trd - c_lin * cw * trd)
                 qdt = c_lin * cw - c_quad * length * trd
-            dt_out[e] = step_factor[e] * length / (qdt + np.sqrt(qdt * qdt + cw * cw))
+            dt_out[e] = length / (qdt + np.sqrt(qdt * qdt + cw * cw))
             visc_power[e] = -q * J * trd * volume[e]
             # P_total = P - q cof
             P[0, 0] -= q * k00; P[0, 1] -= q * k01; P[0, 2] -= q * k02

@@ -30,8 +30,10 @@ the regular mesh's critical step (a nearly incompressible cube's volumetric mode
 neighbours do not let it take) and the Courant estimate is kept.
 
 The factor phi_e = dt_e / (L_e / c_e) is computed once, on the reference geometry; the kernel
-multiplies its current-configuration estimate by it, so the element's current size and the
-bulk-viscosity term enter as before.  The bound moves with the material frame, so a rigid
+divides the element's wave speed by it (c_e / phi_e, the speed of the element's highest mode
+over its smallest height) in its current-configuration estimate and in the linear bulk
+viscosity, so the element's current size enters as before and the viscosity damps the highest
+mode at C_lin of critical (:mod:`rutlab.fem.kernels`).  The bound moves with the material frame, so a rigid
 rotation leaves phi unchanged; the stiffening of a cord under strain (SVK: a few percent at the
 strains of a tire's cords) is covered by the safety factor.
 """
