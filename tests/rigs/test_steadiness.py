@@ -102,3 +102,18 @@ def test_a_run_until_steady_waits_for_a_complete_window_after_the_drive_ramp():
     assert not window_complete(h, 0.61, drive_end=0.0)
     assert not window_complete(h, 0.5, drive_end=0.2)          # only 0.4 m after the ramp
     assert not window_complete({"time_s": [0.0, 0.1], "rim_x_m": [0.0, 0.1]}, 0.05, drive_end=0.2)
+
+
+def test_window_needs_one_contact_length_of_travel_after_the_drive_ramp():
+    """Lead-in (issue 16: a run until steady passed with its window 7 mm after the drive ramp):
+    with the drive ramp ending at t = 0 (x = 0.2 m) and a 0.2 m contact length the window must
+    start at least 0.2 m further on.  The same steady history, windows from x = 0.3 and 0.45 m."""
+    h = _history(np.random.default_rng(4))                     # x = 0.2 + t, t from 0 to 0.6 s
+    short = steadiness(h, (0.1, 0.6), LOAD, 0.2, drive_end=0.0)
+    c = short["criteria"]["lead_in_travel"]
+    assert not short["steady"] and not c["ok"]
+    assert c["value"] == pytest.approx(0.1) and c["threshold"] == pytest.approx(0.2)
+    assert any(line.startswith("lead_in_travel: the window starts 0.1 m after") for line in failed(short))
+    long = steadiness(h, (0.25, 0.6), LOAD, 0.2, drive_end=0.0)
+    assert long["criteria"]["lead_in_travel"]["ok"] and long["criteria"]["lead_in_travel"]["value"] == pytest.approx(0.25)
+    assert "lead_in_travel" not in steadiness(h, (0.0, 0.6), LOAD, 0.2)["criteria"]   # no drive ramp given

@@ -46,6 +46,7 @@ from rutlab.rigs.soil_bin import tire_test
 from rutlab.rigs.soil_bin.bed import TIME_STEP_FACTOR as BED_FACTOR
 from rutlab.rigs.soil_bin.bed import bin_builder
 from rutlab.rigs.soil_bin.gravel_shapes import unit_templates
+from rutlab.rigs.soil_bin.steadiness import LEAD_IN_CONTACT_LENGTHS, MIN_CONTACT_LENGTHS
 
 DEM_SECONDS_PER_SPHERE_STEP = 0.27e-6
 """Measured cost of the DEM phase on the 2-core development machine (s per sphere-step)."""
@@ -228,6 +229,16 @@ def warnings(scenario, limits: dict, est: dict, memory: float) -> list[str]:
         out.append(f"test.end_clearance = {test.end_clearance:g} m is shorter than the passive zone ahead of the "
                    f"tire (about {zone:.3g} m at {1e3 * PASSIVE_SINKAGE:.1f} mm sinkage, phi "
                    f"{PASSIVE_FRICTION_ANGLE:g} deg): the end wall stands in the gravel the tire pushes")
+    contact = 2.0 * math.sqrt(2.0 * t.outer_radius * min(PASSIVE_SINKAGE, bed.height))
+    after_ramp = test.velocity * (scenario.end_time - test.drive_end)
+    lengths = (f"the run reports steady only with {MIN_CONTACT_LENGTHS:g} measured contact lengths in the window "
+               f"and {LEAD_IN_CONTACT_LENGTHS:g} between the drive ramp and the window (estimate: {contact:.3g} m "
+               f"at {1e3 * PASSIVE_SINKAGE:.1f} mm sinkage)")
+    if test.steady_window < MIN_CONTACT_LENGTHS * contact:
+        out.append(f"test.steady_window = {test.steady_window:g} m may be too short: {lengths}")
+    if after_ramp - test.steady_window < LEAD_IN_CONTACT_LENGTHS * contact:
+        out.append(f"test.steady_window = {test.steady_window:g} m starts {after_ramp - test.steady_window:.3g} m "
+                   f"after the drive ramp and may hold its transients: {lengths}")
     act = scenario.active
     if act.enabled:
         half = scenario.contact_half_length()

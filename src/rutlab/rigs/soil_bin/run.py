@@ -437,7 +437,7 @@ def _steady_now(scenario, history: dict, state) -> bool:
         return False
     contacts = state.coupling.contacts()
     report = steadiness(history, tire_test.steady_window(scenario, history), scenario.test.load,
-                        contact_length(contacts["point"], contacts["force"]))
+                        contact_length(contacts["point"], contacts["force"]), scenario.test.drive_end)
     return report["steady"]
 
 
@@ -456,7 +456,7 @@ def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
     stats = tire_test.steady_statistics(scenario, history)
     contacts = state.coupling.contacts()
     steady = steadiness(history, window, scenario.test.load,
-                        contact_length(contacts["point"], contacts["force"]))
+                        contact_length(contacts["point"], contacts["force"]), scenario.test.drive_end)
     # rut and berms along the steady part of the track: mean vertical displacement of the
     # near-surface particles under the tire and beside it
     x0, x1 = float(np.interp(window[0], h["time_s"], h["rim_x_m"])), float(h["rim_x_m"][-1])

@@ -19,6 +19,12 @@ Criteria (each reported with its value, its interval and its threshold):
 
 * ``window_travel``: the window is at least ``MIN_CONTACT_LENGTHS`` contact lengths of travel;
   the contact length is measured (the x-extent of the tire's gravel contacts at the end);
+* ``lead_in_travel`` (when the end of the drive ramp is given, as in every run): the tire has
+  rolled at least ``LEAD_IN_CONTACT_LENGTHS`` contact lengths at its test slip before the window
+  starts, so that every grain under the contact at the window start entered it under the steady
+  drive and the load and drive transients lie behind it (issue 16: the built-in window began when
+  the gravel under the tread had been sheared by one grain; a run until steady passed with the
+  window 7 mm of travel after the drive ramp, the load bounce inside it);
 * ``sinkage_trend``: |b| plus the interval's half-width under ``SINKAGE_TREND`` (2 mm of
   sinkage per 0.1 m of travel);
 * ``vertical_force_trend`` and ``drawbar_pull_trend``: the same under ``FORCE_TREND`` of the
@@ -37,6 +43,8 @@ import numpy as np
 from scipy import stats
 
 MIN_CONTACT_LENGTHS = 2.0
+LEAD_IN_CONTACT_LENGTHS = 1.0
+"""Travel between the end of the drive ramp and the window start, in contact lengths."""
 SINKAGE_TREND = 2e-3
 """Largest steady sinkage trend, m per 0.1 m of travel."""
 FORCE_TREND = 0.02
@@ -78,16 +86,24 @@ def _criterion(t: dict, threshold: float, unit: str) -> dict:
             "ok": bool(abs(value) + half <= threshold), "autocorrelation": t["rho"], "n_eff": t["n_eff"]}
 
 
-def steadiness(history: dict, window: tuple[float, float], load: float, contact_length: float) -> dict:
+def steadiness(history: dict, window: tuple[float, float], load: float, contact_length: float,
+               drive_end: float | None = None) -> dict:
     """The steadiness report of the window (t0, t1) of ``history`` (the run's columns): every
-    criterion of the module docstring and ``steady`` (all of them hold)."""
+    criterion of the module docstring and ``steady`` (all of them hold).  ``drive_end`` (s), the
+    end of the drive ramp, adds the lead-in criterion."""
     t = np.asarray(history["time_s"], dtype=float)
     sel = (t >= window[0]) & (t <= window[1])
-    x = np.asarray(history["rim_x_m"], dtype=float)[sel]
+    x_all = np.asarray(history["rim_x_m"], dtype=float)
+    x = x_all[sel]
     travel = float(x.max() - x.min()) if x.size else 0.0
     need = MIN_CONTACT_LENGTHS * contact_length
     criteria = {"window_travel": {"value": travel, "threshold": need, "unit": "m",
                                   "contact_length_m": contact_length, "ok": bool(travel >= need > 0.0)}}
+    if drive_end is not None:
+        lead = float(np.interp(window[0], t, x_all) - np.interp(drive_end, t, x_all)) if t.size else 0.0
+        need = LEAD_IN_CONTACT_LENGTHS * contact_length
+        criteria["lead_in_travel"] = {"value": lead, "threshold": need, "unit": "m",
+                                      "ok": bool(lead >= need > 0.0)}
     per = f"per {PER:g} m of travel"
     criteria["sinkage_trend"] = _criterion(trend(x, np.asarray(history["sinkage_m"], float)[sel]),
                                            SINKAGE_TREND, f"m {per}")
@@ -111,6 +127,9 @@ def failed(report: dict) -> list[str]:
             if name == "window_travel":
                 out.append(f"{name}: the window covers {c['value']:.3g} m of travel, under "
                            f"{MIN_CONTACT_LENGTHS:g} contact lengths ({c['threshold']:.3g} m)")
+            elif name == "lead_in_travel":
+                out.append(f"{name}: the window starts {c['value']:.3g} m after the drive ramp, under "
+                           f"{LEAD_IN_CONTACT_LENGTHS:g} contact length ({c['threshold']:.3g} m)")
             else:
                 out.append(f"{name}: {c['value']:.3g} {c['unit']} (95 % interval {c['ci95'][0]:.3g} to "
                            f"{c['ci95'][1]:.3g}), steady means within +-{c['threshold']:.3g}")
