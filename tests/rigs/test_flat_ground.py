@@ -6,14 +6,18 @@ Reference values and where they come from
   rule of thumb) and §5.7 (energy balance drift < 1-2 %).
 * Static equilibrium of the loaded tire: the ground reaction equals the force transmitted to the
   rigid rim (Newton; the net follower pressure on the closed cavity is zero).
-* Published vertical stiffness of 37x12.5R16.5 (HMMWV) tires, Chrono vehicle models
-  (projectchrono/chrono data/vehicle/hmmwv/tire): Pac89 326 kN/m (linear; its table gives
-  10,146 N at 30 mm), TMeasy 411 kN/m, Pac02 0.4419 x 1e6 = 442 kN/m.  Their inflation pressure is
-  not stated (HMMWV service pressures are 0.14-0.2 MPa; Chrono's ANCF tire uses 0.2 MPa) while the
-  paper uses 0.35 MPa, and the coarse test mesh has only 24 elements round the tire, so this test
-  checks a plausibility band only: secant stiffness at 10,163 N within [0.5 x 326, 3 x 442] kN/m
-  (higher pressure -> stiffer; the band is set before the run, not fitted to it).  The numbers at
-  a finer mesh are reported in the closing note of the issue.
+* Vertical stiffness.  The converged figure is the built-in tire's own at 10,050 elements:
+  secant stiffness at 10,163 N 428-438 kN/m (FE issue; measured again on 2026-12-24 with this
+  protocol: 436.9 kN/m, deflection 23.26 mm).  Mesh study, same protocol (docs/fem-api.md):
+  24 x 2 x 2 (this test, 1,680 elements) 475.5 kN/m (+8.8 %), for_element_count(2500) (2,520,
+  the scenarios' tire) 506.3 (+15.9 %), 36 x 4 x 2 (3,240) 530.3 (+21.4 %), 10,050: 436.9.  The
+  coarser meshes are stiffer and not monotone in the count (the section and the round are
+  refined together), so the physical band is the largest measured mesh deviation, +-25 %
+  (MESH_BAND) around 437 kN/m; since the FE run is deterministic, the regression band is 2 % of
+  this mesh's own value (COARSE_STIFFNESS).  For comparison, published stiffnesses of
+  37x12.5R16.5 (HMMWV) tires (Chrono vehicle models, projectchrono/chrono data/vehicle/hmmwv/tire):
+  Pac89 326 kN/m, TMeasy 411 kN/m, Pac02 442 kN/m, at an unstated pressure (HMMWV service
+  pressures 0.14-0.2 MPa, the paper's 0.35 MPa is higher).
 
 Run time: one shared run (~17 s on one core; 85 s before the cord layers got their
 eigenvalue-bound step).  Numba runs on one thread here: results do not
@@ -31,6 +35,13 @@ from rutlab.fem.tire import TireParameters
 from rutlab.rigs.flat_ground.rig import inflate_and_load
 
 pytestmark = pytest.mark.xdist_group("flat_ground")     # one worker builds the module fixture once
+
+FINE_STIFFNESS = 437e3
+"""Secant vertical stiffness (N/m) of the built-in tire at 10,050 elements (module docstring)."""
+MESH_BAND = 0.25
+"""Largest measured deviation of a coarser mesh from FINE_STIFFNESS (+21.4 %), rounded up."""
+COARSE_STIFFNESS = 475.47e3
+"""This test's mesh, measured on 2026-12-24 (regression value)."""
 
 COARSE = TireParameters(circumferential_elements=24, crown_elements=2, shoulder_elements=2,
                         lower_sidewall_elements=2, bead_elements=1, rubber_layers=2)
@@ -81,7 +92,10 @@ def test_load_deflection(result):
     c = result["curve"]
     f = np.convolve(c["rim_force"], np.ones(9) / 9, mode="valid")
     assert np.all(np.diff(f[::8]) > -0.02 * s["target_load"])
-    assert 0.5 * 326e3 < s["secant_stiffness"] < 3 * 442e3
+    # vertical stiffness (secant at 10,163 N) against the converged figure, FINE_STIFFNESS, with
+    # the mesh band MESH_BAND (physical), and against this mesh's own value (regression)
+    assert abs(s["secant_stiffness"] / FINE_STIFFNESS - 1.0) < MESH_BAND
+    assert s["secant_stiffness"] == pytest.approx(COARSE_STIFFNESS, rel=0.02)
     # contact patch: mean pressure of the order of the inflation pressure (membrane limit p)
     patch = s["patch_settled"]
     assert 0.2 * 0.35e6 < patch["mean_pressure"] < 2.0 * 0.35e6
