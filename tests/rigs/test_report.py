@@ -17,6 +17,7 @@ sweep.csv and its plots (every run is finished, so no Dask cluster starts).  Mea
 """
 
 import base64
+import html
 import io
 import json
 import shutil
@@ -33,11 +34,13 @@ from rutlab.rigs.soil_bin.bed import prepare_bed, save_bed
 from rutlab.rigs.soil_bin.report import (
     REPORT_HISTORIES,
     format_value,
+    load_run,
     lookup,
     write_report,
 )
 from rutlab.rigs.soil_bin.run import run_scenario
 from rutlab.rigs.soil_bin.sweep import parse_param, plan, run_sweep
+from rutlab.rigs.soil_bin.tire_test import steady_statistics
 
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("report")]
 
@@ -213,6 +216,35 @@ def test_a_run_without_frames_says_so(sweep, tmp_path):
     assert [m for s, m, _ in page.decoded() if s == "rut"] == ["image/png"]      # the run's own map
     text = (bare / "report.html").read_text()
     assert "No side view animation" in text and "plots/displacement_map.png of the run" in text
+
+
+def test_an_unfinished_run_is_reported_as_not_a_result(sweep, tmp_path):
+    """A failed run (no summary.json; status.json and diagnostic.json as the run loop writes
+    them): the page says how far it got, why it ended and the diagnosis, and its steady table is
+    steady_statistics of the partial history (the provisional summary's numbers, exactly)."""
+    _, (run, _) = sweep
+    failed = tmp_path / "failed"
+    shutil.copytree(run, failed, ignore=shutil.ignore_patterns("report.html", "summary.json"))
+    rows = (failed / "history.csv").read_text().splitlines()
+    (failed / "history.csv").write_text("\n".join(rows[: len(rows) * 3 // 4]) + "\n")     # it stopped early
+    reason = "coupling overlap: sphere 7 (clump 2) is 0.81 of its radius deep in segment 3"
+    (failed / "status.json").write_text(json.dumps({"status": "failed", "reason": reason, "time_s": 0.0071}))
+    (failed / "diagnostic.json").write_text(json.dumps({"summary": reason, "what": "overlap", "value": 0.81,
+                                                        "bound": 0.8, "hint": "raise the modulus"}))
+    write_report([failed])
+    page = _page(failed / "report.html")
+    assert page.sections == RUN_SECTIONS
+    record = load_run(failed)
+    provisional = record.summary
+    assert provisional["provisional"] and provisional["steadiness"]["steady"] is False
+    assert provisional["ended"].startswith(f"failed, history to t = {record.history['time_s'][-1]:.4g} s")
+    assert provisional["surface_height_m"] == _summary(run)["surface_height_m"]   # from the run's bed.h5
+    expected = steady_statistics(record.scenario, {k: list(v) for k, v in record.history.items()})
+    assert provisional["steady"] == expected and expected["window_s"][1] == record.history["time_s"][-1]
+    _check_numbers(page, [provisional])
+    text = html.unescape((failed / "report.html").read_text())
+    assert "unfinished run (no summary.json)" in text and "not a result" in text and reason in text
+    assert "failed: hint: raise the modulus" in text and "failed: bound: 0.8" in text
 
 
 @pytest.mark.parametrize("make, what", [

@@ -29,6 +29,11 @@ one column, or one group of columns, per run):
 Every number taken from a ``summary.json`` sits in an element with ``data-run`` (the run's index
 on the page), ``data-key`` (its dotted path in that summary, list items by index) and
 ``data-value`` (the value as JSON, exactly); its text is :func:`format_value` of the value.
+
+An unfinished run (stopped, failed, killed: no ``summary.json``) is reported from its
+``history.csv``, ``status.json`` and ``diagnostic.json`` (:func:`provisional_summary`, whose keys
+the cells then name): how far it got, why it ended, the failure's diagnosis, its histories and
+the window means of the partial history, marked as not a result.
 """
 
 from __future__ import annotations
@@ -46,6 +51,7 @@ import numpy as np
 
 import rutlab
 from rutlab.core.config import differences
+from rutlab.core.checkpoint import load_checkpoint
 from rutlab.core.errors import InputError
 from rutlab.core.output import write_text_atomic
 from rutlab.core.vtk import read_spheres_vtp
@@ -65,6 +71,7 @@ from rutlab.rigs.soil_bin.rut_animation import (
 )
 from rutlab.rigs.soil_bin.sweep import ALIASES
 from rutlab.rigs.soil_bin.sweep_plots import SWEEP_PLOTS, sweep_figures
+from rutlab.rigs.soil_bin.tire_test import steady_statistics
 
 __all__ = ["REPORT_HISTORIES", "RunRecord", "format_value", "load_run", "lookup", "rut_map", "write_report"]
 
@@ -105,20 +112,44 @@ class RunRecord:
 
 def load_run(path: str | Path) -> RunRecord:
     """Read the run directory ``path`` (written by ``rutlab run``); :class:`InputError` naming
-    the path and what is missing when it is not a finished run directory."""
+    the path and what is missing when it is not a run directory.  An unfinished run (stopped,
+    failed or killed: no ``summary.json``) gets :func:`provisional_summary` instead."""
     path = Path(path)
-    expected = "a run directory written by rutlab run (scenario.toml, history.csv, summary.json)"
+    expected = "a run directory written by rutlab run (scenario.toml, history.csv)"
     if not path.is_dir():
         raise InputError("RUN_DIR", str(path), f"{expected}; there is no such directory")
     for name in ("scenario.toml", "history.csv"):
         if not (path / name).is_file():
             raise InputError("RUN_DIR", str(path), f"{expected}; {name} is missing")
     status = _json(path / "status.json") if (path / "status.json").is_file() else {}
-    if not (path / "summary.json").is_file():
-        raise InputError("RUN_DIR", str(path), f"{expected}; summary.json is missing: the run is "
-                         f"{status.get('status', 'unfinished')} (a finished run writes it)")
-    return RunRecord(path, load_scenario(path / "scenario.toml"), (path / "scenario.toml").read_text(),
-                     _json(path / "summary.json"), status, _history(path / "history.csv"))
+    scenario = load_scenario(path / "scenario.toml")
+    history = _history(path / "history.csv")
+    if (path / "summary.json").is_file():
+        summary = _json(path / "summary.json")
+    else:
+        diagnostic = _json(path / "diagnostic.json") if (path / "diagnostic.json").is_file() else {}
+        summary = provisional_summary(scenario, history, status, diagnostic)
+        bed = path / "bed.h5" if (path / "bed.h5").is_file() else Path(scenario.bed.file) if scenario.bed.file else None
+        if bed is not None and bed.is_file():            # the surface the rut map is measured from
+            report = load_checkpoint(bed).get("report", {})
+            summary.update({"bed": report, "surface_height_m": report.get("surface_height_m")})
+    return RunRecord(path, scenario, (path / "scenario.toml").read_text(), summary, status, history)
+
+
+def provisional_summary(scenario: Scenario, history: dict[str, np.ndarray], status: dict, diagnostic: dict) -> dict:
+    """What the report shows of a run without ``summary.json``: how far it got and why it ended
+    (``status.json``, the failure's ``diagnostic.json``), and the means and standard deviations
+    over the last ``test.steady_window`` m of its partial history
+    (:func:`rutlab.rigs.soil_bin.tire_test.steady_statistics`), flagged ``provisional``: never a
+    result (no steadiness report, the window may hold any transient)."""
+    reached = float(history["time_s"][-1])
+    state = status.get("status", "unfinished (no status.json)")
+    reason = status.get("reason") or diagnostic.get("summary")
+    return {"provisional": True, "scenario": scenario.run.name, "slip_set": scenario.test.slip,
+            "load_N": scenario.test.load, "reached_s": reached, "end_time_s": scenario.end_time,
+            "ended": f"{state}, history to t = {reached:.4g} s of {scenario.end_time:.4g} s" + (f": {reason}" if reason else ""),
+            "steady": steady_statistics(scenario, {k: list(v) for k, v in history.items()}),
+            "steadiness": {"steady": False, "criteria": {}}, "diagnostic": diagnostic, "simulated_s": reached}
 
 
 def _json(path: Path) -> dict:
@@ -281,8 +312,16 @@ def _runs_section(runs, labels) -> Section:
     rows = [[Cell(lab), Cell(str(r.path)), Cell(str(r.status.get("status", "unknown"))), _cell(runs, i, "ended"),
              _cell(runs, i, "steadiness.steady", verdict=True), _cell(runs, i, "slip_set"), _cell(runs, i, "load_N")]
             for i, (r, lab) in enumerate(zip(runs, labels))]
+    notes = []
+    for r, lab in zip(runs, labels):
+        if r.summary.get("provisional"):
+            notes.append(f"{lab}: unfinished run (no summary.json): {r.summary['ended']}. Its tables show the "
+                         "means over the last test.steady_window metres of the partial history: not a result.")
+            d = r.summary.get("diagnostic") or {}
+            notes += [f"{lab}: {k}: {d[k]}" for k in ("what", "solver", "quantity", "value", "bound", "cause", "hint")
+                      if k in d]
     return Section("runs", "Runs", tables=[Table("", ["run", "directory", "status", "ended", "steady",
-                                                      "set slip", "load (N)"], rows)])
+                                                      "set slip", "load (N)"], rows)], notes=notes)
 
 
 def _quantities(runs) -> list[str]:
@@ -365,6 +404,8 @@ def rut_map(run: RunRecord) -> Image | None:
     at most :data:`MAP_EMPTY` of its cells empty.  Without a frame after the start: the run's own
     ``plots/displacement_map.png``; None without either."""
     frames = particle_frames(run.path)
+    if len(frames) >= 2 and run.summary.get("surface_height_m") is None:
+        return None                                   # an unfinished run whose bed file is gone
     if len(frames) < 2:
         own = run.path / "plots" / "displacement_map.png"
         if not own.is_file():
