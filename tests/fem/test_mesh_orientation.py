@@ -16,7 +16,14 @@ import pytest
 from rutlab.core.errors import InputError
 from rutlab.fem.mesh_io import read_hex_cell_data, read_hex_mesh_ids, write_hex_mesh
 from rutlab.fem.mesh_orientation import FIELDS, frames_from_points, read_set_frames
-from rutlab.fem.tire import SetMaterial, TireParameters, build_tire_model, default_set_materials, generate_tire, read_tire
+from rutlab.fem.tire import (
+    SetMaterial,
+    TireParameters,
+    build_tire_model,
+    default_set_materials,
+    generate_tire,
+    read_tire,
+)
 from rutlab.fem.tire.from_file import file_fibre_frames
 
 SMALL = TireParameters(circumferential_elements=16, crown_elements=1, shoulder_elements=1,
@@ -144,12 +151,12 @@ def test_gmsh_cell_data_fibre_a_and_b(tmp_path):
     ("*ORIENTATION, NAME=O\n1., 0., 0., 2.\n*SOLID SECTION, ELSET=PLY, MATERIAL=C, ORIENTATION=O\n",
      "6 or 9 numbers"),
     ("*ORIENTATION, NAME=O\nD\n*SOLID SECTION, ELSET=PLY, MATERIAL=C, ORIENTATION=O\n", "a \\*DISTRIBUTION of the file"),
-    ("*DISTRIBUTION, NAME=D, LOCATION=ELEMENT\n12, 1., 0., 0., 0., 1., 0.\n*ORIENTATION, NAME=O\nD\n"
-     "*SOLID SECTION, ELSET=PLY, MATERIAL=C, ORIENTATION=O\n", r"1 elements not listed \(ids 11\)"),
-    ("*DISTRIBUTION, NAME=D, LOCATION=ELEMENT\n99, 1., 0., 0., 0., 1., 0.\n*ORIENTATION, NAME=O\nD\n"
-     "*SOLID SECTION, ELSET=PLY, MATERIAL=C, ORIENTATION=O\n", "an element id of the file"),
-    ("*DISTRIBUTION, NAME=D, LOCATION=ELEMENT\n, 0., 0., 0., 0., 1., 0.\n*ORIENTATION, NAME=O\nD\n"
-     "*SOLID SECTION, ELSET=PLY, MATERIAL=C, ORIENTATION=O\n", "D element 11 = .*a non-zero point a"),
+    (("*DISTRIBUTION, NAME=D, LOCATION=ELEMENT\n12, 1., 0., 0., 0., 1., 0.\n*ORIENTATION, NAME=O\nD\n"
+     "*SOLID SECTION, ELSET=PLY, MATERIAL=C, ORIENTATION=O\n"), r"1 elements not listed \(ids 11\)"),
+    (("*DISTRIBUTION, NAME=D, LOCATION=ELEMENT\n99, 1., 0., 0., 0., 1., 0.\n*ORIENTATION, NAME=O\nD\n"
+     "*SOLID SECTION, ELSET=PLY, MATERIAL=C, ORIENTATION=O\n"), "an element id of the file"),
+    (("*DISTRIBUTION, NAME=D, LOCATION=ELEMENT\n, 0., 0., 0., 0., 1., 0.\n*ORIENTATION, NAME=O\nD\n"
+     "*SOLID SECTION, ELSET=PLY, MATERIAL=C, ORIENTATION=O\n"), "D element 11 = .*a non-zero point a"),
 ])
 def test_errors_name_the_file_keyword_and_element(tmp_path, extra, match):
     path, mesh, ids = _bricks(tmp_path, extra)

@@ -31,8 +31,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rutlab.fem import FemModelBuilder, FemOptions, Orthotropic, element_stress, fibre_frames, init_state, step
-from rutlab.fem import stable_time_step
+from rutlab.fem import (
+    FemModelBuilder,
+    FemOptions,
+    Orthotropic,
+    element_stress,
+    fibre_frames,
+    init_state,
+    stable_time_step,
+    step,
+)
 from rutlab.fem.box import ring_mesh
 from rutlab.fem.mesh import HexMesh
 

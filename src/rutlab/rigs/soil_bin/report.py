@@ -50,8 +50,8 @@ import jinja2
 import numpy as np
 
 import rutlab
-from rutlab.core.config import differences
 from rutlab.core.checkpoint import load_checkpoint
+from rutlab.core.config import differences
 from rutlab.core.errors import InputError
 from rutlab.core.output import write_text_atomic
 from rutlab.core.vtk import read_spheres_vtp
