@@ -14,6 +14,11 @@ import numpy as np
 from scipy.optimize import brentq
 
 from rutlab.fem.mesh import HexMesh
+from rutlab.fem.tire import TireParameters
+
+SMALL_TIRE = TireParameters(circumferential_elements=16, crown_elements=1, shoulder_elements=1,
+                            lower_sidewall_elements=2)
+"""A small generated tire (16 around, one crown and shoulder element) for the file tests."""
 
 
 def mr_principal_cauchy(l1, l2, l3, c10, c01, bulk):

@@ -12,22 +12,19 @@ import math
 import meshio
 import numpy as np
 import pytest
+from fem_helpers import SMALL_TIRE as SMALL
 
 from rutlab.core.errors import InputError
 from rutlab.fem.mesh_io import read_hex_cell_data, read_hex_mesh_ids, write_hex_mesh
 from rutlab.fem.mesh_orientation import FIELDS, frames_from_points, read_set_frames
 from rutlab.fem.tire import (
     SetMaterial,
-    TireParameters,
     build_tire_model,
     default_set_materials,
     generate_tire,
     read_tire,
 )
 from rutlab.fem.tire.from_file import file_fibre_frames
-
-SMALL = TireParameters(circumferential_elements=16, crown_elements=1, shoulder_elements=1,
-                       lower_sidewall_elements=2)
 
 
 def _from_file(names=None):

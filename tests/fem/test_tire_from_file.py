@@ -6,6 +6,7 @@ the key, the offending file ids and what is expected."""
 
 import numpy as np
 import pytest
+from fem_helpers import SMALL_TIRE as SMALL
 
 from rutlab.core.errors import InputError
 from rutlab.fem.mesh_io import write_hex_mesh
@@ -19,8 +20,6 @@ from rutlab.fem.tire import (
 )
 from rutlab.fem.tire.materials import CARCASS, TREAD
 
-SMALL = TireParameters(circumferential_elements=16, crown_elements=1, shoulder_elements=1,
-                       lower_sidewall_elements=2)
 LUGGED = TireParameters(circumferential_elements=16, crown_elements=1, shoulder_elements=1,
                         lower_sidewall_elements=2, lug_count=8, lug_width=0.17, lug_angle=np.radians(15.0))
 

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from rutlab.core.errors import InputError
+from rutlab.fem.abaqus_text import keyword_lines
 from rutlab.fem.mesh import HEX_FACES, HexMesh
 from rutlab.fem.mesh_orientation import FIELDS, orientation_keywords
 
@@ -207,15 +208,10 @@ def _file_ids(path: Path, point_count: int, hex_count: int) -> tuple[np.ndarray,
     if path.suffix.lower() != ".inp":
         return np.arange(1, point_count + 1), np.arange(1, hex_count + 1)
     nodes, elements, mode = [], [], None
-    for raw_line in path.read_text(errors="replace").splitlines():
-        line = raw_line.strip()
-        if not line or line.startswith("**"):
-            continue
-        if line.startswith("*"):
-            kw = line.split(",")[0].strip().upper()
-            etype = re.search(r"TYPE\s*=\s*(\w+)", line, re.IGNORECASE)
-            mode = ("node" if kw == "*NODE" else "element" if kw == "*ELEMENT" and etype
-                    and etype.group(1).upper().startswith("C3D8") else None)
+    for kw, opts, line in keyword_lines(path):
+        if kw is not None:
+            mode = ("node" if kw == "*NODE" else "element" if kw == "*ELEMENT"
+                    and opts.get("TYPE", "").upper().startswith("C3D8") else None)
             pending = []
             continue
         if mode == "node":
@@ -252,20 +248,14 @@ def _orient_faces(name: str, quads: np.ndarray, lookup: dict, element_nodes: np.
 
 def _abaqus_surfaces(path: Path, element_sets: dict, element_nodes: np.ndarray) -> dict[str, np.ndarray]:
     """Element-based ``*SURFACE`` blocks of an Abaqus input file: name -> (f, 4) faces."""
-    text = path.read_text(errors="replace").splitlines()
     element_id: dict[int, int] = {}
     surfaces: dict[str, list[tuple[str, int]]] = {}
     mode = None
     current = None
     pending: list[int] = []
     n_hex = 0
-    for raw_line in text:
-        line = raw_line.strip()
-        if not line or line.startswith("**"):
-            continue
-        if line.startswith("*"):
-            kw = line.split(",")[0].strip().upper()
-            opts = {m.group(1).upper(): m.group(2).strip() for m in re.finditer(r",\s*(\w+)\s*=\s*([^,]+)", line)}
+    for kw, opts, line in keyword_lines(path):
+        if kw is not None:
             mode = None
             if kw == "*ELEMENT":
                 mode = "element" if opts.get("TYPE", "").upper().startswith("C3D8") else "skip"

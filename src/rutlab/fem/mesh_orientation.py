@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from rutlab.core.errors import InputError
+from rutlab.fem.abaqus_text import keyword_lines
 
 FIELDS = ("fibre_a", "fibre_b")
 """Cell data names of the points a and b in formats other than Abaqus."""
@@ -102,10 +103,6 @@ def read_set_frames(path: str | Path, element_sets: Mapping[str, np.ndarray], el
     return out
 
 
-def _options(line: str) -> dict[str, str]:
-    return {m.group(1).upper(): m.group(2).strip() for m in re.finditer(r",\s*([\w ]+?)\s*=\s*([^,]+)", line)}
-
-
 def _numbers(parts: list[str], line: str, where: str, allowed: tuple[int, ...] = (6,)) -> list[float]:
     """The numbers of a data line's fields; their count must be one of ``allowed``."""
     try:
@@ -125,13 +122,8 @@ def _abaqus_frames(path: Path, element_sets: Mapping[str, np.ndarray], element_i
     distributions: dict[str, list[str]] = {}      # name -> data lines
     definition: dict[str, str] = {}
     mode, current = None, None
-    for raw_line in path.read_text(errors="replace").splitlines():
-        line = raw_line.strip()
-        if not line or line.startswith("**"):
-            continue
-        if line.startswith("*"):
-            kw = line.split(",")[0].strip().upper()
-            opts = _options(line)
+    for kw, opts, line in keyword_lines(path):
+        if kw is not None:
             mode = None
             if kw == "*SOLID SECTION" and "ORIENTATION" in opts and "ELSET" in opts:
                 sections[opts["ELSET"].upper()] = opts["ORIENTATION"].upper()
@@ -152,7 +144,7 @@ def _abaqus_frames(path: Path, element_sets: Mapping[str, np.ndarray], element_i
         if mode == "orientation":
             orientations[current].append(line)
         elif mode == "distribution":
-            distributions[current].append(raw_line)
+            distributions[current].append(line)
     row_of_id = {int(i): k for k, i in enumerate(element_id)}
     sets_upper = {s.upper(): s for s in element_sets}
     out = {}
@@ -199,9 +191,9 @@ def _distribution_frames(path: Path, distributions: dict, dist: str, idx: np.nda
         raise InputError(f"{path.name} *ORIENTATION", dist, f"a *DISTRIBUTION of the file: {sorted(distributions) or 'none'}")
     points = np.full((element_id.size, 6), np.nan)
     default = None
-    for raw_line in distributions[dist]:
-        parts = [p.strip() for p in raw_line.split(",")]
-        label, values = parts[0], _numbers(parts[1:], raw_line.strip(), where)
+    for line in distributions[dist]:
+        parts = [p.strip() for p in line.split(",")]
+        label, values = parts[0], _numbers(parts[1:], line, where)
         if not label:
             default = values
         elif label.lstrip("-").isdigit():
