@@ -5,11 +5,12 @@
   the same clumps held fixed (``fixed=True``, a model-level immovable body): bit for bit, since
   both see a partner of zero velocity at the same place.
 * Hand-over: a settled bed frozen outside a box and activated again carries on from the
-  contact state it had (histories kept), so nothing jumps: the kinetic energy after the
-  reactivation stays at the settled level (measured 0.63 x the peak of the bed left alone,
-  bound 2 x), while dropping the histories instead (the bed's tangential springs lost) makes
-  the bed slump (measured 40 x, bound 10 x): the test can tell a hand-over that loses the
-  contact state.
+  contact state it had (histories kept), so nothing jumps: the bed's median creep after the
+  reactivation stays at the level of the bed left alone, while dropping the histories instead
+  (the bed's tangential springs lost) makes the bed slump several times more: the test can
+  tell a hand-over that loses the contact state.  The bound is set from six seeds (the test's
+  docstring); an earlier version of this test used the peak kinetic energy of one seed, which
+  the free spinners of a settled bed make scatter by a factor 30 between seeds.
 """
 
 import numpy as np
@@ -99,33 +100,56 @@ def test_active_clumps_move_as_against_the_same_clumps_held_fixed():
     assert np.abs(s.body_position[~frozen] - sf.body_position[~frozen]).max() == 0.0
 
 
-def _peak_energy(m, s, ms):
-    """Largest kinetic energy of the bed over the next ``ms`` milliseconds, less the one most
-    energetic clump (a sphere that spins freely on the settled bed: 5e-6 J, 99 % of the total)."""
-    peak = 0.0
-    for _ in range(ms):
-        run(m, s, s.time + 0.001, DT)
-        peak = max(peak, float(np.sort(s.body_kinetic_energy(m))[:-1].sum()))
-    return peak
+def _median_motion(m, s, ms):
+    """Median displacement of the clumps over the next ``ms`` milliseconds (m): how much the bed
+    as a whole creeps, insensitive to the few rattlers and free spinners of a settled bed."""
+    x0 = s.body_position.copy()
+    run(m, s, s.time + 1e-3 * ms, DT)
+    return float(np.median(np.linalg.norm(s.body_position - x0, axis=1)))
 
 
 def test_reactivating_a_settled_region_does_not_jump(settled):
+    """Seeds 0-5 of ``_bed`` (2026-12-24): median motion over 20 ms of the bed left alone
+    2.5-4.3e-7 m; reactivated after 20 ms frozen, 0.46-1.06 x that; with the histories dropped,
+    4.4-13 x.  In log scale the ratios are -0.27 +- 0.29 and 1.81 +- 0.41 (mean +- std): the bound
+    1.8 x lies three standard deviations from both."""
     import copy
 
     m, s = settled
-    reference = _peak_energy(m, copy.deepcopy(s), 40)           # the bed left alone: 3.1e-8 J
+    reference = _median_motion(m, copy.deepcopy(s), 20)
     s = copy.deepcopy(s)
     outside = (s.body_position[:, 0] > 0.12) & act.at_rest(m, s, 1e-4 * m.body_mass.mean() * 9.81 * 0.016)
     assert outside.sum() > 50
     act.set_active(m, s, ~outside)
-    _peak_energy(m, s, 20)
+    run(m, s, s.time + 0.02, DT)
     act.set_active(m, s, np.ones(m.body_count, bool))
-    assert _peak_energy(m, s, 20) <= 2.0 * reference                  # measured 0.63 x
+    assert _median_motion(m, s, 20) <= 1.8 * reference
     # the same bed with its contact histories dropped (tangential springs lost) slumps
     lost = copy.deepcopy(settled[1])
     lost.pair_history[:] = 0.0
     lost.wall_history[:] = 0.0
-    assert _peak_energy(m, lost, 20) > 10.0 * reference               # measured 40 x
+    assert _median_motion(m, lost, 20) >= 1.8 * reference
+
+
+def test_the_kernels_index_lists_follow_the_flags(settled):
+    """The kernels loop over index lists of the active clumps, active spheres and live rows: they
+    are the flags' indices after every change of the region, and a State without them (a
+    checkpoint written before they existed) gets them from its flags."""
+    import copy
+
+    m, s = settled
+    s = copy.deepcopy(s)
+    assert np.array_equal(s.body_active_list, np.arange(m.body_count))
+    act.set_active(m, s, s.body_position[:, 0] > 0.1)
+    for flags, lst in ((s.body_active, s.body_active_list), (s.sphere_active, s.sphere_active_list),
+                       (s.sphere_live, s.sphere_live_list)):
+        assert np.array_equal(lst, np.flatnonzero(flags))
+    assert 0 < s.body_active_list.size < m.body_count
+    assert s.sphere_active_list.size < s.sphere_live_list.size < m.sphere_count   # frozen rows with an active partner
+    lists = s.body_active_list.copy(), s.sphere_live_list.copy()
+    s.body_active_list = s.sphere_active_list = s.sphere_live_list = None
+    act.ensure(m, s)
+    assert np.array_equal(s.body_active_list, lists[0]) and np.array_equal(s.sphere_live_list, lists[1])
 
 
 def test_a_wrong_activity_array_is_refused(settled):

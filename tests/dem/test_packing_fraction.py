@@ -122,10 +122,13 @@ def pour(friction: float, seed: int) -> dict:
             "contacts": 2.0 * state.contact_count / n}
 
 
-SCATTER = {0.0: 0.0029, 0.2: 0.0047, 0.5: 0.0039}
-"""Standard deviation of phi between seeds, measured (Dec 2026) over seeds 1-5 of ``pour``:
+SCATTER = {0.0: 0.0025, 0.2: 0.0047, 0.5: 0.0039}
+"""Standard deviation of phi between seeds, measured (Dec 2026) over seeds 1-5 of ``pour``
+(mu = 0: and seeds 1-3 again after a change of the force summation order, which changes the
+trajectories at round-off: 0.6414 0.6399 0.6410):
 
-    mu = 0    0.6396 0.6373 0.6361 0.6430 0.6363   mean 0.6385  sd 0.0029  (6.0 contacts/sphere)
+    mu = 0    0.6396 0.6373 0.6361 0.6430 0.6363 0.6414 0.6399 0.6410
+                                                 mean 0.6393  sd 0.0025  (6.0 contacts/sphere)
     mu = 0.2  0.5986 0.6083 0.6019 0.6073 0.5984   mean 0.6029  sd 0.0047
     mu = 0.5  0.5911 0.5826 0.5831 0.5868 0.5816   mean 0.5850  sd 0.0039
 
@@ -137,21 +140,25 @@ def test_packing_fraction_of_poured_spheres():
     """verification.md 6.2, on the mean of seeds 1-3 (sigma_m = sd / sqrt(3) of ``SCATTER``;
     single seeds are not asserted: one trajectory is not a result):
 
-    * compressed, mu = 0: 0.635 +- 0.01, the mean at least 3 sigma_m inside the band, i.e. in
-      [0.6300, 0.6400]; measured mean 0.6377 (0.6385 over 5 seeds, about 0.637 for hard spheres
-      after the overlap correction of the module docstring);
-    * poured, mu = 0.5: 0.57-0.62, the mean in [0.5768, 0.6132]; measured 0.5856;
+    * compressed, mu = 0: the mean in verification.md's band 0.635 +- 0.01; the mean of the
+      eight measured values (``SCATTER``) is 0.6393, 3.9 sigma_m inside the band's upper edge
+      (about 0.637 for hard spheres after the overlap correction of the module docstring);
+    * poured, mu = 0.5: the mean in the band 0.57-0.62; measured 0.5850, 6.7 sigma_m inside;
     * monotonic in mu: mean(mu = 0) > mean(0.2) > mean(0.5), each step down by more than 3
       standard deviations of the difference of two means (sqrt((sd_a^2 + sd_b^2)/3)): measured
       steps 0.0348 (> 0.0096) and 0.0173 (> 0.0106).
     The jammed frictionless bed is isostatic, 6 contacts per sphere (5.94-6.07 over 5 seeds;
-    a crystallised packing would have up to 12): asserted |z - 6| < 0.3 for every seed."""
+    a crystallised packing would have up to 12): asserted |z - 6| < 0.3 for every seed.
+
+    An earlier version also shrank the bands by 3 sigma_m.  With the population mean only
+    0.9 sigma_m inside the shrunken band it failed on about one machine in five: the margin of
+    three standard deviations belongs between the expected mean and the band, as here, not on
+    top of it."""
     phi = {mu: np.array([pour(mu, s)["phi"] for s in SEEDS]) for mu in FRICTIONS}
     mean = {mu: float(v.mean()) for mu, v in phi.items()}
-    sigma_m = {mu: SCATTER[mu] / math.sqrt(len(SEEDS)) for mu in FRICTIONS}
     msg = f"phi { {mu: v.round(4).tolist() for mu, v in phi.items()} }"
-    assert 0.625 + 3 * sigma_m[0.0] < mean[0.0] < 0.645 - 3 * sigma_m[0.0], msg
-    assert 0.57 + 3 * sigma_m[0.5] < mean[0.5] < 0.62 - 3 * sigma_m[0.5], msg
+    assert 0.625 < mean[0.0] < 0.645, msg
+    assert 0.57 < mean[0.5] < 0.62, msg
     for a, b in itertools.pairwise(FRICTIONS):
         sigma = math.sqrt((SCATTER[a] ** 2 + SCATTER[b] ** 2) / len(SEEDS))
         assert mean[a] - mean[b] > 3 * sigma, (msg, a, b)

@@ -15,9 +15,15 @@ A frozen clump (``State.body_active[b]`` False) is an immovable body at rest:
   sphere-wall kernel skips frozen spheres, the gather skips frozen clumps (wall reactions then
   count the active clumps only).
 
-What is left per step for a frozen particle is a flag test in each loop, and in a neighbour
-rebuild its binning and the copy of its row (``rutlab.dem.neighbours.build_pairs`` searches only
-the spheres near active ones): the cost of a step follows the active particles.
+The kernels loop over index lists of the active clumps, active spheres and live rows
+(``State.body_active_list``, ``sphere_active_list``, ``sphere_live_list``, ascending, made from
+the flags whenever they change), not over the bed with a flag test.  What is left per step for
+a frozen particle is nothing in the step itself; every ``check_every`` steps the health scan
+reads it, and in a neighbour rebuild it is binned and its row copied
+(``rutlab.dem.neighbours.build_pairs`` searches only the spheres near active ones): the cost of
+a step follows the active particles.  A frozen clump's force and torque are zero from the
+moment it is frozen and are not updated (a force another layer adds to a frozen clump, such as
+a tire contact, is not integrated and is counted by the soil-bin rig's ``frozen_tire_contacts``).
 
 :func:`set_active` changes the region between steps.  Freezing is for clumps at rest (the caller
 tests :func:`at_rest`: their remaining velocity is set to zero); a clump activated starts from
@@ -36,11 +42,21 @@ from rutlab.core.errors import InputError
 
 def ensure(model, state) -> None:
     """Create the activity arrays of a State that has none (a new State or an older checkpoint):
-    every clump active."""
+    every clump active; and the index lists of a State that has flags but no lists."""
     if getattr(state, "body_active", None) is None or state.body_active.shape[0] != model.body_count:
         state.body_active = np.ones(model.body_count, dtype=np.bool_)
         state.sphere_active = np.ones(model.sphere_count, dtype=np.bool_)
         state.sphere_live = np.ones(model.sphere_count, dtype=np.bool_)
+        _make_lists(state)
+    elif getattr(state, "sphere_live_list", None) is None:
+        _make_lists(state)
+
+
+def _make_lists(state) -> None:
+    """The index lists (ascending) of the active clumps, active spheres and live rows."""
+    state.body_active_list = np.flatnonzero(state.body_active)
+    state.sphere_active_list = np.flatnonzero(state.sphere_active)
+    state.sphere_live_list = np.flatnonzero(state.sphere_live)
 
 
 @njit(cache=True, parallel=True)
@@ -64,6 +80,7 @@ def update_live_rows(model, state) -> None:
         state.sphere_live[:] = True
     elif state.pair_start is not None:
         _live_rows(state.pair_start, state.pair_col, state.sphere_active, state.sphere_live)
+    _make_lists(state)
 
 
 def set_active(model, state, active: np.ndarray) -> tuple[int, int]:

@@ -7,14 +7,16 @@ Stages (each a Numba kernel, all deterministic and independent of the thread cou
    from each *clump's* centre of mass; history updated in place.
 2. ``wall_forces``: the same for listed sphere-wall contacts (planes and cylinders,
    ``rutlab.dem.walls``; R* = r, m* = clump mass).
-3. ``gather``: per clump, in a fixed order, the sum of its spheres' pair forces (+ for row i,
-   - for the reverse entries), wall forces, torques about the clump centre of mass, and gravity.
-   Wall reactions are summed per fixed block of clumps and then over blocks, so they too are
-   independent of the thread count.
+3. ``gather``: per clump, in a fixed order, the sum of its spheres' pair forces, wall forces,
+   torques about the clump centre of mass, and gravity.  The pairs of row i (sphere i first) are
+   summed by ``pair_forces`` itself, which owns the row, into ``pair_row_sum[i]`` (force on i and
+   torque about its centre); the gather adds the reverse entries (sphere i second: minus the
+   stored force) and the walls.  Wall reactions are summed per fixed block of clumps and then
+   over blocks, so they too are independent of the thread count.
 
-Frozen clumps (``rutlab.dem.active``): rows without an active sphere, pairs of two frozen spheres
-and frozen spheres' wall contacts are skipped (their history and force kept); frozen clumps get
-no gather (force and torque zero).
+Frozen clumps (``rutlab.dem.active``): the kernels loop over the live rows, the active spheres
+and the active clumps only, and skip pairs of two frozen spheres (their history and force
+kept); frozen clumps get no gather (their force and torque stay as frozen: zero).
 
 Geometry (x_i - x_j in the minimum image of a periodic domain, ``rutlab.dem.periodic``):
 n = (x_i - x_j)/|x_i - x_j| (j -> i), overlap delta = r_i + r_j - |x_i - x_j|,
@@ -38,8 +40,10 @@ from rutlab.core.threads import FASTMATH
 from rutlab.dem.periodic import minimum_image
 from rutlab.dem.walls import surface_velocity, wall_gap
 
-GATHER_BLOCK = 1024
-"""Clumps per block in the wall-reaction reduction (fixed, so results do not depend on threads)."""
+GATHER_BLOCK = 256
+"""Clumps per block in the wall-reaction reduction (fixed, so results do not depend on threads);
+small enough that the threads' equal shares of the blocks hold equal numbers of clumps (5,000
+clumps: 20 blocks, 10 per thread)."""
 
 
 @njit(cache=True, inline="always")
@@ -59,8 +63,10 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
     Records (``rutlab.dem.records``, ``rutlab.contact.materials.PairCoefficients``): spheres
     ``Spheres``, bodies ``Bodies``, pairs the (nm, nm) pair coefficients, contacts
     ``PairContacts``: its history (p,3) m and rolling torque on i (p,3) N m (when ``rolling``)
-    are advanced, its force (p,3), the force on sphere i (N), written.  ``dt`` is the history
-    increment time (0 for an evaluation that must not advance the history).
+    are advanced, its force (p,3), the force on sphere i (N), written, and its ``pair_row_sum``
+    (ns, 6) receives, for every live row i, the sum over the row of the force on sphere i and of
+    its torque about the sphere centre, (c - x_i) x F + M_r = -(r_i - delta/2) n x F + M_r.
+    ``dt`` is the history increment time (0 for an evaluation that must not advance the history).
     """
     xs = spheres.sphere_position
     rad = spheres.sphere_radius
@@ -83,14 +89,13 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
     hist = contacts.pair_history
     roll = contacts.pair_rolling
     force = contacts.pair_force
+    row_sum = contacts.pair_row_sum
     period = spheres.domain_period
     periodic = period[0] > 0.0 or period[1] > 0.0 or period[2] > 0.0
     act = spheres.sphere_active
-    live = spheres.sphere_live
-    n = xs.shape[0]
-    for i in prange(n):
-        if not live[i]:
-            continue              # no active sphere in this row (rutlab.dem.active)
+    live = spheres.sphere_live_list
+    for m in prange(live.shape[0]):
+        i = live[m]               # rows holding an active sphere (rutlab.dem.active)
         xi = xs[i, 0]
         yi = xs[i, 1]
         zi = xs[i, 2]
@@ -98,6 +103,12 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
         bi = sbody[i]
         mi = smat[i]
         act_i = act[i]
+        sfx = 0.0
+        sfy = 0.0
+        sfz = 0.0
+        stx = 0.0
+        sty = 0.0
+        stz = 0.0
         for k in range(start[i], start[i + 1]):
             j = col[k]
             if not act_i and not act[j]:
@@ -164,6 +175,13 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
             force[k, 0] = fx
             force[k, 1] = fy
             force[k, 2] = fz
+            arm_i = ri - 0.5 * delta
+            sfx += fx
+            sfy += fy
+            sfz += fz
+            stx -= arm_i * (ny * fz - nz * fy)
+            sty -= arm_i * (nz * fx - nx * fz)
+            stz -= arm_i * (nx * fy - ny * fx)
             if rolling:
                 mx, my, mz = epsd2_rolling(roll[k, 0], roll[k, 1], roll[k, 2], wix - wjx,
                                            wiy - wjy, wiz - wjz, nx, ny, nz, s_t, fn, r_star,
@@ -171,6 +189,15 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
                 roll[k, 0] = mx
                 roll[k, 1] = my
                 roll[k, 2] = mz
+                stx += mx
+                sty += my
+                stz += mz
+        row_sum[i, 0] = sfx
+        row_sum[i, 1] = sfy
+        row_sum[i, 2] = sfz
+        row_sum[i, 3] = stx
+        row_sum[i, 4] = sty
+        row_sum[i, 5] = stz
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -203,11 +230,9 @@ def wall_forces(spheres, bodies, pairs, walls, contacts, dt, rolling):
     hist = contacts.wall_history
     roll = contacts.wall_rolling
     force = contacts.wall_force
-    act = spheres.sphere_active
-    n = xs.shape[0]
-    for i in prange(n):
-        if not act[i]:
-            continue              # frozen: history and force kept
+    act = spheres.sphere_active_list
+    for m in prange(act.shape[0]):
+        i = act[m]                # frozen spheres: history and force kept
         ri = rad[i]
         bi = sbody[i]
         mi = smat[i]
@@ -249,68 +274,56 @@ def wall_forces(spheres, bodies, pairs, walls, contacts, dt, rolling):
 
 @njit(cache=True, inline="always")
 def _sphere_sum(s, xs, rad, period, periodic, pairs, wall_contacts, walls, rolling):
-    """Force and torque (about the sphere centre) on sphere s from all its contacts."""
-    start = pairs.pair_start
-    col = pairs.pair_col
+    """Force and torque (about the sphere centre) on sphere s from all its contacts: its row's
+    sum (``pair_forces``), the reverse entries and the walls."""
     rstart = pairs.pair_rstart
     rk = pairs.pair_rk
     ri = pairs.pair_ri
     pforce = pairs.pair_force
     proll = pairs.pair_rolling
+    row_sum = pairs.pair_row_sum
     wstart = wall_contacts.wall_start
     wcol = wall_contacts.wall_col
     wforce = wall_contacts.wall_force
     wroll = wall_contacts.wall_rolling
-    fx = 0.0
-    fy = 0.0
-    fz = 0.0
-    tx = 0.0
-    ty = 0.0
-    tz = 0.0
+    fx = row_sum[s, 0]
+    fy = row_sum[s, 1]
+    fz = row_sum[s, 2]
+    tx = row_sum[s, 3]
+    ty = row_sum[s, 4]
+    tz = row_sum[s, 5]
     x = xs[s, 0]
     y = xs[s, 1]
     z = xs[s, 2]
     r = rad[s]
-    # pairs where s is the first sphere (force as stored) and the second (opposite force);
-    # torque about the sphere centre: (c - x_s) x F = -(r_s - delta/2) n x F in both cases
-    for m in range(start[s] + 0, start[s + 1] + rstart[s + 1] - rstart[s]):
-        if m < start[s + 1]:
-            k = m
-            o = col[k]
-            sign = 1.0
-        else:
-            q = rstart[s] + (m - start[s + 1])
-            k = rk[q]
-            o = ri[q]
-            sign = -1.0
+    # pairs where s is the second sphere: force -F (F on the first sphere o), torque about the
+    # centre of s (c - x_s) x (-F) = -(r_s - delta/2) n x F = h d x F, d = x_s - x_o = -|d| n,
+    # h = (r_s - delta/2) / |d|
+    for q in range(rstart[s], rstart[s + 1]):
+        k = rk[q]
         gx = pforce[k, 0]
         gy = pforce[k, 1]
         gz = pforce[k, 2]
         if gx == 0.0 and gy == 0.0 and gz == 0.0:
             continue
-        # n from the other sphere to s, times sign -> n of the pair (j -> i)
+        o = ri[q]
         dx = x - xs[o, 0]
         dy = y - xs[o, 1]
         dz = z - xs[o, 2]
         if periodic:
             dx, dy, dz = minimum_image(dx, dy, dz, period)
         dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-        arm = r - 0.5 * (r + rad[o] - dist)
-        h = arm / dist
-        # n_s = (x_s - x_o)/dist points from the other sphere to s; (c - x_s) = -arm n_s
-        gx *= sign
-        gy *= sign
-        gz *= sign
-        fx += gx
-        fy += gy
-        fz += gz
-        tx -= h * (dy * gz - dz * gy)
-        ty -= h * (dz * gx - dx * gz)
-        tz -= h * (dx * gy - dy * gx)
+        h = 0.5 * (r - rad[o] + dist) / dist
+        fx -= gx
+        fy -= gy
+        fz -= gz
+        tx += h * (dy * gz - dz * gy)
+        ty += h * (dz * gx - dx * gz)
+        tz += h * (dx * gy - dy * gx)
         if rolling:
-            tx += sign * proll[k, 0]
-            ty += sign * proll[k, 1]
-            tz += sign * proll[k, 2]
+            tx -= proll[k, 0]
+            ty -= proll[k, 1]
+            tz -= proll[k, 2]
     for k in range(wstart[s], wstart[s + 1]):
         gx = wforce[k, 0]
         gy = wforce[k, 1]
@@ -340,15 +353,16 @@ def gather(spheres, clumps, gravity, pairs, wall_contacts, walls, rolling, wall_
 
     Records of ``rutlab.dem.records``: spheres ``Spheres``, clumps ``Clumps``, pairs
     ``PairContacts``, wall_contacts ``WallContacts``, walls ``Walls``.
-    ``wall_reaction_blocks`` (nblock, nw, 3) receives, per block of ``GATHER_BLOCK`` clumps, the
-    force the spheres exert on each wall.
+    ``wall_reaction_blocks`` (nblock, nw, 3) receives, per block of ``GATHER_BLOCK`` consecutive
+    entries of the active clumps' list (all clumps when all are active), the force the spheres
+    exert on each wall; blocks past the list's end are zero.  Frozen clumps are not visited.
     """
     xs = spheres.sphere_position
     rad = spheres.sphere_radius
     period = spheres.domain_period
     periodic = period[0] > 0.0 or period[1] > 0.0 or period[2] > 0.0
     body_sphere_start = clumps.body_sphere_start
-    body_active = clumps.body_active
+    active = clumps.body_active_list
     xb = clumps.body_position
     mb = clumps.body_mass
     body_force = clumps.body_force
@@ -356,20 +370,17 @@ def gather(spheres, clumps, gravity, pairs, wall_contacts, walls, rolling, wall_
     wstart = wall_contacts.wall_start
     wcol = wall_contacts.wall_col
     wforce = wall_contacts.wall_force
-    nb = xb.shape[0]
-    nblock = wall_reaction_blocks.shape[0]
+    na = active.shape[0]
     nw = wall_reaction_blocks.shape[1]
-    for blk in prange(nblock):
+    used = min(wall_reaction_blocks.shape[0], (na + GATHER_BLOCK - 1) // GATHER_BLOCK)
+    wall_reaction_blocks[used:] = 0.0
+    for blk in prange(used):      # only the blocks that hold active clumps: balanced threads
         for w in range(nw):
             wall_reaction_blocks[blk, w, 0] = 0.0
             wall_reaction_blocks[blk, w, 1] = 0.0
             wall_reaction_blocks[blk, w, 2] = 0.0
-        for b in range(blk * GATHER_BLOCK, min(nb, (blk + 1) * GATHER_BLOCK)):
-            if not body_active[b]:
-                for d in range(3):
-                    body_force[b, d] = 0.0
-                    body_torque[b, d] = 0.0
-                continue          # frozen (rutlab.dem.active)
+        for m in range(blk * GATHER_BLOCK, min(na, (blk + 1) * GATHER_BLOCK)):
+            b = active[m]
             fx = mb[b] * gravity[0]
             fy = mb[b] * gravity[1]
             fz = mb[b] * gravity[2]

@@ -21,7 +21,7 @@ import math
 from numba import njit, prange
 
 from rutlab.core.threads import FASTMATH
-from rutlab.dem.quaternion import multiply, normalise, rotate, rotate_inverse
+from rutlab.dem.quaternion import multiply, renormalise, rotate, rotate_inverse
 
 
 @njit(cache=True, inline="always")
@@ -33,6 +33,17 @@ def _half_angle(x):
         return (1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0)),
                 x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0))))
     return math.cos(x), math.sin(x)
+
+
+@njit(cache=True, inline="always")
+def _half_angle_sinc(x2):
+    """(cos x, sin(x) / x) from x^2; for x^2 < 1e-4 by Taylor series, exact to round-off as in
+    :func:`_half_angle`, with no square root or division."""
+    if x2 < 1e-4:
+        return (1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0)),
+                1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)))
+    x = math.sqrt(x2)
+    return math.cos(x), math.sin(x) / x
 
 
 @njit(cache=True, inline="always")
@@ -113,14 +124,15 @@ def _drift_body(b, body_position, body_quaternion, body_velocity, body_angular_m
     q2 = body_quaternion[b, 2]
     q3 = body_quaternion[b, 3]
     if body_isotropic[b]:
-        wx = lx / i1
-        wy = ly / i1
-        wz = lz / i1
-        w = math.sqrt(wx * wx + wy * wy + wz * wz)
-        c, s = _half_angle(half * w)
-        s /= w
+        # rotation by |omega| dt about omega: (cos x, sin(x) omega/|omega|), x = |omega| dt/2
+        inv_i = 1.0 / i1
+        wx = lx * inv_i
+        wy = ly * inv_i
+        wz = lz * inv_i
+        c, sinc = _half_angle_sinc(half * half * (wx * wx + wy * wy + wz * wz))
+        s = half * sinc
         q0, q1, q2, q3 = multiply(c, s * wx, s * wy, s * wz, q0, q1, q2, q3)
-        q0, q1, q2, q3 = normalise(q0, q1, q2, q3)
+        q0, q1, q2, q3 = renormalise(q0, q1, q2, q3)
         body_quaternion[b, 0] = q0
         body_quaternion[b, 1] = q1
         body_quaternion[b, 2] = q2
@@ -133,7 +145,7 @@ def _drift_body(b, body_position, body_quaternion, body_velocity, body_angular_m
         q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 0, dt, i1)
         q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 1, half, i2)
         q0, q1, q2, q3, p0, p1, p2 = _axis_rotation(q0, q1, q2, q3, p0, p1, p2, 2, half, i3)
-    q0, q1, q2, q3 = normalise(q0, q1, q2, q3)
+    q0, q1, q2, q3 = renormalise(q0, q1, q2, q3)
     body_quaternion[b, 0] = q0
     body_quaternion[b, 1] = q1
     body_quaternion[b, 2] = q2
@@ -174,7 +186,6 @@ def _place_sphere(s, b, sphere_offset, body_position, body_quaternion, sphere_po
 def kick(clumps, h):
     """Half kick of all free, active bodies: v += h F/m, L += h T (``clumps`` a
     :class:`rutlab.dem.records.Clumps` record)."""
-    x = clumps.body_position
     q = clumps.body_quaternion
     v = clumps.body_velocity
     lm = clumps.body_angular_momentum
@@ -185,9 +196,10 @@ def kick(clumps, h):
     inertia = clumps.body_inertia
     iso = clumps.body_isotropic
     body_free = clumps.body_free
-    body_active = clumps.body_active
-    for b in prange(x.shape[0]):
-        if body_free[b] and body_active[b]:
+    active = clumps.body_active_list
+    for k in prange(active.shape[0]):
+        b = active[k]
+        if body_free[b]:
             _kick_body(b, v, lm, w, f, t, m, inertia, iso, q, h)
 
 
@@ -214,10 +226,9 @@ def kick_drift_place(clumps, placement, h, dt):
     xs = placement.sphere_position
     xs0 = placement.sphere_build_position
     disp2 = placement.sphere_displacement2
-    body_active = clumps.body_active
-    for b in prange(x.shape[0]):
-        if not body_active[b]:
-            continue                  # frozen (rutlab.dem.active): at rest, its spheres in place
+    active = clumps.body_active_list
+    for k in prange(active.shape[0]):
+        b = active[k]                 # frozen clumps (rutlab.dem.active): at rest, spheres in place
         if body_free[b]:
             _kick_body(b, v, lm, w, f, t, m, inertia, iso, q, h)
             _drift_body(b, x, q, v, lm, w, inertia, iso, dt)

@@ -47,6 +47,19 @@ def normalise(w, x, y, z):
     return w * s, x * s, y * s, z * s
 
 
+@njit(cache=True, inline="always")
+def renormalise(w, x, y, z):
+    """q / |q| for a quaternion of unit norm up to round-off (a product of unit quaternions):
+    with e = |q|^2 - 1, 1/|q| = 1 - e/2 + 3 e^2/8 - ..., so for |e| < 1e-8 the factor 1 - e/2
+    is exact to round-off (error below 4e-17) without a square root or a division; otherwise
+    :func:`normalise`."""
+    e = w * w + x * x + y * y + z * z - 1.0
+    if abs(e) < 1e-8:
+        s = 1.0 - 0.5 * e
+        return w * s, x * s, y * s, z * s
+    return normalise(w, x, y, z)
+
+
 def to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrices of quaternions, shape (..., 4) -> (..., 3, 3)."""
     q = np.asarray(q, dtype=float)

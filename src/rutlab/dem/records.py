@@ -21,7 +21,8 @@ class Spheres(NamedTuple):
     """Member spheres: centre (ns, 3) m, radius (ns,) m, clump (ns,), material (ns,), and the
     domain's period (3,) m (``rutlab.dem.periodic``: vectors between spheres in the minimum
     image; 0 along a non-periodic axis); whether each sphere is active and whether its row of
-    the neighbour list holds an active sphere (ns,) bool (``rutlab.dem.active``)."""
+    the neighbour list holds an active sphere (ns,) bool, and the index lists of both
+    (``rutlab.dem.active``)."""
 
     sphere_position: np.ndarray
     sphere_radius: np.ndarray
@@ -30,6 +31,8 @@ class Spheres(NamedTuple):
     domain_period: np.ndarray
     sphere_active: np.ndarray
     sphere_live: np.ndarray
+    sphere_active_list: np.ndarray
+    sphere_live_list: np.ndarray
 
 
 class Bodies(NamedTuple):
@@ -60,7 +63,8 @@ class Walls(NamedTuple):
 class PairContacts(NamedTuple):
     """Sphere-sphere contact list (CSR half list ``pair_start``/``pair_col`` and its reverse
     index ``pair_rstart``/``pair_rk``/``pair_ri``) with per-contact tangential history (p, 3) m,
-    rolling torque (p, 3) N m and force on the first sphere (p, 3) N."""
+    rolling torque (p, 3) N m and force on the first sphere (p, 3) N, and per sphere the sum
+    over its row of the force and the torque about its centre (ns, 6) (``rutlab.dem.forces``)."""
 
     pair_start: np.ndarray
     pair_col: np.ndarray
@@ -70,6 +74,7 @@ class PairContacts(NamedTuple):
     pair_history: np.ndarray
     pair_rolling: np.ndarray
     pair_force: np.ndarray
+    pair_row_sum: np.ndarray
 
 
 class WallContacts(NamedTuple):
@@ -86,7 +91,7 @@ class WallContacts(NamedTuple):
 class Clumps(NamedTuple):
     """What the velocity-Verlet kernels read and write per clump (``rutlab.dem.integrate``):
     pose, momenta, forces, mass properties, and which clumps move: the free ones (Model) that
-    are active (State, ``rutlab.dem.active``)."""
+    are active (State, ``rutlab.dem.active``: flags and the index list of the active ones)."""
 
     body_position: np.ndarray
     body_quaternion: np.ndarray
@@ -100,6 +105,7 @@ class Clumps(NamedTuple):
     body_isotropic: np.ndarray
     body_free: np.ndarray
     body_active: np.ndarray
+    body_active_list: np.ndarray
     body_sphere_start: np.ndarray
 
 
@@ -116,7 +122,8 @@ class Placement(NamedTuple):
 def spheres(model, state) -> Spheres:
     active.ensure(model, state)
     return Spheres(state.sphere_position, model.sphere_radius, model.sphere_body, model.sphere_material,
-                   np.asarray(model.domain_period, dtype=np.float64), state.sphere_active, state.sphere_live)
+                   np.asarray(model.domain_period, dtype=np.float64), state.sphere_active, state.sphere_live,
+                   state.sphere_active_list, state.sphere_live_list)
 
 
 def bodies(model, state) -> Bodies:
@@ -129,8 +136,11 @@ def walls(model, state) -> Walls:
 
 
 def pair_contacts(state) -> PairContacts:
+    n = state.sphere_position.shape[0]
+    if state.pair_row_sum is None or state.pair_row_sum.shape[0] != n:
+        state.pair_row_sum = np.zeros((n, 6))   # a State from a checkpoint written before it existed
     return PairContacts(state.pair_start, state.pair_col, state.pair_rstart, state.pair_rk, state.pair_ri,
-                        state.pair_history, state.pair_rolling, state.pair_force)
+                        state.pair_history, state.pair_rolling, state.pair_force, state.pair_row_sum)
 
 
 def wall_contacts(state) -> WallContacts:
@@ -142,7 +152,7 @@ def clumps(model, state) -> Clumps:
     return Clumps(state.body_position, state.body_quaternion, state.body_velocity, state.body_angular_momentum,
                   state.body_angular_velocity, state.body_force, state.body_torque, model.body_mass,
                   model.body_inertia, model.body_isotropic, model.body_free, state.body_active,
-                  model.body_sphere_start)
+                  state.body_active_list, model.body_sphere_start)
 
 
 def placement(model, state) -> Placement:

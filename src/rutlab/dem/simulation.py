@@ -53,6 +53,9 @@ def compute_forces(model, state, dt_history: float) -> None:
 def stage_forces(model, state, dt_history: float) -> None:
     """Stages 5-6 (contacts, gather) on the caller's thread count; see ``compute_forces``."""
     t0 = time.perf_counter()
+    if state.wall_reaction_blocks.shape[0] != forces.block_count(model.body_count):
+        # a State from a checkpoint written with another reduction block size
+        state.wall_reaction_blocks = np.zeros((forces.block_count(model.body_count), model.wall_count, 3))
     rolling = model.rolling_enabled
     spheres = records.spheres(model, state)
     bodies = records.bodies(model, state)

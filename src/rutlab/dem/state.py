@@ -13,7 +13,8 @@ walls:    wall_point (nw,3) (plane point or cylinder axis point), wall_normal (n
           wall_build_point (nw,3), wall_build_radius (nw,).
 contacts: the sphere-sphere half list (pair_start, pair_col, reverse index pair_rstart, pair_rk,
           pair_ri), pair_history (p,3) m, pair_rolling (p,3) N m, pair_force (p,3) N (on the
-          first sphere); the sphere-wall list (wall_start, wall_col) with wall_history,
+          first sphere), pair_row_sum (ns,6) (per sphere, the force and torque of its row's
+          pairs, a buffer of ``rutlab.dem.forces``); the sphere-wall list (wall_start, wall_col) with wall_history,
           wall_rolling, wall_force.
 time (s), step_count, neighbour_builds, stage_seconds (wall time per stage), health_record (the
 reference of the blow-up checks, ``rutlab.dem.health``; None until the first check).
@@ -62,6 +63,7 @@ class State:
     pair_history: np.ndarray = None
     pair_rolling: np.ndarray = None
     pair_force: np.ndarray = None
+    pair_row_sum: np.ndarray = None
     wall_start: np.ndarray = None
     wall_col: np.ndarray = None
     wall_history: np.ndarray = None
@@ -70,6 +72,9 @@ class State:
     body_active: np.ndarray = None
     sphere_active: np.ndarray = None
     sphere_live: np.ndarray = None
+    body_active_list: np.ndarray = None
+    sphere_active_list: np.ndarray = None
+    sphere_live_list: np.ndarray = None
     neighbour_builds: int = 0
     health_record: object = None
     forces_current: bool = False
