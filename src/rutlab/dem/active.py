@@ -53,10 +53,11 @@ def ensure(model, state) -> None:
 
 
 def _make_lists(state) -> None:
-    """The index lists (ascending) of the active clumps, active spheres and live rows."""
-    state.body_active_list = np.flatnonzero(state.body_active)
-    state.sphere_active_list = np.flatnonzero(state.sphere_active)
-    state.sphere_live_list = np.flatnonzero(state.sphere_live)
+    """The index lists (ascending) of the active clumps, active spheres and live rows; unsigned,
+    so that the kernels index with them without the negative-index test of a signed index."""
+    state.body_active_list = np.flatnonzero(state.body_active).astype(np.uint32)
+    state.sphere_active_list = np.flatnonzero(state.sphere_active).astype(np.uint32)
+    state.sphere_live_list = np.flatnonzero(state.sphere_live).astype(np.uint32)
 
 
 @njit(cache=True, parallel=True)

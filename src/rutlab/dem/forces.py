@@ -64,8 +64,9 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
     ``Spheres``, bodies ``Bodies``, pairs the (nm, nm) pair coefficients, contacts
     ``PairContacts``: its history (p,3) m and rolling torque on i (p,3) N m (when ``rolling``)
     are advanced, its force (p,3), the force on sphere i (N), written, and its ``pair_row_sum``
-    (ns, 6) receives, for every live row i, the sum over the row of the force on sphere i and of
-    its torque about the sphere centre, (c - x_i) x F + M_r = -(r_i - delta/2) n x F + M_r.
+    (ns, 6) receives, for every live row i that is not empty, the sum over the row of the force
+    on sphere i and of its torque about the sphere centre, (c - x_i) x F + M_r =
+    -(r_i - delta/2) n x F + M_r (the rows of an empty row are zeroed at each neighbour rebuild).
     ``dt`` is the history increment time (0 for an evaluation that must not advance the history).
     """
     xs = spheres.sphere_position
@@ -192,12 +193,13 @@ def pair_forces(spheres, bodies, pairs, contacts, dt, rolling):
                 stx += mx
                 sty += my
                 stz += mz
-        row_sum[i, 0] = sfx
-        row_sum[i, 1] = sfy
-        row_sum[i, 2] = sfz
-        row_sum[i, 3] = stx
-        row_sum[i, 4] = sty
-        row_sum[i, 5] = stz
+        if start[i + 1] > start[i]:   # an empty row's sum stays the zero of the rebuild
+            row_sum[i, 0] = sfx
+            row_sum[i, 1] = sfy
+            row_sum[i, 2] = sfz
+            row_sum[i, 3] = stx
+            row_sum[i, 4] = sty
+            row_sum[i, 5] = stz
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)

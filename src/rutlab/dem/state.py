@@ -169,6 +169,7 @@ class State:
         self.pair_start, self.pair_col, self.pair_rstart, self.pair_rk, self.pair_ri = start, col, rstart, rk, ri
         self.wall_start, self.wall_col = wstart, wcol
         self.pair_force = np.zeros((col.shape[0], 3))
+        self.pair_row_sum = np.zeros((x.shape[0], 6))
         self.wall_force = np.zeros((wcol.shape[0], 3))
         self.sphere_build_position[:] = x
         self.sphere_displacement2[:] = 0.0
