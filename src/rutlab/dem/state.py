@@ -149,7 +149,12 @@ class State:
             x, model.sphere_radius, model.sphere_body, model.skin, model.domain_origin, model.domain_period,
             sphere_active=self.sphere_active if keep else None, old_start=self.pair_start if keep else None,
             old_col=self.pair_col if keep else None)
-        wstart, wcol = neighbours.build_walls(x, model.sphere_radius, model.skin, records.walls(model, self))
+        walls_still = (keep and self.wall_start is not None and np.array_equal(self.wall_point, self.wall_build_point)
+                       and np.array_equal(self.wall_radius, self.wall_build_radius))
+        wstart, wcol = neighbours.build_walls(
+            x, model.sphere_radius, model.skin, records.walls(model, self),
+            keep=~self.sphere_active if walls_still else None, old_start=self.wall_start if walls_still else None,
+            old_col=self.wall_col if walls_still else None)
         width_r = 3 if model.rolling_enabled else 0
         if inherit:
             self.pair_history = neighbours.inherit(self.pair_start, self.pair_col, self.pair_history, start, col)
