@@ -1,17 +1,27 @@
 """Servo-controlled walls of the calibration rigs (the triaxial cell, the shear-box platen): the
-PFC wall servo (``reference/verification.md`` 6.3).
+PFC wall servo (``reference/verification.md`` 6.3) with integral action.
 
-Every ``SERVO_INTERVAL`` steps a wall is given the velocity that moves it by
+Every ``SERVO_INTERVAL`` steps a wall is given the velocity that moves it, over the interval
+(away from the specimen when the measured stress is too high), by
 
-    dx = alpha (sigma - sigma_target) A / K
+    dx_k = p_k + c_k,   p_k = alpha (sigma_k - sigma_target) A / K_k,   c_k = c_{k-1} + beta p_k,
 
-over the interval (away from the specimen when the measured stress is too high): A the wall
-area, K the sum of the normal contact stiffnesses of the particles on it (Hertz
+A the wall area, K the sum of the normal contact stiffnesses of the particles on it (Hertz
 S_n = 2 E* sqrt(r delta), or the linear law's k_n, ``rutlab.contact.laws.PAIR_LAWS``), alpha
-the gain.  The move is capped so that one interval changes the wall force by at most
-``FORCE_STEP`` of the target force (otherwise a stiff specimen makes the servo bang between its
-limits) and moves the wall by at most ``APPROACH`` of the mean particle diameter per step (the
-approach speed while the wall has few contacts).
+the gain.  p is the PFC servo's proportional move.  Alone it holds a specimen that dilates or
+contracts at a steady rate only with a standing error, the one whose move keeps up with the
+specimen (measured: sigma_3 4 % above target on average during a triaxial shear, 5-6 % in
+its second half); the carried move c (the integral term of a PI controller in velocity form,
+beta = 1 / ``INTEGRAL_INTERVALS``) learns that rate, so the mean error goes to zero.  With
+e_k the error in stress and a specimen drift D per interval, e_{k+1} = (1 - alpha) e_k - w_k + D,
+w_k = w_{k-1} + alpha beta e_k: the closed loop's poles are the roots of
+z^2 - (2 - alpha - alpha beta) z + (1 - alpha) = 0, real and inside the unit circle for the
+default alpha = 0.5, beta = 0.1 (0.89 and 0.56: no overshoot).  The move is capped so that one
+interval changes the wall force by at most ``FORCE_STEP`` of the target force (otherwise a stiff
+specimen makes the servo bang between its limits) and moves the wall by at most ``APPROACH`` of
+the mean particle diameter per step (the approach speed while the wall has few contacts); while
+capped, c does not grow (conditional integration, no wind-up), and with no contact it is
+dropped.
 """
 
 from __future__ import annotations
@@ -58,12 +68,28 @@ def wall_contacts(model, state, wall: int) -> tuple[np.ndarray, np.ndarray]:
     return rows[sel], state.wall_force[sel]
 
 
-def servo_displacement(sigma: float, target: float, area: float, k: float, gain: float, cap: float) -> float:
-    """Wall displacement over one servo interval (m, positive away from the specimen; module
-    docstring); ``cap`` the approach limit of the interval (m)."""
-    if k > 0.0:
-        dx = gain * (sigma - target) * area / k
+INTEGRAL_INTERVALS = 10.0
+"""Servo intervals over which the carried move learns the specimen's drift (1 / beta)."""
+
+
+class WallServo:
+    """One servo wall's controller (module docstring); keeps the carried move between calls."""
+
+    def __init__(self, gain: float, integral_intervals: float = INTEGRAL_INTERVALS):
+        self.gain = gain
+        self.beta = 1.0 / integral_intervals
+        self.carried = 0.0
+
+    def displacement(self, sigma: float, target: float, area: float, k: float, cap: float) -> float:
+        """Wall displacement over one servo interval (m, positive away from the specimen);
+        ``cap`` the approach limit of the interval (m)."""
+        if k <= 0.0:
+            self.carried = 0.0
+            return -cap                                  # no contact yet: close in
+        p = self.gain * (sigma - target) * area / k
         cap = min(cap, FORCE_STEP * target * area / k)
-    else:
-        dx = -cap                                   # no contact yet: close in
-    return min(max(dx, -cap), cap)
+        carried = self.carried + self.beta * p
+        dx = p + carried
+        if abs(dx) < cap:
+            self.carried = carried
+        return min(max(dx, -cap), cap)

@@ -79,7 +79,7 @@ from rutlab.rigs.calibration.servo import (
     APPROACH,
     SERVO_INTERVAL,
     ContactStiffness,
-    servo_displacement,
+    WallServo,
     wall_contacts,
 )
 from rutlab.rigs.calibration.triaxial import with_particle_friction
@@ -178,6 +178,7 @@ class Box:
 
     def __post_init__(self):
         self.stiffness = ContactStiffness(self.model, self.platen)
+        self.platen_servo = None
 
     def normal_stress(self, state, area: float) -> tuple[float, float]:
         """(sigma, K): the platen's normal stress (Pa) and contact stiffness (N/m)."""
@@ -188,7 +189,9 @@ class Box:
     def servo(self, state, target: float, area: float, dt: float, gain: float) -> float:
         """Platen velocity for the next SERVO_INTERVAL steps towards sigma = target; returns sigma."""
         sigma, k = self.normal_stress(state, area)
-        dz = servo_displacement(sigma, target, area, k, gain, self.approach * SERVO_INTERVAL)
+        if self.platen_servo is None:
+            self.platen_servo = WallServo(gain)
+        dz = self.platen_servo.displacement(sigma, target, area, k, self.approach * SERVO_INTERVAL)
         state.wall_velocity[self.platen, 2] = dz / (SERVO_INTERVAL * dt)
         return sigma
 

@@ -52,7 +52,7 @@ from rutlab.rigs.calibration.servo import (
     APPROACH,
     SERVO_INTERVAL,
     ContactStiffness,
-    servo_displacement,
+    WallServo,
     wall_contacts,
 )
 from rutlab.rigs.protocol import InMemoryRig, Schedule, run_loop
@@ -70,6 +70,10 @@ class TriaxialTest:
     consolidation_friction [0.0: dense]; servo_gain alpha [0.5]; stress_tolerance of the
     consolidation [0.01]; max_time of the consolidation [2 s]; dt [0.8 x the DEM limit];
     seed [0].
+
+    ``run_test`` returns, besides the curves and angles: ``sigma3_mean_Pa`` and
+    ``sigma3_max_error`` over the shear, and ``consolidation_sigma_Pa`` (sigma_1, sigma_3 at the
+    end of the consolidation).
     """
 
     shape: str = "sphere"
@@ -114,10 +118,11 @@ class TriaxialTest:
 class Cell:
     """The walls of the cell: their stresses and servo control."""
 
-    def __init__(self, model, state, floor: int, top: int, cylinder: int, approach: float):
+    def __init__(self, model, state, floor: int, top: int, cylinder: int, approach: float, gain: float):
         self.model, self.state, self.approach = model, state, approach
         self.floor, self.top, self.cylinder = floor, top, cylinder
         self.stiffness = ContactStiffness(model, cylinder)
+        self.radial_servo, self.axial_servo = WallServo(gain), WallServo(gain)
 
     def height(self) -> float:
         return float(self.state.wall_point[self.top, 2] - self.state.wall_point[self.floor, 2])
@@ -140,17 +145,17 @@ class Cell:
         sigma3 = -float(radial.sum()) / (2.0 * math.pi * r_c * h)
         return sigma1, sigma3, k_top, self.stiffness.total(s, r_c - dist)
 
-    def servo(self, target, dt, gain, axial: bool):
+    def servo(self, target, dt, axial: bool):
         """Set the servo velocities for the next SERVO_INTERVAL steps towards sigma = target;
         returns (s1, s3)."""
         sigma1, sigma3, k_top, k_cyl = self.stresses()
         r, h = self.radius(), self.height()
         span = SERVO_INTERVAL * dt
         cap = self.approach * SERVO_INTERVAL
-        dr = servo_displacement(sigma3, target, 2.0 * math.pi * r * h, k_cyl, gain, cap)
+        dr = self.radial_servo.displacement(sigma3, target, 2.0 * math.pi * r * h, k_cyl, cap)
         self.state.wall_radial_velocity[self.cylinder] = dr / span
         if axial:
-            dz = servo_displacement(sigma1, target, math.pi * r * r, k_top, gain, cap)
+            dz = self.axial_servo.displacement(sigma1, target, math.pi * r * r, k_top, cap)
             self.state.wall_velocity[self.top, 2] = dz / span
         return sigma1, sigma3
 
@@ -166,7 +171,7 @@ class _Consolidation(InMemoryRig):
 
     def advance(self, state):
         if state.step_count % SERVO_INTERVAL == 0:
-            self.s1, self.s3 = self.cell.servo(self.test.confinement, self.dt, self.test.servo_gain, axial=True)
+            self.s1, self.s3 = self.cell.servo(self.test.confinement, self.dt, axial=True)
         dem_step(self.model, state, self.dt)
 
     def output(self, state, k):
@@ -188,7 +193,7 @@ class _Shear(InMemoryRig):
 
     def advance(self, state):
         if state.step_count % SERVO_INTERVAL == 0:
-            self.cell.servo(self.test.confinement, self.dt, self.test.servo_gain, axial=False)
+            self.cell.servo(self.test.confinement, self.dt, axial=False)
             state.wall_velocity[self.cell.top, 2] = -self.rate * self.cell.height()
         dem_step(self.model, state, self.dt)
 
@@ -244,13 +249,13 @@ def run_test(test: TriaxialTest) -> dict:
     # 1-2. the servo compresses the loose lattice to the confining stress
     model_c = with_particle_friction(model, mat.name, test.consolidation_friction)
     approach = APPROACH * d
-    cell = Cell(model_c, state, floor, top, cyl, approach)
+    cell = Cell(model_c, state, floor, top, cyl, approach, test.servo_gain)
     cons = _Consolidation(test, model_c, cell, dt)
     run_loop(cons, state, Schedule(int(math.ceil(test.max_time / dt)) + 2, 5 * SERVO_INTERVAL, None, 1 << 62),
              lambda s, k: "consolidated" if cons.consolidated else ("max_time" if s.time >= test.max_time else None))
     consolidated = cons.consolidated
     # 3. shear at a constant true strain rate, sigma_3 on the servo
-    cell = Cell(model, state, floor, top, cyl, approach)
+    cell = Cell(model, state, floor, top, cyl, approach, test.servo_gain)
     rate = test.strain_rate or test.inertial_number / (d * math.sqrt(mat.density / target))
     h0, r0 = cell.height(), cell.radius()
     shear = _Shear(test, model, cell, dt, rate, h0)
@@ -266,7 +271,8 @@ def run_test(test: TriaxialTest) -> dict:
         "shape": test.shape, "seed": test.seed, "confinement_Pa": target,
         "phi_peak_deg": float(phi[k]), "eps_a_peak": float(eps_a[k]), "phi_residual_deg": float(phi[tail].mean()),
         "sigma3_mean_Pa": float(s3.mean()), "sigma3_max_error": float(np.abs(s3 / target - 1.0).max()),
-        "consolidated": consolidated, "specimen_height_m": h0, "specimen_radius_m": r0,
+        "consolidated": consolidated, "consolidation_sigma_Pa": [float(cons.s1), float(cons.s3)],
+        "specimen_height_m": h0, "specimen_radius_m": r0,
         "strain_rate": rate, "inertial_number": rate * d * math.sqrt(mat.density / target),
         "particles": model.body_count, "spheres": model.sphere_count, "dt": dt, "steps": state.step_count,
         "wall_s": time.perf_counter() - t_wall,
