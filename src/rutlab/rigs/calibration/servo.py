@@ -40,6 +40,10 @@ contact forces stays steady and the servo reads the elastic response (updating e
 the damping force of the changing wall velocity made it oscillate)."""
 
 
+INTEGRAL_INTERVALS = 10.0
+"""Servo intervals over which the carried move learns the specimen's drift (1 / beta)."""
+
+
 class ContactStiffness:
     """Normal contact stiffness of the particles of every material against one wall's material."""
 
@@ -66,10 +70,6 @@ def wall_contacts(model, state, wall: int) -> tuple[np.ndarray, np.ndarray]:
     rows = np.repeat(np.arange(model.sphere_count), np.diff(state.wall_start))
     sel = (state.wall_col == wall) & np.any(state.wall_force != 0.0, axis=1)
     return rows[sel], state.wall_force[sel]
-
-
-INTEGRAL_INTERVALS = 10.0
-"""Servo intervals over which the carried move learns the specimen's drift (1 / beta)."""
 
 
 class WallServo:
