@@ -113,8 +113,8 @@ def test_steady_state_acceptance(run):
     carries less than 10 % of the load; a rut (negative displacement) under the track and berms
     (positive) beside it.  Steadiness is judged on the trend, not on the scatter: the report's
     sinkage trend is the least-squares slope of history.csv's sinkage against the rim's travel
-    over the window (recomputed here with numpy.polyfit), and its verdict follows from its
-    interval and threshold.  This small case is not required to be steady (0.08 m of window)."""
+    over the window, fitted to batch means of the rows (recomputed here with numpy.polyfit on
+    the report's block length), and its verdict follows from its interval and threshold.  This small case is not required to be steady (0.08 m of window)."""
     scenario, summary, out = run
     st = summary["steady"]
     load = scenario.test.load
@@ -129,7 +129,11 @@ def test_steady_state_acceptance(run):
     z = np.array([float(r["sinkage_m"]) for r in win])
     report = summary["steadiness"]
     c = report["criteria"]["sinkage_trend"]
-    assert c["value"] == pytest.approx(0.1 * np.polyfit(x, z, 1)[0], rel=1e-9, abs=1e-12)
+    m = c["block_rows"]                               # batch means of m rows, the latest whole blocks
+    blocks = x.size // m
+    xb, zb = (v[x.size - blocks * m:].reshape(blocks, m).mean(axis=1) for v in (x, z))
+    assert blocks >= 8 or m == 1
+    assert c["value"] == pytest.approx(0.1 * np.polyfit(xb, zb, 1)[0], rel=1e-9, abs=1e-12)
     assert c["ok"] == (abs(c["value"]) + 0.5 * (c["ci95"][1] - c["ci95"][0]) <= c["threshold"])
     assert report["steady"] == all(v["ok"] for v in report["criteria"].values())
     assert 0.1 < report["criteria"]["window_travel"]["contact_length_m"] < 0.6

@@ -38,12 +38,13 @@ def test_exact_line_gives_its_slope_with_a_vanishing_interval():
     assert t["slope"] == pytest.approx(-0.25, rel=1e-12) and t["half_width"] < 1e-12
 
 
-@pytest.mark.parametrize("rho, rate", [(0.0, 0.965), (0.6, 0.934)])
+@pytest.mark.parametrize("rho, rate", [(0.0, 0.956), (0.6, 0.927)])
 def test_interval_covers_the_true_slope_at_its_nominal_rate(rho, rate):
     """Over 400 seeds of a known line plus AR(1) noise (lag-1 correlation 0 and 0.6, 60 rows),
-    the 95 % interval holds the true slope at the rate measured over 1000 other seeds (0.965
-    and 0.934: the AR(1) correction is a large-sample one, slightly liberal for correlated
-    short windows), within 3 binomial standard deviations of 400 draws (about 1.2 %)."""
+    the 95 % interval holds the true slope at the rate measured over 1000 other seeds (0.956
+    and 0.927, the batch-means fit of rutlab.rigs.soil_bin.steadiness: the AR(1) correction is a
+    large-sample one, slightly liberal for correlated short windows), within 3 binomial standard
+    deviations of 400 draws (about 1.3 %)."""
     rng = np.random.default_rng(1)
     x = np.linspace(0.0, 0.3, 60)
     hits = 0
@@ -52,6 +53,35 @@ def test_interval_covers_the_true_slope_at_its_nominal_rate(rho, rate):
         t = trend(x, y)
         hits += abs(t["slope"] - 0.2) <= t["half_width"]
     assert abs(hits / 400 - rate) <= 3 * np.sqrt(rate * (1 - rate) / 400)
+
+
+def _moving_average(rng, n, width, sigma):
+    """Noise smooth over ``width`` rows and uncorrelated beyond: the mean of ``width``
+    consecutive white-noise values of standard deviation sigma sqrt(width)."""
+    e = rng.normal(0.0, sigma * np.sqrt(width), n + width - 1)
+    return np.convolve(e, np.ones(width) / width, mode="valid")
+
+
+def test_smooth_rows_get_the_interval_of_their_correlation_length():
+    """Rows smooth over 40 of 480 (lag-1 correlation 0.975, none beyond 40 rows: the shape of a
+    soil-bin history, smooth over milliseconds and decorrelated over about 0.1 m of travel).  The
+    AR(1) model fitted to the rows extrapolates a much longer correlation; the batch means do not:
+    the interval holds the true slope at the rate measured over 1000 other seeds (0.943), within
+    3 binomial standard deviations of 400 draws, with blocks of 32 or more rows, and it is
+    narrower than the AR(1)-on-rows interval (the one of blocks of one row) on average."""
+    from rutlab.rigs.soil_bin.steadiness import _line_fit
+
+    rng = np.random.default_rng(7)
+    x = np.linspace(0.0, 2.4, 480)
+    hits, narrower = 0, []
+    for _ in range(400):
+        y = 1.0 + 0.2 * x + _moving_average(rng, x.size, 40, 0.01)
+        t = trend(x, y)
+        hits += abs(t["slope"] - 0.2) <= t["half_width"]
+        assert t["block"] >= 32
+        narrower.append(t["half_width"] / _line_fit(x, y, 0.95)["half_width"])
+    assert abs(hits / 400 - 0.943) <= 3 * np.sqrt(0.943 * 0.057 / 400)
+    assert np.median(narrower) < 0.8
 
 
 def test_drifting_sinkage_is_not_steady_and_says_why():

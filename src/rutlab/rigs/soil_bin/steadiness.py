@@ -5,15 +5,30 @@ against the tire's contact length (issue 16 §3).
 Trend of a history column y against the rim's travel x over the window: the least-squares
 slope b of y = a + b x, with the 95 % confidence interval b +- t_{0.975, n_eff - 2} s_b.  The
 samples are serially correlated (one row per output interval, the same grains under the tread
-for several rows), so the ordinary standard error s_b = sqrt(SSR / (n - 2) / Sxx) is inflated
-by sqrt((1 + rho) / (1 - rho)), rho the lag-1 autocorrelation of the residuals, and the degrees
-of freedom are those of the effective sample n_eff = n (1 - rho) / (1 + rho) (rho >= 0 only):
+for several rows), so the slope is fitted to **batch means** (the standard treatment of
+correlated simulation output: Law & Kelton, Simulation Modeling and Analysis, 3rd ed. 2000,
+section 9.5.3; Flyvbjerg & Petersen 1989, J. Chem. Phys. 91:461): the rows are averaged in
+B contiguous blocks of m rows, m = 1, 2, 4, ... doubled until the lag-1 autocorrelation of the
+block means' residuals is at most ``BLOCK_RHO`` (or until a further doubling would leave fewer
+than ``MIN_BLOCKS`` blocks).  What correlation is left between the blocks is counted as AR(1):
+the ordinary standard error s_b = sqrt(SSR / (B - 2) / Sxx) of the block fit is inflated by
+sqrt((1 + rho) / (1 - rho)), rho the residuals' lag-1 autocorrelation, and the degrees of
+freedom are those of the effective sample n_eff = B (1 - rho) / (1 + rho) (rho >= 0 only):
 the AR(1) variance inflation and effective sample size of Wilks, Statistical Methods in the
 Atmospheric Sciences (3rd ed. 2011, section 5.2.4), with rho corrected for the small-sample
-bias of its estimate, E[rho_hat] = rho - (1 + 3 rho) / n (Kendall 1954, Biometrika 41:403;
-Marriott & Pope 1954, Biometrika 41:390).  Measured coverage of the 95 % interval on a line plus
-AR(1) noise (1000 seeds): 0.95-0.97 uncorrelated, 0.93-0.95 at rho = 0.3-0.6 with 60-120 rows,
-0.87-0.93 at rho = 0.8 (30-120 rows): slightly liberal for strongly correlated short windows.
+bias of its estimate, E[rho_hat] = rho - (1 + 3 rho) / B (Kendall 1954, Biometrika 41:403;
+Marriott & Pope 1954, Biometrika 41:390).  m = 1 is the AR(1) correction on the rows
+themselves.  *Why blocks:* the rows of a soil-bin run are smooth over a few rows (the tire and
+the contact respond over milliseconds) but decorrelate over about 0.1 m of travel; an AR(1)
+model fitted to the lag-1 correlation of such rows (0.99, the estimator's cap) extrapolates a
+correlation length of metres and an interval that no window of a few metres can narrow (the
+steady scenario's 0.6 and 1.2 m windows got n_eff = 3, its floor, and t = 12.7).  Measured
+coverage of the 95 % interval (1000 seeds per case, a line plus noise, 60-480 rows): 0.94-0.96
+on white noise and AR(1) at rho = 0.3; 0.93 at rho = 0.6; 0.90-0.94 at rho = 0.9; 0.84-0.91 at
+rho = 0.975; 0.94-0.95 on moving averages over 20 and 40 rows with 480 rows (12-24 correlation
+lengths), where the AR(1)-on-rows interval was 1.6 times wider; 0.83 when the window holds
+only about one correlation length (a moving average over 100 of 120 rows): liberal, as any
+estimate from so few independent samples.
 
 Criteria (each reported with its value, its interval and its threshold):
 
@@ -53,19 +68,15 @@ FORCE_TREND = 0.02
 PER = 0.1
 """The travel (m) the trends are expressed per."""
 LEVEL = 0.95
+BLOCK_RHO = 0.2
+"""Largest lag-1 autocorrelation of the block means' residuals at which the blocks stop growing."""
+MIN_BLOCKS = 8
+"""Fewest blocks of a trend fit (6 degrees of freedom before the AR(1) correction)."""
 
 
-def trend(x: np.ndarray, y: np.ndarray, level: float = LEVEL) -> dict:
-    """Least-squares slope of y against x with its confidence interval at ``level``, the
-    standard error inflated for lag-1 autocorrelated residuals (module docstring).  Returns
-    slope, half_width, rho (residual lag-1 autocorrelation), n, n_eff."""
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    ok = np.isfinite(x) & np.isfinite(y)
-    x, y = x[ok], y[ok]
+def _line_fit(x: np.ndarray, y: np.ndarray, level: float) -> dict:
+    """Least-squares slope of y against x with the AR(1)-corrected interval (module docstring)."""
     n = x.size
-    if n < 4 or np.ptp(x) <= 0.0:
-        return {"slope": math.nan, "half_width": math.inf, "rho": math.nan, "n": int(n), "n_eff": float(n)}
     xm = x - x.mean()
     sxx = float(xm @ xm)
     b = float(xm @ (y - y.mean())) / sxx
@@ -76,14 +87,40 @@ def trend(x: np.ndarray, y: np.ndarray, level: float = LEVEL) -> dict:
     n_eff = max(3.0, n * (1.0 - rho) / (1.0 + rho))
     se = math.sqrt(ssr / (n - 2) / sxx) * math.sqrt((1.0 + rho) / (1.0 - rho))
     half = float(stats.t.ppf(0.5 + 0.5 * level, n_eff - 2.0)) * se
-    return {"slope": b, "half_width": half, "rho": rho, "n": int(n), "n_eff": float(n_eff)}
+    return {"slope": b, "half_width": half, "rho": rho, "n_eff": float(n_eff)}
+
+
+def trend(x, y, level: float = LEVEL) -> dict:
+    """Least-squares slope of y against x with its confidence interval at ``level``, fitted to
+    batch means with the AR(1) correction for what correlation the blocks keep (module
+    docstring).  Returns slope, half_width, rho (lag-1 autocorrelation of the block residuals),
+    n (rows), block (rows per block), n_eff (effective number of blocks)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    n = x.size
+    if n < 4 or np.ptp(x) <= 0.0:
+        return {"slope": math.nan, "half_width": math.inf, "rho": math.nan, "n": int(n), "block": 1,
+                "n_eff": float(n)}
+    m = 1
+    fit = _line_fit(x, y, level)
+    while fit["rho"] > BLOCK_RHO and n // (2 * m) >= MIN_BLOCKS:
+        m *= 2
+        blocks = n // m
+        tail = slice(n - blocks * m, n)                  # the latest rows, whole blocks
+        xb = x[tail].reshape(blocks, m).mean(axis=1)
+        yb = y[tail].reshape(blocks, m).mean(axis=1)
+        fit = _line_fit(xb, yb, level)
+    return {**fit, "n": int(n), "block": m}
 
 
 def _criterion(t: dict, threshold: float, unit: str) -> dict:
     value = t["slope"] * PER
     half = t["half_width"] * PER
     return {"value": value, "ci95": [value - half, value + half], "threshold": threshold, "unit": unit,
-            "ok": bool(abs(value) + half <= threshold), "autocorrelation": t["rho"], "n_eff": t["n_eff"]}
+            "ok": bool(abs(value) + half <= threshold), "autocorrelation": t["rho"], "n_eff": t["n_eff"],
+            "block_rows": t["block"]}
 
 
 def steadiness(history: dict, window: tuple[float, float], load: float, contact_length: float,
