@@ -164,16 +164,20 @@ def test_the_rim_reactions_balance_the_terrain(run):
     errors of the mean (serial correlation counted; the forward speed and spin are prescribed,
     so the tire's momentum changes only through its deformation).  Measured here (2026-12-24): x 76 N (standard error 43 N), moment -2 N m (35),
     z -91 N (495):
-    * x: drawbar pull (interval average of the rim reaction) against the spheres' x force;
+    * x: drawbar pull (interval average of the rim reaction) against the spheres' x force and the
+      x force of the tire's relative damping (the rolling tire's deformation velocities do not
+      average out: without it the balance stood +96 N off over the whole drive, 3.3 standard
+      errors over the window, 2026-12-24);
     * y moment: driving torque against the moments of the spheres' forces and of the tire's
       relative damping about the axle;
     * z: load against the spheres' vertical force plus the rig damper's force.
     The drawbar pull sign and the three values are printed."""
     scenario, summary, out = run
-    c = _window_columns(summary, out, ("tractive_force_N", "terrain_force_x_N", "torque_Nm", "terrain_torque_Nm",
-                                       "tire_damping_torque_Nm", "vertical_force_N", "damper_force_N"))
+    c = _window_columns(summary, out, ("tractive_force_N", "terrain_force_x_N", "tire_damping_force_x_N",
+                                       "torque_Nm", "terrain_torque_Nm", "tire_damping_torque_Nm",
+                                       "vertical_force_N", "damper_force_N"))
     checks = {
-        "x": c["tractive_force_N"] - c["terrain_force_x_N"],
+        "x": c["tractive_force_N"] - c["terrain_force_x_N"] - c["tire_damping_force_x_N"],
         "moment": c["torque_Nm"] - c["terrain_torque_Nm"] - c["tire_damping_torque_Nm"],
         "z": scenario.test.load - c["vertical_force_N"] - c["damper_force_N"],
     }

@@ -30,7 +30,8 @@ Measured every ``run.output_interval`` (``HISTORY_COLUMNS``):
   interval (its impulse, every FE sub-step, over the interval's length; the running impulses
   are the columns ``rim_impulse_x_Ns`` and ``rim_angular_impulse_y_Nms``); the terrain's x
   force on the tire is given beside it (a sample; they agree in the steady state up to the
-  tire's inertia);
+  tire's inertia) together with the x force of the tire's relative damping
+  (``tire_damping_force_x_N``, a sample);
 * driving torque: the y moment the prescribed spin needs (N m), averaged likewise; beside it the
   samples of the moments it balances in a steady state, of the sphere forces on the tire
   (``terrain_torque_Nm``) and of the tire's relative damping (``tire_damping_torque_Nm``);
@@ -80,6 +81,7 @@ HISTORY_COLUMNS = (
     "deflection_m",
     "contacts", "kinetic_energy_J", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms",
     "active_particles", "frozen_tire_contacts", "terrain_torque_Nm", "tire_damping_torque_Nm",
+    "tire_damping_force_x_N",
 )
 """Columns of history.csv (name_unit): physics only, so that the file is bit-identical between
 runs of the same scenario (the wall time per step goes to timing.csv)."""
@@ -304,16 +306,20 @@ def axle_moments(state, x_rim) -> dict:
     at the current step): ``terrain_torque_Nm`` = -y moment of the sphere forces on the tire and
     ``tire_damping_torque_Nm`` = -y moment of the tire's relative damping forces (the damping of
     the deforming tread also resists rolling).  Steady: torque_Nm = the sum of the two, up to the
-    change of the tire's angular momentum."""
+    change of the tire's angular momentum.  Likewise ``tire_damping_force_x_N``, the x force of
+    the relative damping on the tire: the rolling tire's deformation velocities do not average
+    out (the belt runs through the flattened contact at its own speed, not at the rigid
+    rotation's), so the drawbar pull balances the terrain's x force plus this one."""
     c = state.coupling.contacts()
     arm = c["point"] - x_rim
     terrain = float(np.sum(arm[:, 2] * c["force"][:, 0] - arm[:, 0] * c["force"][:, 2]))  # -(r x (-F))_y
     f = state.fe_applied_force
-    damping = 0.0
+    damping = damping_x = 0.0
     if f is not None:
         arm = state.fem.x - x_rim
         damping = -float(np.sum(arm[:, 2] * f[:, 0] - arm[:, 0] * f[:, 2]))
-    return {"terrain_torque_Nm": terrain, "tire_damping_torque_Nm": damping}
+        damping_x = float(f[:, 0].sum())
+    return {"terrain_torque_Nm": terrain, "tire_damping_torque_Nm": damping, "tire_damping_force_x_N": damping_x}
 
 
 def previous_row(history: dict) -> dict | None:
