@@ -36,6 +36,9 @@ def test_builtin_and_paper_scenarios_load():
     steady = load_scenario(ROOT / "examples" / "steady.toml")
     assert steady.active.enabled and steady.test.until_steady and steady.bed.block_length > 0.0
     assert paper.active.enabled and paper.test.until_steady and paper.bed.block_length > 0.0
+    long = load_scenario(ROOT / "examples" / "steady_long.toml")
+    assert long.test.steady_window == 1.2 and long.test.travel == 2.0 and long.bin.length == pytest.approx(7 * 0.425)
+    assert long.gravel == steady.gravel and long.active == steady.active and long.tire == steady.tire
 
 
 def test_bin_too_short_is_named():
