@@ -83,6 +83,19 @@ def _quiet_spheres(grid, period, sphere_active, k, out):
         out[i] = not sphere_active[i] and not hot[grid.cell_of[i]]
 
 
+@njit(cache=True, inline="always")
+def _copy_row(i, old_start, old_col, out, base, row_count, fill):
+    """Row i of the previous CSR list (``old_start``, ``old_col``): its length into
+    ``row_count[i]`` (fill=False) or its entries into ``out`` from ``base`` (fill=True)."""
+    a = old_start[i]
+    length = old_start[i + 1] - a
+    if fill:
+        for m in range(length):
+            out[base + m] = old_col[a + m]
+    else:
+        row_count[i] = length
+
+
 @njit(cache=True, parallel=True)
 def _pairs(position, radius, body, skin, grid, period, quiet, old_start, old_col, row_count, out_j, fill):
     """Count (fill=False) or fill (fill=True) the half list (``grid`` a
@@ -111,12 +124,7 @@ def _pairs(position, radius, body, skin, grid, period, quiet, old_start, old_col
     r_max = radius.max()
     for i in prange(n):
         if quiet[i]:
-            a = old_start[i]
-            if fill:
-                for m in range(old_start[i + 1] - a):
-                    out_j[row_count[i] + m] = old_col[a + m]
-            else:
-                row_count[i] = old_start[i + 1] - a
+            _copy_row(i, old_start, old_col, out_j, row_count[i], row_count, fill)
             continue
         xi = position[i, 0]
         yi = position[i, 1]
@@ -220,12 +228,7 @@ def _walls(position, radius, skin, walls, keep, old_start, old_col, row_count, o
     nw = walls.wall_kind.shape[0]
     for i in prange(n):
         if keep[i]:
-            a = old_start[i]
-            if fill:
-                for m in range(old_start[i + 1] - a):
-                    out_w[start[i] + m] = old_col[a + m]
-            else:
-                row_count[i] = old_start[i + 1] - a
+            _copy_row(i, old_start, old_col, out_w, start[i], row_count, fill)
             continue
         k = 0
         for w in range(nw):
