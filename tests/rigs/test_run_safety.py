@@ -327,17 +327,21 @@ def test_soil_bin_benchmark_starts_from_the_runs_own_state_after_the_load_ramp(r
     assert first["start_time_s"] == again["start_time_s"] == pytest.approx(0.005, abs=first["dt"])
     saved, _ = bench.start_state(case, tmp_path)
     model, state, rig = saved["model"], saved["state"], saved["rig"]
+    impulses = saved["session"]["tire_impulses"].copy()
     every = round(case.run.output_interval / rig.dt)
     while state.step_count % every:                          # on to the next history row of the run
         tire_test.apply_damping(case, model, state)
+        tire_test.add_impulses(case, model, state, rig.dt, impulses)
         step(model, state, rig.dt, health=health_bounds(case))
     rows = list(csv.DictReader((ref / "history.csv").read_text().splitlines()))
     k = min(range(len(rows)), key=lambda i: abs(float(rows[i]["time_s"]) - state.time))
     at = rows[k]
-    previous = {c: float(rows[k - 1][c]) for c in ("time_s", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms")}
-    row = tire_test.measure(case, model, state, rig, previous)      # the interval averages too
+    previous = {c: float(rows[k - 1][c]) for c in ("time_s", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms")
+                + tire_test.IMPULSE_COLUMNS}
+    row = tire_test.measure(case, model, state, rig, previous, impulses)      # the interval averages too
     assert float(at["time_s"]) == pytest.approx(row["time_s"], abs=1e-3 * first["dt"])
-    for column in ("vertical_force_N", "tractive_force_N", "sinkage_m", "torque_Nm"):
+    for column in ("vertical_force_N", "tractive_force_N", "sinkage_m", "torque_Nm", "terrain_force_x_N",
+                   "terrain_torque_Nm", "tire_damping_force_x_N", "damper_force_N"):
         assert float(at[column]) == pytest.approx(row[column], rel=1e-12, abs=1e-12), column
     for result in (first, again):
         assert result["spheres"] == saved["model"].dem.sphere_count and result["steps"] == 20

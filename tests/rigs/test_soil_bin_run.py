@@ -37,6 +37,21 @@ CASE = {
 }
 
 
+DAMPER_SHARE = 0.06
+"""Bound on the rig damper's window mean over the load.  Its mean is -c (sinkage rate): over
+seeds 0-3 of this case (``run.seed``, 2026-12-24) 1.50, 2.25, 3.25 and 3.70 % of the load (mean
+2.7 %, standard deviation 1.0 %); mean + 3 standard deviations is 5.6 %.  A released damper
+(``test.damper_release`` 0.04 s, seed 0) gives 0 here but lets the loaded tire bounce (vertical
+force standard deviation 4,906 N against 801 N, window mean 8.6 % below the load), so this case
+keeps it."""
+
+X_MOMENTUM_CHANGE = 50.0
+"""Bound (N) on the change of the tire's x momentum over the steady window divided by the
+window's duration, the gap between the window means of the drawbar pull and of the terrain +
+damping x force.  Seeds 0-3 of this case (2026-12-24): +1.9, -11.8, -14.0, +4.8 N (standard
+deviation 7.6 N; |mean| + 3 standard deviations = 27 N), about 0.5 % of the load."""
+
+
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
@@ -110,7 +125,7 @@ def test_protocol_is_followed(run):
 @pytest.mark.slow
 def test_steady_state_acceptance(run):
     """Steady window: vertical reaction = load within 5 %; sinkage positive; the rig damper
-    carries less than 10 % of the load; a rut (negative displacement) under the track and berms
+    carries less than DAMPER_SHARE of the load; a rut (negative displacement) under the track and berms
     (positive) beside it.  Steadiness is judged on the trend, not on the scatter: the report's
     sinkage trend is the least-squares slope of history.csv's sinkage against the rim's travel
     over the window, fitted to batch means of the rows (recomputed here with numpy.polyfit on
@@ -120,7 +135,7 @@ def test_steady_state_acceptance(run):
     load = scenario.test.load
     assert abs(st["vertical_force_N"]["mean"] / load - 1.0) < 0.05
     assert st["sinkage_m"]["mean"] > 0.0
-    assert abs(st["damper_force_N"]["mean"]) < 0.1 * load
+    assert abs(st["damper_force_N"]["mean"]) < DAMPER_SHARE * load
     assert summary["rut_mean_displacement_m"] < 0.0 < summary["berm_mean_displacement_m"]
     rows = list(csv.DictReader((out / "history.csv").read_text().splitlines()))
     t0, t1 = st["window_s"]
@@ -157,27 +172,54 @@ def _standard_error(d):
 
 
 @pytest.mark.slow
+def test_the_drawbar_pull_is_the_terrain_force_up_to_the_tires_momentum(run):
+    """Issue 18 §1, x momentum of the tire and rim (verification.md 5.7: the axle reaction equals
+    the sum of the contact forces).  Every history row holds interval averages: of the rim's
+    reaction (the drawbar pull, from the constraint impulse), of the spheres' x force on the tire
+    and of the x force of its relative damping (from their running impulses); the pressure and
+    the element forces have no net force.  Newton's second law over the interval is then
+    drawbar pull = terrain x + damping x - (P_x(t) - P_x(t - span)) / span,
+    P_x the tire's momentum (``tire_momentum_x_Ns``, central differences: exact, no truncation).
+    The residual must be round-off: below 1e-9 of the largest term (measured 2026-12-24 on the
+    run-safety tiny case: 1.4e-10 N against terms of 36 kN).  It shows that the reported drawbar
+    pull is the force the terrain and the damping put on the tire, not a force of the numerics
+    (the x balance stood 54-96 N off before the damping and the interval averages were in).  Over
+    the steady window the momentum change divided by the window's duration stays below
+    :data:`X_MOMENTUM_CHANGE`."""
+    scenario, summary, out = run
+    rows = list(csv.DictReader((out / "history.csv").read_text().splitlines()))
+    c = {k: np.array([float(r[k]) for r in rows]) for k in ("time_s", "tractive_force_N", "terrain_force_x_N",
+                                                           "tire_damping_force_x_N", "tire_momentum_x_Ns")}
+    span = np.diff(c["time_s"], prepend=0.0)
+    dp = np.diff(c["tire_momentum_x_Ns"], prepend=0.0)            # at rest at t = 0
+    terms = np.abs(np.c_[c["tractive_force_N"], c["terrain_force_x_N"], c["tire_damping_force_x_N"], dp / span])
+    residual = c["tractive_force_N"] - c["terrain_force_x_N"] - c["tire_damping_force_x_N"] + dp / span
+    print("x residual", np.abs(residual).max(), "largest term", terms.max())
+    assert np.abs(residual).max() <= 1e-9 * terms.max()
+    # over the steady window the momentum change is small: the drawbar pull is the terrain's force
+    t0, t1 = summary["steady"]["window_s"]
+    first = int(np.argmax(c["time_s"] >= t0)) - 1                 # the row before the window's first interval
+    change = (c["tire_momentum_x_Ns"][-1] - c["tire_momentum_x_Ns"][first]) / (t1 - c["time_s"][first])
+    print("window x momentum change / duration", change)
+    assert abs(change) < X_MOMENTUM_CHANGE
+
+
+@pytest.mark.slow
 def test_the_rim_reactions_balance_the_terrain(run):
-    """Issue 18 §1, momentum balances of the tire over the steady window (verification.md 5.7:
-    the axle reaction equals the sum of the contact forces, the axle torque balances their moment).
-    Per row d = rim reaction - what it balances; its window mean must vanish within 3 standard
-    errors of the mean (serial correlation counted; the forward speed and spin are prescribed,
-    so the tire's momentum changes only through its deformation).  Measured here (2026-12-24): x 76 N (standard error 43 N), moment -2 N m (35),
-    z -91 N (495):
-    * x: drawbar pull (interval average of the rim reaction) against the spheres' x force and the
-      x force of the tire's relative damping (the rolling tire's deformation velocities do not
-      average out: without it the balance stood +96 N off over the whole drive, 3.3 standard
-      errors over the window, 2026-12-24);
+    """Issue 18 §1, the torque and vertical balances of the tire over the steady window
+    (verification.md 5.7: the axle torque balances the moment of the contact forces).  Per row d =
+    rim reaction - what it balances (interval averages, as in the x test above); its window mean
+    must vanish within 3 standard errors of the mean (serial correlation counted; the tire's
+    angular and vertical momentum change only through its deformation and its bounce).  Measured
+    here (2026-12-24): moment -2 N m (standard error 35), z -91 N (495):
     * y moment: driving torque against the moments of the spheres' forces and of the tire's
       relative damping about the axle;
     * z: load against the spheres' vertical force plus the rig damper's force.
-    The drawbar pull sign and the three values are printed."""
+    The three values are printed."""
     scenario, summary, out = run
-    c = _window_columns(summary, out, ("tractive_force_N", "terrain_force_x_N", "tire_damping_force_x_N",
-                                       "torque_Nm", "terrain_torque_Nm", "tire_damping_torque_Nm",
+    c = _window_columns(summary, out, ("torque_Nm", "terrain_torque_Nm", "tire_damping_torque_Nm",
                                        "vertical_force_N", "damper_force_N"))
     checks = {
-        "x": c["tractive_force_N"] - c["terrain_force_x_N"] - c["tire_damping_force_x_N"],
         "moment": c["torque_Nm"] - c["terrain_torque_Nm"] - c["tire_damping_torque_Nm"],
         "z": scenario.test.load - c["vertical_force_N"] - c["damper_force_N"],
     }

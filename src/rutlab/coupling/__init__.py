@@ -8,8 +8,8 @@ Scripting API::
 """
 
 from rutlab.coupling.model import CoupledModel, CoupledState, CouplingBuilder, CouplingModel, CouplingState
-from rutlab.coupling.simulation import coupling_forces, run, step
+from rutlab.coupling.simulation import coupling_forces, current_forces, run, step
 from rutlab.coupling.timestep import time_step_estimates
 
 __all__ = ["CoupledModel", "CoupledState", "CouplingBuilder", "CouplingModel", "CouplingState",
-           "coupling_forces", "run", "step", "time_step_estimates"]
+           "coupling_forces", "current_forces", "run", "step", "time_step_estimates"]

@@ -102,7 +102,12 @@ def _check(model, state, dt, allow_unsafe_dt):
     state._checked_dt = dt
 
 
-def _initial_forces(model, state):
+def current_forces(model, state) -> None:
+    """Make the state hold the forces at its positions that the next ``step`` applies (DEM,
+    ``state.coupling.node_force``): computed (without advancing any contact history) unless
+    already there, as before the first step of a run.  The next step is the same either way."""
+    if state.forces_current:
+        return
     dem_sim.stage_forces(model.dem, state.dem, 0.0)
     coupling_forces(model, state, 0.0)
     state.forces_current = True
@@ -130,8 +135,7 @@ def step(model, state, dt: float, *, allow_unsafe_dt: bool = False, check_every:
 
 def _step(model, state, dt, allow_unsafe_dt):
     dm, ds = model.dem, state.dem
-    if not state.forces_current:
-        _initial_forces(model, state)
+    current_forces(model, state)
     dem_sim.stage_drift(dm, ds, dt, allow_unsafe_dt)
     sub = dt / model.fe_substeps
     force = state.coupling.node_force

@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 
 import numba
+import numpy as np
 
 from rutlab.core.checkpoint import load_checkpoint
 from rutlab.core.config import dump_toml
@@ -106,15 +107,18 @@ def run(scenario, steps: int = 200, workdir: str | os.PathLike = "bench-work", t
     ds, fs, cs = state.dem, state.fem, state.coupling
     _reset(ds.stage_seconds, fs.stage_seconds, cs.stage_seconds)
     rig_s = 0.0
+    impulses = np.array(saved["session"].get("tire_impulses", np.zeros(len(tire_test.IMPULSE_COLUMNS))))
+    previous = None                                     # the first row a sample, then interval averages
     t0 = time.perf_counter()
     for k in range(1, steps + 1):
         t1 = time.perf_counter()
         tire_test.apply_damping(scenario, model, state)
+        tire_test.add_impulses(scenario, model, state, dt, impulses)
         rig_s += time.perf_counter() - t1
         step(model, state, dt, health=bounds)
         if k % every == 0:
             t1 = time.perf_counter()
-            tire_test.measure(scenario, model, state, rig)
+            previous = tire_test.measure(scenario, model, state, rig, previous, impulses)
             rig_s += time.perf_counter() - t1
     wall = time.perf_counter() - t0
     dem_stages, fe_stages, cpl_stages = dict(ds.stage_seconds), dict(fs.stage_seconds), dict(cs.stage_seconds)

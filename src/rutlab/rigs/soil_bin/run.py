@@ -263,7 +263,8 @@ def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None, stop_at
                                                           run_dir, stop))
             model, state, rig = tire_test.build_rig(scenario, bed)
             session = {"bed": dict(bed.report, file=bed_path, setup_wall_s=time.perf_counter() - t_wall),
-                       "frame": 0, "loop_wall_s": 0.0, "segments": 1, "timing": [], "warnings": check["warnings"]}
+                       "frame": 0, "loop_wall_s": 0.0, "segments": 1, "timing": [], "warnings": check["warnings"],
+                       "tire_impulses": np.zeros(len(tire_test.IMPULSE_COLUMNS))}
             history = {c: [] for c in tire_test.HISTORY_COLUMNS}
             series = PvdSeries(run_dir / "vtk" / "run.pvd")
             write_vtk(model, state, rig, run_dir / "vtk", series, 0)
@@ -322,6 +323,7 @@ def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
     for c in tire_test.HISTORY_COLUMNS:            # columns added since the checkpoint was written
         history.setdefault(c, [float("nan")] * len(history["time_s"]))
     session["segments"] += 1
+    session.setdefault("tire_impulses", np.zeros(len(tire_test.IMPULSE_COLUMNS)))   # a checkpoint of an older rutlab
     pvd = run_dir / "vtk" / "run.pvd"
     series = PvdSeries.load(pvd) if pvd.is_file() else PvdSeries(pvd)
     series.truncate_after(state.time)
@@ -356,11 +358,13 @@ class _TireTestLoop:
 
     def advance(self, state) -> None:
         tire_test.apply_damping(self.scenario, self.model, state)
+        tire_test.add_impulses(self.scenario, self.model, state, self.rig.dt, self.session["tire_impulses"])
         step(self.model, state, self.rig.dt, health=self.bounds)
 
     def output(self, state, k: int) -> None:
         now = time.perf_counter()
-        row = tire_test.measure(self.scenario, self.model, state, self.rig, tire_test.previous_row(self.history))
+        row = tire_test.measure(self.scenario, self.model, state, self.rig, tire_test.previous_row(self.history),
+                                self.session["tire_impulses"])
         for c in tire_test.HISTORY_COLUMNS:
             self.history[c].append(row[c])
         active_region.update(self.scenario, self.model, state, self.rig.surface_height)

@@ -24,17 +24,22 @@ layers (the orthotropic sets, ``TireMesh.cord_sets``), its thickness measured un
 
 Measured every ``run.output_interval`` (``HISTORY_COLUMNS``):
 
-* vertical reaction: the z component of the total sphere force on the tire surface (N, up);
+* vertical reaction: the z component of the total sphere force on the tire surface (N, up),
+  averaged over the output interval like the terrain's x force;
 * tractive force (drawbar pull): minus the x force the prescribed rim DOF needs to hold the
   forward velocity (N, positive when the tire pulls forward), averaged over the output
   interval (its impulse, every FE sub-step, over the interval's length; the running impulses
-  are the columns ``rim_impulse_x_Ns`` and ``rim_angular_impulse_y_Nms``); the terrain's x
-  force on the tire is given beside it (a sample; they agree in the steady state up to the
-  tire's inertia) together with the x force of the tire's relative damping
-  (``tire_damping_force_x_N``, a sample);
+  are the columns ``rim_impulse_x_Ns`` and ``rim_angular_impulse_y_Nms``); beside it, averaged
+  over the same interval, the loads it balances: the terrain's x force on the tire
+  (``terrain_force_x_N``) and the x force of the tire's relative damping
+  (``tire_damping_force_x_N``).  Their running impulses (``IMPULSE_COLUMNS``, from the nodal
+  forces the FE step applies, times the step) and the tire's x momentum ``tire_momentum_x_Ns``
+  (nodes and rim, half-step velocities) close the x momentum balance of the tire and rim:
+  over any interval, tractive force = terrain + damping x force - (change of momentum) / span;
 * driving torque: the y moment the prescribed spin needs (N m), averaged likewise; beside it the
-  samples of the moments it balances in a steady state, of the sphere forces on the tire
-  (``terrain_torque_Nm``) and of the tire's relative damping (``tire_damping_torque_Nm``);
+  interval averages of the moments it balances in a steady state, of the sphere forces on the
+  tire (``terrain_torque_Nm``) and of the tire's relative damping (``tire_damping_torque_Nm``),
+  about the rim centre;
 * sinkage: z_ref - z_rim with z_ref the rim height at which the undeformed tire mesh touches
   the undisturbed bed surface h_s (h_s + R when a node lies at the bottom) (m);
 * deflection: R - (z_rim - lowest outer node z) (m; negative when inflation grew the tire);
@@ -58,9 +63,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from rutlab.core.errors import InputError
-from rutlab.coupling import CouplingBuilder
+from rutlab.coupling import CouplingBuilder, current_forces
 from rutlab.coupling.timestep import estimates as coupling_time_step_limits
 from rutlab.fem import FemOptions, init_state, stable_time_step
 from rutlab.fem.damping import relative_damping_force
@@ -81,10 +87,21 @@ HISTORY_COLUMNS = (
     "deflection_m",
     "contacts", "kinetic_energy_J", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms",
     "active_particles", "frozen_tire_contacts", "terrain_torque_Nm", "tire_damping_torque_Nm",
-    "tire_damping_force_x_N",
+    "tire_damping_force_x_N", "terrain_impulse_x_Ns", "terrain_impulse_z_Ns", "terrain_angular_impulse_y_Nms",
+    "tire_damping_impulse_x_Ns", "tire_damping_angular_impulse_y_Nms", "damper_impulse_z_Ns", "tire_momentum_x_Ns",
 )
 """Columns of history.csv (name_unit): physics only, so that the file is bit-identical between
 runs of the same scenario (the wall time per step goes to timing.csv)."""
+
+IMPULSE_COLUMNS = ("terrain_impulse_x_Ns", "terrain_impulse_z_Ns", "terrain_angular_impulse_y_Nms",
+                   "tire_damping_impulse_x_Ns", "tire_damping_angular_impulse_y_Nms", "damper_impulse_z_Ns")
+"""The running impulses of :func:`add_impulses` (angular ones: of the moment about the axle that
+``terrain_torque_Nm`` and ``tire_damping_torque_Nm`` report, i.e. minus the y moment of the force
+on the tire), in the order of its ``impulses`` array."""
+
+AVERAGED = (("vertical_force_N", 1), ("terrain_force_x_N", 0), ("terrain_torque_Nm", 2),
+            ("tire_damping_force_x_N", 3), ("tire_damping_torque_Nm", 4), ("damper_force_N", 5))
+"""History columns that are interval averages of an impulse (its index in ``IMPULSE_COLUMNS``)."""
 
 TIME_STEP_FACTOR = 0.7
 """Automatic coupled time step as a fraction of the coupled stable limit."""
@@ -258,21 +275,25 @@ def pressure_at(scenario, t: float) -> float:
     return test.pressure * min(1.0, t / test.inflation_time)
 
 
-def measure(scenario, model, state, rig: Rig, previous: dict | None = None) -> dict:
+def measure(scenario, model, state, rig: Rig, previous: dict | None = None,
+            impulses: np.ndarray | None = None) -> dict:
     """One history row (``HISTORY_COLUMNS``) at the current state.
 
-    With ``previous`` (the last row, or :func:`start_row`) the drawbar pull and the torque are
+    With ``previous`` (the last row, or :func:`previous_row`) the drawbar pull and the torque are
     the averages over the interval since it: the rim's constraint impulse over the interval
     divided by its length (``FemState.body_constraint_impulse``, every FE sub-step counted),
-    not the sample of the last sub-step; without it, that sample."""
+    not the sample of the last sub-step; with ``impulses`` too (the running impulses of
+    :func:`add_impulses`) the loads they balance (``AVERAGED``) are averaged likewise.  Where
+    ``previous`` lacks a running value (none given, or a row of an older rutlab) the row holds the
+    sample at the current step instead."""
     fs, cs, ds, dm = state.fem, state.coupling, state.dem, model.dem
     b = model.fem.body_index("rim")
     impulse_x = float(fs.body_constraint_impulse[b, 0])
     impulse_y = float(fs.body_constraint_angular_impulse[b, 1])
     tractive = -float(fs.body_constraint_force[b, 0])
     torque = float(fs.body_constraint_moment[b, 1])
-    if previous is not None and state.time > previous["time_s"]:
-        span = state.time - previous["time_s"]
+    span = state.time - previous["time_s"] if previous is not None else 0.0
+    if span > 0.0 and math.isfinite(previous["rim_impulse_x_Ns"] + previous["rim_angular_impulse_y_Nms"]):
         tractive = -(impulse_x - previous["rim_impulse_x_Ns"]) / span
         torque = (impulse_y - previous["rim_angular_impulse_y_Nms"]) / span
     x_rim = fs.body_position[b]
@@ -282,7 +303,7 @@ def measure(scenario, model, state, rig: Rig, previous: dict | None = None) -> d
     slip = 1.0 - float(v_rim[0]) / (omega * R) if omega > 1e-9 else math.nan
     z_low = float(fs.x[rig.outer_nodes, 2].min())
     ke_dem = float(ds.body_kinetic_energy(dm).sum())
-    return {
+    row = {
         "time_s": state.time, "pressure_Pa": pressure_at(scenario, state.time),
         "rim_x_m": float(x_rim[0]), "rim_z_m": float(x_rim[2]),
         "rim_vx_m_s": float(v_rim[0]), "rim_vz_m_s": float(v_rim[2]), "spin_rad_s": omega, "slip": slip,
@@ -297,8 +318,62 @@ def measure(scenario, model, state, rig: Rig, previous: dict | None = None) -> d
         "rim_impulse_x_Ns": impulse_x, "rim_angular_impulse_y_Nms": impulse_y,
         "active_particles": int(ds.body_active.sum()) if ds.body_active is not None else dm.body_count,
         "frozen_tire_contacts": active_region.frozen_tire_contacts(model, state),
-        **axle_moments(state, x_rim),
+        "tire_momentum_x_Ns": tire_momentum_x(model, state),
     }
+    row.update(zip(IMPULSE_COLUMNS, map(float, impulses)) if impulses is not None
+               else ((c, math.nan) for c in IMPULSE_COLUMNS))
+    before = [previous.get(c, math.nan) for c in IMPULSE_COLUMNS] if span > 0.0 else [math.nan]
+    if impulses is not None and all(map(math.isfinite, before)):
+        for name, i in AVERAGED:
+            row[name] = (float(impulses[i]) - before[i]) / span
+    else:
+        row.update(axle_moments(state, x_rim))
+    return row
+
+
+@njit(cache=True)
+def _force_and_axle_moment(x, f, cx, cz):
+    """Sum over the nodes of the x and z components of the nodal forces ``f`` (N, 3) and minus
+    their y moment about the axle through (cx, ., cz), at the positions ``x`` (N, 3)."""
+    fx = 0.0
+    fz = 0.0
+    m = 0.0
+    for n in range(x.shape[0]):
+        fx += f[n, 0]
+        fz += f[n, 2]
+        m -= (x[n, 2] - cz) * f[n, 0] - (x[n, 0] - cx) * f[n, 2]
+    return fx, fz, m
+
+
+def add_impulses(scenario, model, state, dt: float, impulses: np.ndarray) -> None:
+    """Add to ``impulses`` (``IMPULSE_COLUMNS``) the impulses over the coming step of dt (s) of the
+    loads on the tire that the FE step applies: the spheres' nodal forces
+    (``state.coupling.node_force``) and the rig's nodal forces (``state.fe_applied_force``, set
+    by :func:`apply_damping`: the tire's relative damping and the rig damper), each held over the
+    step's FE sub-steps.  The moments are taken about the rim centre at the step's start.  Call
+    it after :func:`apply_damping` and before the step.
+
+    The central-difference update gives a force at x_k the weight dtbar_k = (dt_{k-1} + dt_k) / 2
+    in the velocity (``rutlab.fem.rigid_bodies``), so the loads are weighted by the sum of that
+    over the sub-steps, dt + (dt_prev - dt / n) / 2 (dt_prev the last FE sub-step; dt itself but
+    at the first step, where dt_prev = 0): the impulses then close the momentum balance exactly."""
+    current_forces(model, state)                    # the first step's forces are computed by now
+    fs = state.fem
+    weight = dt + 0.5 * (fs.dt_prev - dt / model.fe_substeps)
+    c = fs.body_position[model.fem.body_index("rim")]
+    gx, gz, gm = _force_and_axle_moment(fs.x, state.coupling.node_force, c[0], c[2])
+    fx, _, fm = _force_and_axle_moment(fs.x, state.fe_applied_force, c[0], c[2])
+    for i, v in enumerate((gx, gz, gm, fx, fm, damper_force(scenario, model, state))):
+        impulses[i] += v * weight
+
+
+def tire_momentum_x(model, state) -> float:
+    """x momentum of the tire and rim (N s): the free nodes' m v_x and the rigid bodies'
+    M v_x (their tied nodes' masses included), at the half-step velocities of the FE state."""
+    fm, fs = model.fem, state.fem
+    free = np.ones(fm.node_count, bool)
+    free[fm.body_node] = False
+    return float(fm.node_mass[free] @ fs.v[free, 0] + fm.body_mass @ fs.body_velocity[:, 0])
 
 
 def axle_moments(state, x_rim) -> dict:
@@ -323,13 +398,14 @@ def axle_moments(state, x_rim) -> dict:
 
 
 def previous_row(history: dict) -> dict | None:
-    """The last row of ``history`` as the start of the next interval (:func:`measure`), or the
-    start of the test (t = 0, no impulse yet) when there is none; None for a history of an older
-    rutlab without the impulse columns (its next row is a sample)."""
+    """The running values of the last row of ``history`` (time, rim impulses,
+    ``IMPULSE_COLUMNS``) as the start of the next interval (:func:`measure`), or the start of the
+    test (t = 0, nothing accumulated yet) when there is none; NaN for a column an older rutlab did
+    not write (the next row then holds that quantity's sample)."""
+    names = ("time_s", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms") + IMPULSE_COLUMNS
     if not history["time_s"]:
-        return {"time_s": 0.0, "rim_impulse_x_Ns": 0.0, "rim_angular_impulse_y_Nms": 0.0}
-    last = {c: history[c][-1] for c in ("time_s", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms")}
-    return None if any(v != v for v in last.values()) else last
+        return dict.fromkeys(names, 0.0)
+    return {c: history[c][-1] if c in history else math.nan for c in names}
 
 
 def steady_window(scenario, history: dict) -> tuple[float, float]:
