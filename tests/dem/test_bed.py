@@ -174,6 +174,30 @@ def test_settle_benchmark_single_layer_falls_onto_the_floor():
     assert r["wall_contacts"] >= 2000
 
 
+def test_self_similar_settle_beds_keep_the_depth_and_scale_the_plan():
+    """``bench dem --layers L``: the settle bed of N spheres in L layers.  At L = 25, N = 50,000
+    it is the peers' bed exactly (80 x 50 sites); at N = 12,500 and 200,000 the plan is 40 x 25
+    and 160 x 100 sites (x 1/2, x 2 per side) with the same lattice height, so the box grows as
+    (n_sites - 1) h + 2 (r + clearance).  Counts the lattice cannot fill are refused."""
+    from rutlab.benchmarks import dem as bench
+
+    peers, lx, ly = bench.fcc_lattice(50000)
+    same, lx25, ly25 = bench.fcc_lattice(50000, 25)
+    assert np.array_equal(peers, same) and (lx, ly) == (lx25, ly25)
+    h = math.sqrt(2.0) * bench.R * bench.SPACING
+    for n, sites in ((12500, (40, 25)), (200000, (160, 100))):
+        assert bench.footprint(n, 25) == sites
+        pos, lx_n, ly_n = bench.fcc_lattice(n, 25)
+        assert pos.shape == (n, 3)
+        assert pos[:, 2].max() == pytest.approx(peers[:, 2].max(), rel=1e-12)        # the same depth
+        assert lx_n == pytest.approx((sites[0] - 1) * h + 2 * (bench.R + bench.CLEAR), rel=1e-12)
+        assert ly_n == pytest.approx((sites[1] - 1) * h + 2 * (bench.R + bench.CLEAR), rel=1e-12)
+    with pytest.raises(InputError, match="--n"):
+        bench.footprint(1001, 25)
+    with pytest.raises(InputError, match="--layers"):
+        bench.run("clumps", 5000, 1, layers=25)
+
+
 def test_bad_input_messages():
     """Each bad input raises one InputError naming the field and what is allowed."""
     with pytest.raises(InputError, match="radius"):

@@ -4,7 +4,9 @@ Problems (identical initial states to LIGGGHTS / LAMMPS / Yade):
 
 * ``settle``: spheres r = 6 mm on an FCC lattice (nearest-neighbour distance 2 r 1.001,
   footprint 80 x 50 sites, 2000 spheres per layer, 0.1 mm clear of the walls) in an open box,
-  falling under gravity onto the floor.  Generated here with the same formula as
+  falling under gravity onto the floor.  The peers' beds grow in depth with N (5 layers at
+  10,000 spheres, 100 at 200,000); ``layers`` keeps the depth and grows the plan instead
+  (:func:`footprint`), so that the cost per sphere can be compared across N.  Generated here with the same formula as
   ``peers/gen_pack.py`` (checked against its data file in the tests), or read from ``--data``.
 * ``clumps``: 4-sphere tetrahedral clumps (edge r), read from the ``clumps_N.data`` file that
   ``peers/gen_pack.py`` writes (found in ``--data``, or generated with ``--peers DIR``).  rutlab
@@ -44,11 +46,36 @@ DT = 1.0e-5
 MATERIAL = Material("grain", young=50e6, poisson=0.3, density=RHO, friction=0.5, restitution=0.3)
 
 
-def fcc_lattice(n: int) -> tuple[np.ndarray, float, float]:
-    """The peers' settle lattice: positions (n,3) and box LX, LY (gen_pack.py ``spheres``)."""
-    nx, ny = 80, 50
+PEER_FOOTPRINT = (80, 50)
+"""Lattice sites along x and y of the peers' settle problem (2,000 spheres per layer)."""
+
+
+def footprint(n: int, layers: int) -> tuple[int, int]:
+    """Lattice sites (nx, ny) of a settle bed of ``n`` spheres in ``layers`` layers: nx ny = 2 n /
+    layers, the divisor pair whose ratio nx / ny is closest to the peers' 80 / 50.  With 25 layers
+    the bed is the peers' 50,000-sphere bed scaled in plan only, so its depth, and with it the
+    contacts per sphere, stays the same at every n (a self-similar problem)."""
+    if not (isinstance(layers, int) and layers >= 1):
+        raise InputError("--layers", layers, "an integer >= 1")
+    sites = 2 * n / layers
+    if n <= 0 or sites != int(sites) or int(sites) < 2:
+        raise InputError("--n", n, f"a positive multiple of {layers} with 2 n / layers an integer >= 2 "
+                                   f"(sites per layer) for {layers} layers")
+    sites = int(sites)
+    ratio = PEER_FOOTPRINT[0] / PEER_FOOTPRINT[1]
+    pairs = [(nx, sites // nx) for nx in range(1, sites + 1) if sites % nx == 0]
+    return min(pairs, key=lambda p: abs(math.log(p[0] / p[1] / ratio)))
+
+
+def fcc_lattice(n: int, layers: int | None = None) -> tuple[np.ndarray, float, float]:
+    """The peers' settle lattice: positions (n,3) and box LX, LY (gen_pack.py ``spheres``).
+    With ``layers``: the same lattice in that many layers on the plan of :func:`footprint`."""
+    nx, ny = PEER_FOOTPRINT
     per_layer = nx * ny // 2
-    if n <= 0 or n % per_layer:
+    if layers is not None:
+        nx, ny = footprint(n, layers)
+        per_layer = n // layers
+    elif n <= 0 or n % per_layer:
         raise InputError("--n", n, f"a positive multiple of {per_layer} for the settle problem")
     nz = n // per_layer
     h = math.sqrt(2.0) * R * SPACING
@@ -56,6 +83,9 @@ def fcc_lattice(n: int) -> tuple[np.ndarray, float, float]:
     i, j, k = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij")
     m = ((i + j + k) % 2) == 0
     pos = np.column_stack([x0 + i[m] * h, x0 + j[m] * h, x0 + k[m] * h])
+    if pos.shape[0] != n:
+        raise InputError("--n", n, f"a count the {nx} x {ny} x {nz} lattice fills (it holds {pos.shape[0]}: "
+                                   f"nx ny must be even)")
     lx = 2 * (R + CLEAR) + (nx - 1) * h
     ly = 2 * (R + CLEAR) + (ny - 1) * h
     return pos, lx, ly
@@ -120,8 +150,9 @@ def _clump_model(pos, radius, mol, box):
     return tpl, com, quat
 
 
-def build(problem: str, n: int, data: Path | None = None):
-    """Model and State of a benchmark problem."""
+def build(problem: str, n: int, data: Path | None = None, layers: int | None = None):
+    """Model and State of a benchmark problem (``layers``: the settle bed of
+    :func:`footprint`)."""
     b = ModelBuilder(gravity=(0.0, 0.0, -9.81), skin=0.2 * R)
     b.add_material(MATERIAL)
     if problem == "settle":
@@ -129,7 +160,7 @@ def build(problem: str, n: int, data: Path | None = None):
             pos, radius, _, box = read_data(data)
             lx, ly = box[1], box[3]
         else:
-            pos, lx, ly = fcc_lattice(n)
+            pos, lx, ly = fcc_lattice(n, layers)
         b.add_particles(templates.sphere(R), "grain", pos)
     elif problem == "clumps":
         if data is None:
@@ -161,13 +192,17 @@ def generate_peer_data(problem: str, n: int, peers: Path, workdir: Path) -> Path
 
 
 def run(problem: str = "settle", n: int = 10000, steps: int = 2000, threads: int | None = None,
-        data: Path | None = None) -> dict:
-    """Time ``steps`` steps of a benchmark problem; returns the figures measured."""
+        data: Path | None = None, layers: int | None = None) -> dict:
+    """Time ``steps`` steps of a benchmark problem; returns the figures measured.  ``layers``
+    (settle only, no ``data``): the self-similar bed of :func:`footprint` instead of the peers'
+    fixed plan."""
+    if layers is not None and (problem != "settle" or data is not None):
+        raise InputError("--layers", layers, "only for the settle problem generated here (no --data)")
     if threads is not None:
         numba.set_num_threads(int(threads))
     _warm_up()
     rss0 = psutil.Process().memory_info().rss / 2**20
-    model, state = build(problem, n, data)
+    model, state = build(problem, n, data, layers)
     compute_forces(model, state, 0.0)
     step(model, state, DT)  # warm-up (compilation, first neighbour list)
     state.stage_seconds.clear()
@@ -183,6 +218,7 @@ def run(problem: str = "settle", n: int = 10000, steps: int = 2000, threads: int
     return {
         "code": "rutlab",
         "problem": problem,
+        "layers": layers,
         "particles": nb,
         "spheres": ns,
         "steps": steps,

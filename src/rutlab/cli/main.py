@@ -1,6 +1,6 @@
 """``rutlab`` command line: a thin layer over the scripting API.
 
-    rutlab bench dem [--problem settle|clumps] [--n N] [--steps S] [--threads T] [--data FILE]
+    rutlab bench dem [--problem settle|clumps] [--n N] [--steps S] [--threads T] [--data FILE] [--layers L]
                      [--peers DIR] [--json]
     rutlab bench fem [--elements N] [--steps S] [--threads T] [--json]
     rutlab bench soil-bin [SCENARIO] [--steps S] [--threads T] [--workdir DIR] [--json]
@@ -45,7 +45,7 @@ def _bench_dem(args) -> dict:
     if data is None and (args.peers or args.problem == "clumps"):
         peers = Path(args.peers) if args.peers else Path(__file__).resolve().parents[4] / "shared" / "peers"
         data = dem.generate_peer_data(args.problem, args.n, peers.resolve(), Path(args.workdir))
-    return dem.run(args.problem, args.n, args.steps, args.threads, data)
+    return dem.run(args.problem, args.n, args.steps, args.threads, data, args.layers)
 
 
 def _bench_fem(args) -> dict:
@@ -208,6 +208,9 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--data", default=None, help="peers' LAMMPS data file to read the initial state from")
     d.add_argument("--peers", default=None, help="folder of peers/gen_pack.py to generate the data file")
     d.add_argument("--workdir", default="bench-work", help="where generated data files go")
+    d.add_argument("--layers", type=int, default=None,
+                   help="settle: this many layers, the plan grown with --n (self-similar; default: the peers' "
+                        "80 x 50 plan, the depth grown with --n)")
     d.add_argument("--json", action="store_true", help="print one JSON object")
     d.set_defaults(func=_bench_dem)
     f = bsub.add_parser("fem", help="explicit FE tire mesh")
