@@ -1,6 +1,8 @@
-"""Relative damping (rutlab.fem.damping): f_a = -alpha m_a (v_a - V - Omega x (x_a - X))."""
+"""Relative damping (rutlab.fem.damping): f_a = -alpha m_a (v_a - V - Omega x (x_a - X)), its
+reaction on the body's tied nodes."""
 
 import numpy as np
+import pytest
 
 from rutlab.fem import FemModelBuilder, MooneyRivlin, init_state
 from rutlab.fem.box import box_mesh
@@ -40,4 +42,42 @@ def test_deformation_velocity_is_damped_exactly():
     tied = m.body_node
     free = np.setdiff1d(np.arange(m.node_count), tied)
     np.testing.assert_allclose(f[free], -alpha * m.node_mass[free, None] * u[free], rtol=1e-12, atol=1e-15)
-    assert np.all(f[tied] == 0.0)
+
+
+def test_the_damping_is_internal_and_dissipative():
+    """Newton's third law (module docstring): the tied nodes take the reaction, so the forces on
+    all nodes sum to zero and so do their moments about the body's reference point X (to
+    round-off, against the free nodes' resultant); the tied nodes' forces are a rigid-link field
+    c + d x r.  The power of the damping on the motion relative to the body is
+    -alpha sum m u^2 exactly, the rigid motion's share of the total power is zero, so the total
+    power sum f . v = -alpha sum_free m |u|^2 <= 0 for any motion."""
+    m = _model()
+    s = init_state(m)
+    rng = np.random.default_rng(7)
+    s.x += 0.01 * rng.normal(size=s.x.shape)                  # a deformed mesh, off the reference point
+    V, W = np.array([0.4, -0.2, 0.1]), np.array([0.5, -1.5, 2.0])
+    s.body_velocity[0], s.body_omega[0] = V, W
+    u = rng.normal(size=s.v.shape)
+    r = s.x - s.body_position[0]
+    s.v[:] = V + np.cross(W, r) + u
+    tied = m.body_node
+    free = np.setdiff1d(np.arange(m.node_count), tied)
+    s.v[tied] = V + np.cross(W, r[tied])                      # tied nodes move with the body
+    alpha = 30.0
+    f = relative_damping_force(m, s, "hub", alpha)
+    scale = np.abs(f[free]).sum()
+    np.testing.assert_allclose(f.sum(axis=0), 0.0, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(np.cross(r, f).sum(axis=0), 0.0, rtol=0, atol=1e-12 * scale * np.abs(r).max())
+    # the tied nodes' forces: a rigid-link field, g = c + d x r, fitted exactly by least squares
+    g, rt = f[tied], r[tied]
+    basis = np.zeros((3 * tied.size, 6))
+    for i in range(3):
+        basis[i::3, i] = 1.0
+        e = np.eye(3)[i]
+        basis[:, 3 + i] = np.cross(e, rt).ravel()
+    coef = np.linalg.lstsq(basis, g.ravel(), rcond=None)[0]
+    np.testing.assert_allclose(basis @ coef, g.ravel(), rtol=0, atol=1e-12 * scale)
+    power = float(np.einsum("ni,ni->", f, s.v))
+    expected = -alpha * float(np.sum(m.node_mass[free] * np.einsum("ni,ni->n", u[free], u[free])))
+    assert power == pytest.approx(expected, rel=1e-10)
+    assert power < 0.0

@@ -29,10 +29,13 @@ def test_rim_damper_and_relative_damping():
     f = state.fe_applied_force
     tied = fm.body_node
     free = np.setdiff1d(np.arange(fm.node_count), tied)
-    # rig damper: -c v_z = -5000 * (-0.4) = +2000 N on the rim, shared by the tied nodes
+    # rig damper: -c v_z = -5000 * (-0.4) = +2000 N on the rim, shared by the tied nodes, which
+    # also take the relative damping's reaction (rutlab.fem.damping): the tied nodes' resultant
+    # is the damper's force minus the free nodes' damping force
     assert damper_force(scenario, model, state) == 2000.0
-    np.testing.assert_allclose(f[tied, 2].sum(), 2000.0, rtol=1e-12)
-    assert np.all(f[tied, :2] == 0.0)
+    scale = 80.0 * fm.node_mass.max() * np.abs(u).max() * fm.node_count
+    np.testing.assert_allclose(f[tied].sum(axis=0), (0.0, 0.0, 2000.0) - f[free].sum(axis=0), rtol=0,
+                               atol=1e-12 * (2000.0 + scale))
     # relative damping after the drive ramp: alpha = tire.damping = 80 1/s
     np.testing.assert_allclose(f[free], -80.0 * fm.node_mass[free, None] * u[free], rtol=1e-12, atol=1e-15)
     # released (issue 16 §3): from test.damper_release on the damper carries nothing
@@ -41,7 +44,8 @@ def test_rim_damper_and_relative_damping():
     assert damper_force(released, model, SimpleNamespace(fem=fs, time=0.4999)) == 2000.0
     f[:] = 0.0
     apply_damping(released, model, state)
-    assert damper_force(released, model, state) == 0.0 and np.all(f[tied, 2] == 0.0)
+    assert damper_force(released, model, state) == 0.0
+    np.testing.assert_allclose(f.sum(axis=0), 0.0, rtol=0, atol=1e-12 * scale)   # the damping alone: internal
 
 
 def test_tread_keys_are_the_gravel_tire_pair_values():

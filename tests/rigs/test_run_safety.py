@@ -341,7 +341,7 @@ def test_soil_bin_benchmark_starts_from_the_runs_own_state_after_the_load_ramp(r
     row = tire_test.measure(case, model, state, rig, previous, impulses)      # the interval averages too
     assert float(at["time_s"]) == pytest.approx(row["time_s"], abs=1e-3 * first["dt"])
     for column in ("vertical_force_N", "tractive_force_N", "sinkage_m", "torque_Nm", "terrain_force_x_N",
-                   "terrain_torque_Nm", "tire_damping_force_x_N", "damper_force_N"):
+                   "terrain_torque_Nm", "damper_force_N"):
         assert float(at[column]) == pytest.approx(row[column], rel=1e-12, abs=1e-12), column
     for result in (first, again):
         assert result["spheres"] == saved["model"].dem.sphere_count and result["steps"] == 20

@@ -39,17 +39,17 @@ CASE = {
 
 DAMPER_SHARE = 0.06
 """Bound on the rig damper's window mean over the load.  Its mean is -c (sinkage rate): over
-seeds 0-3 of this case (``run.seed``, 2026-12-24) 1.50, 2.25, 3.25 and 3.70 % of the load (mean
-2.7 %, standard deviation 1.0 %); mean + 3 standard deviations is 5.6 %.  A released damper
-(``test.damper_release`` 0.04 s, seed 0) gives 0 here but lets the loaded tire bounce (vertical
-force standard deviation 4,906 N against 801 N, window mean 8.6 % below the load), so this case
-keeps it."""
+seeds 0-3 of this case (``run.seed``, 2026-12-24, internal tire damping) 2.82, 2.58, 1.58 and
+3.94 % of the load (mean 2.7 %, standard deviation 1.0 %); mean + 3 standard deviations is 5.6 %.
+A released damper (``test.damper_release`` 0.04 s, seed 0) gives 0 here but lets the loaded tire
+bounce (vertical force standard deviation 3,328 N against about 800 N with the damper, window
+mean 1.6 % above the load), so this case keeps it."""
 
-X_MOMENTUM_CHANGE = 50.0
+X_MOMENTUM_CHANGE = 20.0
 """Bound (N) on the change of the tire's x momentum over the steady window divided by the
-window's duration, the gap between the window means of the drawbar pull and of the terrain +
-damping x force.  Seeds 0-3 of this case (2026-12-24): +1.9, -11.8, -14.0, +4.8 N (standard
-deviation 7.6 N; |mean| + 3 standard deviations = 27 N), about 0.5 % of the load."""
+window's duration, the gap between the window means of the drawbar pull and of the terrain's x
+force.  Seeds 0-3 of this case (2026-12-24): -5.2, -2.2, +3.1, -5.0 N (mean -2.3 N, standard
+deviation 3.9 N; |mean| + 3 standard deviations = 14 N)."""
 
 
 @pytest.fixture(scope="module")
@@ -175,25 +175,25 @@ def _standard_error(d):
 def test_the_drawbar_pull_is_the_terrain_force_up_to_the_tires_momentum(run):
     """Issue 18 §1, x momentum of the tire and rim (verification.md 5.7: the axle reaction equals
     the sum of the contact forces).  Every history row holds interval averages: of the rim's
-    reaction (the drawbar pull, from the constraint impulse), of the spheres' x force on the tire
-    and of the x force of its relative damping (from their running impulses); the pressure and
-    the element forces have no net force.  Newton's second law over the interval is then
-    drawbar pull = terrain x + damping x - (P_x(t) - P_x(t - span)) / span,
-    P_x the tire's momentum (``tire_momentum_x_Ns``, central differences: exact, no truncation).
-    The residual must be round-off: below 1e-9 of the largest term (measured 2026-12-24 on the
-    run-safety tiny case: 1.4e-10 N against terms of 36 kN).  It shows that the reported drawbar
-    pull is the force the terrain and the damping put on the tire, not a force of the numerics
-    (the x balance stood 54-96 N off before the damping and the interval averages were in).  Over
-    the steady window the momentum change divided by the window's duration stays below
-    :data:`X_MOMENTUM_CHANGE`."""
+    reaction (the drawbar pull, from the constraint impulse) and of the spheres' x force on the
+    tire (from its running impulse).  The pressure, the element forces and the tire's relative
+    damping (whose reaction acts on the rim, ``rutlab.fem.damping``) have no net force.  Newton's
+    second law over the interval is then
+    drawbar pull = terrain x - (P_x(t) - P_x(t - span)) / span,
+    P_x the momentum of tire and rim (``tire_momentum_x_Ns``, central differences: exact, no
+    truncation).  The residual must be round-off: below 1e-9 of the largest term.  It shows that
+    the reported drawbar pull is the force the terrain puts on the tire, not a force of the
+    numerics: with the damping an external force (before 2026-12-24) the balance stood about
+    100 N off.  Over the steady window the momentum change divided by the window's duration stays
+    below :data:`X_MOMENTUM_CHANGE`."""
     scenario, summary, out = run
     rows = list(csv.DictReader((out / "history.csv").read_text().splitlines()))
     c = {k: np.array([float(r[k]) for r in rows]) for k in ("time_s", "tractive_force_N", "terrain_force_x_N",
-                                                           "tire_damping_force_x_N", "tire_momentum_x_Ns")}
+                                                           "tire_momentum_x_Ns")}
     span = np.diff(c["time_s"], prepend=0.0)
     dp = np.diff(c["tire_momentum_x_Ns"], prepend=0.0)            # at rest at t = 0
-    terms = np.abs(np.c_[c["tractive_force_N"], c["terrain_force_x_N"], c["tire_damping_force_x_N"], dp / span])
-    residual = c["tractive_force_N"] - c["terrain_force_x_N"] - c["tire_damping_force_x_N"] + dp / span
+    terms = np.abs(np.c_[c["tractive_force_N"], c["terrain_force_x_N"], dp / span])
+    residual = c["tractive_force_N"] - c["terrain_force_x_N"] + dp / span
     print("x residual", np.abs(residual).max(), "largest term", terms.max())
     assert np.abs(residual).max() <= 1e-9 * terms.max()
     # over the steady window the momentum change is small: the drawbar pull is the terrain's force
@@ -210,23 +210,20 @@ def test_the_rim_reactions_balance_the_terrain(run):
     (verification.md 5.7: the axle torque balances the moment of the contact forces).  Per row d =
     rim reaction - what it balances (interval averages, as in the x test above); its window mean
     must vanish within 3 standard errors of the mean (serial correlation counted; the tire's
-    angular and vertical momentum change only through its deformation and its bounce).  Measured
-    here (2026-12-24): moment -2 N m (standard error 35), z -91 N (495):
-    * y moment: driving torque against the moments of the spheres' forces and of the tire's
-      relative damping about the axle;
+    angular and vertical momentum change only through its deformation and its bounce):
+    * y moment: driving torque against the moment of the spheres' forces about the axle;
     * z: load against the spheres' vertical force plus the rig damper's force.
-    The three values are printed."""
+    Measured on seeds 0-3 (2026-12-24): moment -3.6, -3.3, +3.2, -5.7 N m (standard error 39 N m
+    on seed 0), z -109, -134, -285, -130 N (311 N).  The values are printed."""
     scenario, summary, out = run
-    c = _window_columns(summary, out, ("torque_Nm", "terrain_torque_Nm", "tire_damping_torque_Nm",
-                                       "vertical_force_N", "damper_force_N"))
+    c = _window_columns(summary, out, ("torque_Nm", "terrain_torque_Nm", "vertical_force_N", "damper_force_N"))
     checks = {
-        "moment": c["torque_Nm"] - c["terrain_torque_Nm"] - c["tire_damping_torque_Nm"],
+        "moment": c["torque_Nm"] - c["terrain_torque_Nm"],
         "z": scenario.test.load - c["vertical_force_N"] - c["damper_force_N"],
     }
     for name, d in checks.items():
         print(name, f"mean {d.mean():.4g}, standard error {_standard_error(d):.3g}")
         assert abs(d.mean()) <= 3.0 * _standard_error(d), (name, d.mean())
-    assert abs(c["torque_Nm"].mean()) > 5.0 * abs(c["tire_damping_torque_Nm"].mean())   # the terrain drives it
 
 
 @pytest.mark.slow

@@ -30,16 +30,15 @@ Measured every ``run.output_interval`` (``HISTORY_COLUMNS``):
   forward velocity (N, positive when the tire pulls forward), averaged over the output
   interval (its impulse, every FE sub-step, over the interval's length; the running impulses
   are the columns ``rim_impulse_x_Ns`` and ``rim_angular_impulse_y_Nms``); beside it, averaged
-  over the same interval, the loads it balances: the terrain's x force on the tire
-  (``terrain_force_x_N``) and the x force of the tire's relative damping
-  (``tire_damping_force_x_N``).  Their running impulses (``IMPULSE_COLUMNS``, from the nodal
-  forces the FE step applies, times the step) and the tire's x momentum ``tire_momentum_x_Ns``
-  (nodes and rim, half-step velocities) close the x momentum balance of the tire and rim:
-  over any interval, tractive force = terrain + damping x force - (change of momentum) / span;
+  over the same interval, the terrain's x force on the tire (``terrain_force_x_N``).  Their
+  running impulses (``IMPULSE_COLUMNS``, from the nodal forces the FE step applies, times the
+  step) and the x momentum of tire and rim ``tire_momentum_x_Ns`` (nodes and rim, half-step
+  velocities) close the x momentum balance: over any interval, tractive force = terrain x force
+  - (change of momentum) / span.  The tire's relative damping is internal (its reaction acts
+  on the rim, ``rutlab.fem.damping``), so it takes no part in the balance;
 * driving torque: the y moment the prescribed spin needs (N m), averaged likewise; beside it the
-  interval averages of the moments it balances in a steady state, of the sphere forces on the
-  tire (``terrain_torque_Nm``) and of the tire's relative damping (``tire_damping_torque_Nm``),
-  about the rim centre;
+  interval average of the moment it balances in a steady state, that of the sphere forces on
+  the tire about the rim centre (``terrain_torque_Nm``);
 * sinkage: z_ref - z_rim with z_ref the rim height at which the undeformed tire mesh touches
   the undisturbed bed surface h_s (h_s + R when a node lies at the bottom) (m);
 * deflection: R - (z_rim - lowest outer node z) (m; negative when inflation grew the tire);
@@ -86,21 +85,20 @@ HISTORY_COLUMNS = (
     "vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "damper_force_N", "sinkage_m",
     "deflection_m",
     "contacts", "kinetic_energy_J", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms",
-    "active_particles", "frozen_tire_contacts", "terrain_torque_Nm", "tire_damping_torque_Nm",
-    "tire_damping_force_x_N", "terrain_impulse_x_Ns", "terrain_impulse_z_Ns", "terrain_angular_impulse_y_Nms",
-    "tire_damping_impulse_x_Ns", "tire_damping_angular_impulse_y_Nms", "damper_impulse_z_Ns", "tire_momentum_x_Ns",
+    "active_particles", "frozen_tire_contacts", "terrain_torque_Nm",
+    "terrain_impulse_x_Ns", "terrain_impulse_z_Ns", "terrain_angular_impulse_y_Nms", "damper_impulse_z_Ns",
+    "tire_momentum_x_Ns",
 )
 """Columns of history.csv (name_unit): physics only, so that the file is bit-identical between
 runs of the same scenario (the wall time per step goes to timing.csv)."""
 
 IMPULSE_COLUMNS = ("terrain_impulse_x_Ns", "terrain_impulse_z_Ns", "terrain_angular_impulse_y_Nms",
-                   "tire_damping_impulse_x_Ns", "tire_damping_angular_impulse_y_Nms", "damper_impulse_z_Ns")
-"""The running impulses of :func:`add_impulses` (angular ones: of the moment about the axle that
-``terrain_torque_Nm`` and ``tire_damping_torque_Nm`` report, i.e. minus the y moment of the force
-on the tire), in the order of its ``impulses`` array."""
+                   "damper_impulse_z_Ns")
+"""The running impulses of :func:`add_impulses` (the angular one: of the moment about the axle that
+``terrain_torque_Nm`` reports, i.e. minus the y moment of the spheres' force on the tire), in the
+order of its ``impulses`` array."""
 
-AVERAGED = (("vertical_force_N", 1), ("terrain_force_x_N", 0), ("terrain_torque_Nm", 2),
-            ("tire_damping_force_x_N", 3), ("tire_damping_torque_Nm", 4), ("damper_force_N", 5))
+AVERAGED = (("terrain_force_x_N", 0), ("vertical_force_N", 1), ("terrain_torque_Nm", 2), ("damper_force_N", 3))
 """History columns that are interval averages of an impulse (its index in ``IMPULSE_COLUMNS``)."""
 
 TIME_STEP_FACTOR = 0.7
@@ -258,8 +256,9 @@ def damper_force(scenario, model, state) -> float:
 
 
 def apply_damping(scenario, model, state) -> None:
-    """Set the tire's relative damping force and the rig's vertical damper force for the next
-    step (module docstring); the damper force is shared by the rim's tied nodes."""
+    """Set the tire's relative damping force (its reaction on the rim's tied nodes,
+    ``rutlab.fem.damping``) and the rig's vertical damper force for the next step (module
+    docstring); the damper force is shared by the rim's tied nodes."""
     cfg = scenario.tire
     alpha = cfg.inflation_damping if state.time < scenario.test.drive_end else cfg.damping
     f = relative_damping_force(model.fem, state.fem, "rim", alpha, out=state.fe_applied_force)
@@ -267,7 +266,7 @@ def apply_damping(scenario, model, state) -> None:
         fm = model.fem
         b = fm.body_index("rim")
         tied = fm.body_node[fm.body_node_ptr[b]:fm.body_node_ptr[b + 1]]
-        f[tied, 2] = damper_force(scenario, model, state) / tied.size
+        f[tied, 2] += damper_force(scenario, model, state) / tied.size
 
 
 def pressure_at(scenario, t: float) -> float:
@@ -348,10 +347,9 @@ def _force_and_axle_moment(x, f, cx, cz):
 def add_impulses(scenario, model, state, dt: float, impulses: np.ndarray) -> None:
     """Add to ``impulses`` (``IMPULSE_COLUMNS``) the impulses over the coming step of dt (s) of the
     loads on the tire that the FE step applies: the spheres' nodal forces
-    (``state.coupling.node_force``) and the rig's nodal forces (``state.fe_applied_force``, set
-    by :func:`apply_damping`: the tire's relative damping and the rig damper), each held over the
-    step's FE sub-steps.  The moments are taken about the rim centre at the step's start.  Call
-    it after :func:`apply_damping` and before the step.
+    (``state.coupling.node_force``), held over the step's FE sub-steps (moment about the rim
+    centre at the step's start), and the rig damper's force.  Call it after
+    :func:`apply_damping` and before the step.
 
     The central-difference update gives a force at x_k the weight dtbar_k = (dt_{k-1} + dt_k) / 2
     in the velocity (``rutlab.fem.rigid_bodies``), so the loads are weighted by the sum of that
@@ -362,8 +360,7 @@ def add_impulses(scenario, model, state, dt: float, impulses: np.ndarray) -> Non
     weight = dt + 0.5 * (fs.dt_prev - dt / model.fe_substeps)
     c = fs.body_position[model.fem.body_index("rim")]
     gx, gz, gm = _force_and_axle_moment(fs.x, state.coupling.node_force, c[0], c[2])
-    fx, _, fm = _force_and_axle_moment(fs.x, state.fe_applied_force, c[0], c[2])
-    for i, v in enumerate((gx, gz, gm, fx, fm, damper_force(scenario, model, state))):
+    for i, v in enumerate((gx, gz, gm, damper_force(scenario, model, state))):
         impulses[i] += v * weight
 
 
@@ -377,24 +374,12 @@ def tire_momentum_x(model, state) -> float:
 
 
 def axle_moments(state, x_rim) -> dict:
-    """The moments about the axle (y) that the driving torque balances in a steady state (a sample
-    at the current step): ``terrain_torque_Nm`` = -y moment of the sphere forces on the tire and
-    ``tire_damping_torque_Nm`` = -y moment of the tire's relative damping forces (the damping of
-    the deforming tread also resists rolling).  Steady: torque_Nm = the sum of the two, up to the
-    change of the tire's angular momentum.  Likewise ``tire_damping_force_x_N``, the x force of
-    the relative damping on the tire: the rolling tire's deformation velocities do not average
-    out (the belt runs through the flattened contact at its own speed, not at the rigid
-    rotation's), so the drawbar pull balances the terrain's x force plus this one."""
+    """``terrain_torque_Nm``, minus the y moment about the axle of the sphere forces on the tire (a
+    sample at the current step), the moment the driving torque balances in a steady state, up to
+    the change of the tire's angular momentum."""
     c = state.coupling.contacts()
     arm = c["point"] - x_rim
-    terrain = float(np.sum(arm[:, 2] * c["force"][:, 0] - arm[:, 0] * c["force"][:, 2]))  # -(r x (-F))_y
-    f = state.fe_applied_force
-    damping = damping_x = 0.0
-    if f is not None:
-        arm = state.fem.x - x_rim
-        damping = -float(np.sum(arm[:, 2] * f[:, 0] - arm[:, 0] * f[:, 2]))
-        damping_x = float(f[:, 0].sum())
-    return {"terrain_torque_Nm": terrain, "tire_damping_torque_Nm": damping, "tire_damping_force_x_N": damping_x}
+    return {"terrain_torque_Nm": float(np.sum(arm[:, 2] * c["force"][:, 0] - arm[:, 0] * c["force"][:, 2]))}
 
 
 def previous_row(history: dict) -> dict | None:
@@ -424,7 +409,7 @@ def steady_statistics(scenario, history: dict) -> dict:
     sel = (t >= t0) & (t <= t1)
     out = {"window_s": [t0, t1], "window_travel_m": scenario.test.steady_window, "samples": int(sel.sum())}
     for key in ("vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "terrain_torque_Nm",
-                "tire_damping_torque_Nm", "damper_force_N", "sinkage_m", "deflection_m", "slip"):
+                "damper_force_N", "sinkage_m", "deflection_m", "slip"):
         if key not in history:                      # a resumed run of an older version
             continue
         v = np.asarray(history[key], dtype=float)[sel]
