@@ -22,6 +22,10 @@ def test_bench_dem_prints_one_json_object():
                 "peak_rss_mb", "steps", "wall_s"):
         assert key in out
     assert out["steps"] == 20 and out["spheres"] == 2000
+    r = _rutlab("bench", "dem", "--n", "1250", "--layers", "5", "--steps", "5", "--json")   # self-similar bed
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["spheres"] == 1250 and out["layers"] == 5
 
 
 def test_bad_input_exits_2_without_traceback():

@@ -81,3 +81,20 @@ def test_the_damping_is_internal_and_dissipative():
     expected = -alpha * float(np.sum(m.node_mass[free] * np.einsum("ni,ni->n", u[free], u[free])))
     assert power == pytest.approx(expected, rel=1e-10)
     assert power < 0.0
+
+
+def test_tied_nodes_on_one_line_cannot_take_the_reaction_moment():
+    """The reaction's rigid-link field needs tied nodes off one line (J_c regular); on a line the
+    kernel refuses (relative_damping_force turns that into an InputError naming the body)."""
+    from rutlab.fem.damping import _damping_kernel
+
+    m = _model()
+    s = init_state(m)
+    s.v[:] = np.random.default_rng(3).normal(size=s.v.shape)
+    on_line = np.flatnonzero((np.abs(s.x[:, 1]) < 1e-12) & (np.abs(s.x[:, 2]) < 1e-12))   # the edge y = z = 0
+    assert on_line.size >= 3
+    f = np.empty_like(s.x)
+    assert not _damping_kernel(s.x, s.v, m.node_mass, on_line, s.body_position[0], s.body_velocity[0],
+                               s.body_omega[0], 10.0, f)
+    assert _damping_kernel(s.x, s.v, m.node_mass, m.body_node, s.body_position[0], s.body_velocity[0],
+                           s.body_omega[0], 10.0, f)

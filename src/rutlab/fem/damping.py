@@ -16,7 +16,9 @@ rigid-link field g_k = c + d x r_k (r_k = x_k - X) with sum_k g_k = -F and sum_k
 
     n c - [S]x d = -F,   [S]x c + J d = -M,   S = sum_k r_k,   J = sum_k (|r_k|^2 I - r_k r_k^T),
 
-six equations for c and d (solved; J is regular unless the tied nodes lie on one line).  The
+six equations for c and d.  Eliminating c, J_c d = -M + S x F / n and c = (-F + S x d) / n, with
+J_c = J + [S]x [S]x / n the same sum about the tied nodes' centroid: regular unless the tied
+nodes lie on one line (an input error).  The
 mesh and body then keep their momentum and angular momentum about X exactly, and the damping's
 power, sum_a f_a . (v_a - V - Omega x r_a), is never positive: the force is dissipative for every
 motion.  Without the reaction the deformation momentum of a rolling, flattened tire (its contact
@@ -31,6 +33,7 @@ counted in the FE energy balance as external work.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from rutlab.core.errors import InputError, require
 
@@ -41,30 +44,91 @@ def relative_damping_force(model, state, body: str, alpha: float, out: np.ndarra
     state's half-step velocities."""
     require(np.isfinite(alpha) and alpha >= 0.0, "relative_damping.alpha", alpha, ">= 0 (1/s)")
     b = model.body_index(body)
-    center = state.body_position[b]
-    rel = np.subtract(state.x, center, out=np.empty_like(state.x))
-    v_rigid = np.cross(state.body_omega[b], rel)
-    v_rigid += state.body_velocity[b]
-    f = np.subtract(state.v, v_rigid, out=out if out is not None else np.empty_like(state.x))
-    f *= (-alpha * model.node_mass)[:, None]
     tied = model.body_node[model.body_node_ptr[b]:model.body_node_ptr[b + 1]]
-    f[tied] = 0.0
-    force = f.sum(axis=0)
-    moment = np.cross(rel, f).sum(axis=0)
-    try:
-        f[tied] = _rigid_link_forces(rel[tied], -force, -moment)
-    except np.linalg.LinAlgError:
+    f = out if out is not None else np.empty_like(state.x)
+    if not _damping_kernel(state.x, state.v, model.node_mass, tied, state.body_position[b], state.body_velocity[b],
+                           state.body_omega[b], alpha, f):
         raise InputError(f"rigid_body[{body}] tied nodes", int(tied.size),
-                         "nodes not all on one line (they take the relative damping's reaction moment)") from None
+                         "nodes not all on one line (they take the relative damping's reaction moment)")
     return f
 
 
-def _rigid_link_forces(r: np.ndarray, force: np.ndarray, moment: np.ndarray) -> np.ndarray:
-    """Forces g_k = c + d x r_k on points r (k, 3) (about the body's reference point) whose
-    resultant is ``force`` and whose moment is ``moment`` (module docstring)."""
-    s = r.sum(axis=0)
-    skew = np.array([[0.0, -s[2], s[1]], [s[2], 0.0, -s[0]], [-s[1], s[0], 0.0]])
-    j = np.eye(3) * np.einsum("ki,ki->", r, r) - r.T @ r
-    a = np.block([[r.shape[0] * np.eye(3), -skew], [skew, j]])
-    cd = np.linalg.solve(a, np.concatenate([force, moment]))
-    return cd[:3] + np.cross(cd[3:], r)
+@njit(cache=True)
+def _damping_kernel(x, v, mass, tied, center, velocity, omega, alpha, f):
+    """f (written) for every node: -alpha m (v - V - Omega x r) on the free nodes, the rigid-link
+    reaction c + d x r on the tied ones (module docstring).  False if the 6 x 6 system is
+    singular (tied nodes on one line)."""
+    n = x.shape[0]
+    is_tied = np.zeros(n, np.bool_)
+    for k in range(tied.shape[0]):
+        is_tied[tied[k]] = True
+    fx = fy = fz = mx = my = mz = 0.0
+    for a in range(n):
+        if is_tied[a]:
+            continue
+        rx = x[a, 0] - center[0]
+        ry = x[a, 1] - center[1]
+        rz = x[a, 2] - center[2]
+        c = -alpha * mass[a]
+        gx = c * (v[a, 0] - velocity[0] - (omega[1] * rz - omega[2] * ry))
+        gy = c * (v[a, 1] - velocity[1] - (omega[2] * rx - omega[0] * rz))
+        gz = c * (v[a, 2] - velocity[2] - (omega[0] * ry - omega[1] * rx))
+        f[a, 0] = gx
+        f[a, 1] = gy
+        f[a, 2] = gz
+        fx += gx
+        fy += gy
+        fz += gz
+        mx += ry * gz - rz * gy
+        my += rz * gx - rx * gz
+        mz += rx * gy - ry * gx
+    # rigid-link field on the tied nodes: n c - [S]x d = -F, [S]x c + J d = -M; eliminating c,
+    # J_c d = -M + S x F / n with J_c = J + [S]x[S]x / n (J about the tied nodes' centroid), then
+    # c = (-F + S x d) / n.  J_c is singular exactly when the tied nodes lie on one line.
+    nt = tied.shape[0]
+    if nt == 0:
+        return False
+    s = np.zeros(3)
+    J = np.zeros((3, 3))
+    rr = 0.0
+    for k in range(nt):
+        a = tied[k]
+        r0 = x[a, 0] - center[0]
+        r1 = x[a, 1] - center[1]
+        r2 = x[a, 2] - center[2]
+        s[0] += r0
+        s[1] += r1
+        s[2] += r2
+        rr += r0 * r0 + r1 * r1 + r2 * r2
+        J[0, 0] -= r0 * r0
+        J[0, 1] -= r0 * r1
+        J[0, 2] -= r0 * r2
+        J[1, 1] -= r1 * r1
+        J[1, 2] -= r1 * r2
+        J[2, 2] -= r2 * r2
+    ss = s[0] * s[0] + s[1] * s[1] + s[2] * s[2]
+    for i in range(3):
+        J[i, i] += rr - ss / nt
+        for j in range(i, 3):
+            J[i, j] += s[i] * s[j] / nt
+            J[j, i] = J[i, j]
+    w = np.linalg.eigvalsh(J)
+    if w[2] <= 0.0 or w[0] <= 1e-12 * w[2]:
+        return False
+    rhs = np.array([-mx + (s[1] * fz - s[2] * fy) / nt,
+                    -my + (s[2] * fx - s[0] * fz) / nt,
+                    -mz + (s[0] * fy - s[1] * fx) / nt])
+    d = np.linalg.solve(J, rhs)
+    c0 = (-fx + s[1] * d[2] - s[2] * d[1]) / nt
+    c1 = (-fy + s[2] * d[0] - s[0] * d[2]) / nt
+    c2 = (-fz + s[0] * d[1] - s[1] * d[0]) / nt
+    cd = np.array([c0, c1, c2, d[0], d[1], d[2]])
+    for k in range(tied.shape[0]):
+        a = tied[k]
+        rx = x[a, 0] - center[0]
+        ry = x[a, 1] - center[1]
+        rz = x[a, 2] - center[2]
+        f[a, 0] = cd[0] + cd[4] * rz - cd[5] * ry
+        f[a, 1] = cd[1] + cd[5] * rx - cd[3] * rz
+        f[a, 2] = cd[2] + cd[3] * ry - cd[4] * rx
+    return True
