@@ -98,3 +98,14 @@ def test_tied_nodes_on_one_line_cannot_take_the_reaction_moment():
                                s.body_omega[0], 10.0, f)
     assert _damping_kernel(s.x, s.v, m.node_mass, m.body_node, s.body_position[0], s.body_velocity[0],
                            s.body_omega[0], 10.0, f)
+
+
+def test_a_blown_up_state_gives_nan_not_an_exception():
+    """A non-finite velocity (a run blowing up) passes on as NaN forces, for the solver's health
+    check to report (tests/rigs/test_run_safety.py: exit 3), instead of failing in the solve."""
+    m = _model()
+    s = init_state(m)
+    free = np.setdiff1d(np.arange(m.node_count), m.body_node)
+    s.v[free[0], 0] = np.nan
+    f = relative_damping_force(m, s, "hub", 10.0)
+    assert np.isnan(f[m.body_node]).all()

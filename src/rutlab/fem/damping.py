@@ -112,6 +112,12 @@ def _damping_kernel(x, v, mass, tied, center, velocity, omega, alpha, f):
         for j in range(i, 3):
             J[i, j] += s[i] * s[j] / nt
             J[j, i] = J[i, j]
+    if not np.isfinite(J).all() or not np.isfinite(fx + fy + fz + mx + my + mz):
+        for k in range(nt):               # a blown-up state: NaN onward, for the solver's health check
+            f[tied[k], 0] = np.nan
+            f[tied[k], 1] = np.nan
+            f[tied[k], 2] = np.nan
+        return True
     w = np.linalg.eigvalsh(J)
     if w[2] <= 0.0 or w[0] <= 1e-12 * w[2]:
         return False
