@@ -1,13 +1,14 @@
 """The steadiness report of a soil-bin run (rutlab.rigs.soil_bin.steadiness) on synthetic
 histories whose trends are known: a drifting one, a steady one, a short window; the trend's
-confidence interval against its nominal coverage on AR(1) noise."""
+and the window mean's confidence intervals against their nominal coverage on correlated noise."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from rutlab.rigs.soil_bin.steadiness import FORCE_TREND, SINKAGE_TREND, contact_length, failed, steadiness, trend
+from rutlab.rigs.soil_bin.steadiness import (FORCE_TREND, SINKAGE_TREND, contact_length, failed, mean_interval,
+                                             steadiness, trend)
 
 LOAD = 10163.0
 
@@ -147,3 +148,40 @@ def test_window_needs_one_contact_length_of_travel_after_the_drive_ramp():
     long = steadiness(h, (0.25, 0.6), LOAD, 0.2, drive_end=0.0)
     assert long["criteria"]["lead_in_travel"]["ok"] and long["criteria"]["lead_in_travel"]["value"] == pytest.approx(0.25)
     assert "lead_in_travel" not in steadiness(h, (0.0, 0.6), LOAD, 0.2)["criteria"]   # no drive ramp given
+
+
+def test_window_mean_of_a_constant_is_exact():
+    m = mean_interval(np.full(50, 2.5))
+    assert m["mean"] == 2.5 and m["half_width"] == 0.0
+
+
+def test_white_noise_mean_interval_is_the_t_interval():
+    """Uncorrelated rows: no blocks are formed and the half-width is the textbook t interval
+    t_{0.975, n-1} s / sqrt(n) (Student), up to the small-sample AR(1) inflation of a lag-1
+    estimate near zero (Kendall's bias term (1 + 3 rho) / n, about 1 % here)."""
+    from scipy import stats
+
+    y = np.random.default_rng(3).normal(0.0, 1.0, 400)
+    m = mean_interval(y)
+    textbook = stats.t.ppf(0.975, 399) * y.std(ddof=1) / np.sqrt(400)
+    assert m["block"] == 1 and m["mean"] == pytest.approx(y.mean(), rel=1e-12)
+    assert m["half_width"] == pytest.approx(textbook, rel=0.05)
+
+
+@pytest.mark.parametrize("noise, rate, block", [
+    (lambda rng: _ar1(rng, 120, 1.0, 0.6), 0.935, 2),
+    (lambda rng: _moving_average(rng, 480, 40, 1.0), 0.945, 32),
+])
+def test_window_mean_interval_covers_the_true_mean_at_its_nominal_rate(noise, rate, block):
+    """Over 400 seeds of a known mean plus correlated noise (AR(1) at rho 0.6 on 120 rows; rows
+    smooth over 40 of 480, the shape of a soil-bin history), the 95 % interval of the window mean
+    holds the true mean at the rate measured over 1000 other seeds (0.935 and 0.945), within 3
+    binomial standard deviations of 400 draws, on batch means of at least ``block`` rows.  The
+    row standard deviation would not do: it does not shrink with the window length."""
+    rng = np.random.default_rng(11)
+    hits = 0
+    for _ in range(400):
+        m = mean_interval(5.0 + noise(rng))
+        hits += abs(m["mean"] - 5.0) <= m["half_width"]
+        assert m["block"] >= block
+    assert abs(hits / 400 - rate) <= 3 * np.sqrt(rate * (1 - rate) / 400)

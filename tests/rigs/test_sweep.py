@@ -186,6 +186,8 @@ def test_sweep_gathers_every_run(sweep):
         for k in STEADY:
             assert float(row[k]) == summary["steady"][k]["mean"]
             assert float(row[f"{k}_std"]) == summary["steady"][k]["std"]
+            assert float(row[f"{k}_ci95"]) == summary["steady"][k]["ci95"] > 0.0
+        assert row["steady"] == str(summary["steadiness"]["steady"])
         assert float(row["wall_s"]) == summary["wall_s"]
         assert summary["threads"] == 1 and summary["bed"]["file"] == str(beds[0])
         assert not (run / "bed.h5").exists()
@@ -258,3 +260,22 @@ def test_failed_run_is_reported_and_a_stopped_run_resumed(sweep, tmp_path, capsy
     # --retry-failed starts it again from scratch (and it fails again the same way)
     assert main(cmd + ["--retry-failed"]) == 3
     assert status.stat().st_mtime_ns != stamp and _rows(out)[bad["name"]]["error"] == bad["error"]
+
+
+def test_sweep_plot_error_bars_are_the_mean_intervals_and_open_markers_not_steady():
+    """The DP-slip plot: error bars are each point's ``_ci95`` (the 95 % interval of the window
+    mean), filled markers the steady runs, open markers the others (issue 17 §3: steady at every
+    slip, the flag shown on the plot)."""
+    from rutlab.rigs.soil_bin.sweep_plots import sweep_figures
+
+    rows = [{"test.slip": s, "steady": st, "tractive_force_N": dp, "tractive_force_N_ci95": h,
+             "torque_Nm": 1.0, "torque_Nm_ci95": 0.1, "sinkage_m": 0.02, "sinkage_m_ci95": 1e-3}
+            for s, st, dp, h in ((0.0, True, -300.0, 50.0), (0.2, False, 3000.0, 400.0))]
+    name, fig = sweep_figures(rows, [("test.slip", "slip")])[0]
+    assert name == "dp_slip.png"
+    ax = fig.axes[0]
+    bars = [c for c in ax.collections if c.get_segments()]
+    ends = sorted((seg[0][1], seg[1][1]) for seg in bars[0].get_segments())
+    assert ends == [(-350.0, -250.0), (2600.0, 3400.0)]
+    filled = {tuple(line.get_xdata()): line.get_markerfacecolor() for line in ax.lines if len(line.get_xdata())}
+    assert filled[(0.2,)] == "white" and filled[(0.0,)] != "white"

@@ -335,9 +335,9 @@ def _quantities(runs) -> list[str]:
 
 def _steady_section(runs, labels) -> Section:
     n = len(runs)
-    header = ["quantity"] + [f"{lab} {what}" for lab in labels for what in ("mean", "std")]
-    rows = [[Cell(q)] + [c for i in range(n) for c in (_cell(runs, i, f"steady.{q}.mean"),
-                                                        _cell(runs, i, f"steady.{q}.std"))]
+    stats = ("mean", "ci95", "std")
+    header = ["quantity"] + [f"{lab} {what}" for lab in labels for what in ("mean", "95 % of mean", "std")]
+    rows = [[Cell(q)] + [_cell(runs, i, f"steady.{q}.{what}") for i in range(n) for what in stats]
             for q in _quantities(runs)]
     single = [("window start (s)", "steady.window_s.0"), ("window end (s)", "steady.window_s.1"),
               ("window travel (m)", "steady.window_travel_m"), ("samples", "steady.samples"),
@@ -345,11 +345,14 @@ def _steady_section(runs, labels) -> Section:
               ("sinkage / paper's 53.6 mm", "sinkage_over_paper"),
               ("rut mean displacement (m)", "rut_mean_displacement_m"),
               ("berm mean displacement (m)", "berm_mean_displacement_m")]
-    rows += [[Cell(label)] + [c for i in range(n) for c in (_cell(runs, i, key), Cell(""))] for label, key in single]
+    rows += [[Cell(label)] + [c for i in range(n) for c in (_cell(runs, i, key), Cell(""), Cell(""))]
+             for label, key in single]
     return Section("steady", "Steady window",
-                   notes=[("Means and standard deviations over the steady window (the last test.steady_window "
-                          "metres of travel); the standard deviation is the fluctuation of the signal, not an "
-                          "uncertainty of the mean. Units: those of the names (N, N m, m).")],
+                   notes=[("Means over the steady window (the last test.steady_window metres of travel), the "
+                           "half-width of each mean's 95 % confidence interval (batch means of the correlated "
+                           "rows: compare two runs' means with these, not with the standard deviations; n/a for a "
+                           "run of an older rutlab) and the standard deviation of the rows, the fluctuation of "
+                           "the signal. Units: those of the names (N, N m, m).")],
                    tables=[Table("", header, rows)])
 
 

@@ -14,8 +14,8 @@ Run directory (``DESIGN.md`` contract; every file written atomically):
 * ``timing.csv``: the wall time per step over each history interval;
 * ``status.json``: preparing, running, stopped, failed or finished, the time reached and the
   time of the last checkpoint;
-* ``summary.json``: steady-window means and standard deviations, the window, the bed and
-  the numerics (time steps, FE sub-steps, mass scaling) and run metadata;
+* ``summary.json``: steady-window means, standard deviations and 95 % intervals of the means,
+  the window, the bed and the numerics (time steps, FE sub-steps, mass scaling) and run metadata;
 * ``plots/``: vertical force, tractive force, torque and sinkage against time (the paper's
   Figs. 8-10) and ``displacement_map.png`` (Fig. 7: vertical displacement of the near-surface
   particles, rut and berms);

@@ -90,29 +90,68 @@ def _line_fit(x: np.ndarray, y: np.ndarray, level: float) -> dict:
     return {"slope": b, "half_width": half, "rho": rho, "n_eff": float(n_eff)}
 
 
+def _batched(x: np.ndarray, y: np.ndarray, fit, level: float) -> dict:
+    """``fit`` (x, y, level) -> dict with "rho", on the rows, then on batch means of m = 2, 4, ...
+    rows until the lag-1 autocorrelation of the residuals is at most ``BLOCK_RHO`` or a further
+    doubling would leave fewer than ``MIN_BLOCKS`` blocks (module docstring); "block" = m."""
+    n = x.size
+    m = 1
+    out = fit(x, y, level)
+    while out["rho"] > BLOCK_RHO and n // (2 * m) >= MIN_BLOCKS:
+        m *= 2
+        blocks = n // m
+        tail = slice(n - blocks * m, n)                  # the latest rows, whole blocks
+        out = fit(x[tail].reshape(blocks, m).mean(axis=1), y[tail].reshape(blocks, m).mean(axis=1), level)
+    return {**out, "block": m}
+
+
+def _finite(x, y) -> tuple[np.ndarray, np.ndarray]:
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    return x[ok], y[ok]
+
+
 def trend(x, y, level: float = LEVEL) -> dict:
     """Least-squares slope of y against x with its confidence interval at ``level``, fitted to
     batch means with the AR(1) correction for what correlation the blocks keep (module
     docstring).  Returns slope, half_width, rho (lag-1 autocorrelation of the block residuals),
     n (rows), block (rows per block), n_eff (effective number of blocks)."""
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    ok = np.isfinite(x) & np.isfinite(y)
-    x, y = x[ok], y[ok]
+    x, y = _finite(x, y)
     n = x.size
     if n < 4 or np.ptp(x) <= 0.0:
         return {"slope": math.nan, "half_width": math.inf, "rho": math.nan, "n": int(n), "block": 1,
                 "n_eff": float(n)}
-    m = 1
-    fit = _line_fit(x, y, level)
-    while fit["rho"] > BLOCK_RHO and n // (2 * m) >= MIN_BLOCKS:
-        m *= 2
-        blocks = n // m
-        tail = slice(n - blocks * m, n)                  # the latest rows, whole blocks
-        xb = x[tail].reshape(blocks, m).mean(axis=1)
-        yb = y[tail].reshape(blocks, m).mean(axis=1)
-        fit = _line_fit(xb, yb, level)
-    return {**fit, "n": int(n), "block": m}
+    return {**_batched(x, y, _line_fit, level), "n": int(n)}
+
+
+def _mean_fit(_x: np.ndarray, y: np.ndarray, level: float) -> dict:
+    """Mean of y with the AR(1)-corrected interval: s / sqrt(n) sqrt((1 + rho) / (1 - rho)), t with
+    n_eff - 1 degrees of freedom (module docstring, the same corrections as :func:`_line_fit`)."""
+    n = y.size
+    res = y - y.mean()
+    ss = float(res @ res)
+    rho = float(res[1:] @ res[:-1] / ss) if ss > 0.0 else 0.0
+    rho = min(max(rho + (1.0 + 3.0 * rho) / n, 0.0), 0.99)
+    n_eff = max(2.0, n * (1.0 - rho) / (1.0 + rho))
+    se = math.sqrt(ss / (n - 1) / n) * math.sqrt((1.0 + rho) / (1.0 - rho))
+    half = float(stats.t.ppf(0.5 + 0.5 * level, n_eff - 1.0)) * se
+    return {"mean": float(y.mean()), "half_width": half, "rho": rho, "n_eff": float(n_eff)}
+
+
+def mean_interval(y, level: float = LEVEL) -> dict:
+    """Mean of the window's rows y with the confidence interval at ``level`` of the mean itself
+    (not the rows' scatter): batch means of the serially correlated rows, as for :func:`trend`,
+    with the AR(1) variance inflation for what correlation the blocks keep.  Compare two runs'
+    window means with these half-widths, sqrt(h1^2 + h2^2), not with their standard deviations.
+    Returns mean, half_width, rho, n (rows), block, n_eff."""
+    y = np.asarray(y, dtype=float)
+    y = y[np.isfinite(y)]
+    n = y.size
+    if n < 3:
+        return {"mean": float(y.mean()) if n else math.nan, "half_width": math.inf, "rho": math.nan,
+                "n": int(n), "block": 1, "n_eff": float(n)}
+    return {**_batched(np.arange(n, dtype=float), y, _mean_fit, level), "n": int(n)}
 
 
 def _criterion(t: dict, threshold: float, unit: str) -> dict:

@@ -72,7 +72,8 @@ ALIASES = {"slip": "test.slip", "load": "test.load", "velocity": "test.velocity"
 FIXED_KEYS = ("run.progress",)
 """Keys the sweep sets itself (no progress bars in workers)."""
 CSV_STEADY = ("vertical_force_N", "tractive_force_N", "torque_Nm", "sinkage_m")
-"""Steady-window quantities of ``summary.json`` in sweep.csv (mean, and ``<name>_std``)."""
+"""Steady-window quantities of ``summary.json`` in sweep.csv (mean, ``<name>_std`` the rows'
+standard deviation, ``<name>_ci95`` the half-width of the mean's 95 % interval)."""
 MAX_RANGE_VALUES = 10000
 """Largest number of values a ``start:stop:step`` range may give (a guard against typos)."""
 RESUMED_STATUSES = ("preparing", "running", "stopped")
@@ -291,6 +292,8 @@ def _row(c: Combination, status: str, summary: dict | None = None, error: str = 
         for k in CSV_STEADY:
             row[k] = summary["steady"][k]["mean"]
             row[f"{k}_std"] = summary["steady"][k]["std"]
+            row[f"{k}_ci95"] = summary["steady"][k].get("ci95")       # None: a summary of an older rutlab
+        row["steady"] = summary.get("steadiness", {}).get("steady")
         row["wall_s"] = summary["wall_s"]
     return row
 
@@ -302,7 +305,7 @@ def _failed_row(c: Combination) -> dict:
 
 def _write(sweep_dir: Path, params: Sequence[Param], combos: list[Combination], rows: dict) -> None:
     columns = ["name", *(p.key for p in params), "status"]
-    columns += [c for k in CSV_STEADY for c in (k, f"{k}_std")] + ["wall_s", "run_dir", "error"]
+    columns += [c for k in CSV_STEADY for c in (k, f"{k}_std", f"{k}_ci95")] + ["steady", "wall_s", "run_dir", "error"]
     write_csv_atomic(sweep_dir / "sweep.csv", columns, [[rows[c.name].get(k) for k in columns] for c in combos])
     done = [rows[c.name] for c in combos if rows[c.name]["status"] == "finished"]
     if done:

@@ -7,10 +7,14 @@ Files written, ``<x>`` being the label of the first swept key (``slip`` for ``te
 ``torque_<x>.png``   steady drive torque (N m)
 ``sinkage_<x>.png``  steady sinkage (mm)
 
-One line per combination of the other swept keys' values (the legend names them); the error
-bars are one standard deviation of the quantity over the steady window (its fluctuation, not an
-uncertainty of the mean).  Figures use the Agg canvas and are written atomically, as the run
-plots of :mod:`rutlab.rigs.soil_bin.plots`.
+One line per combination of the other swept keys' values (the legend names them).  The error
+bars are the 95 % confidence interval of each window mean (``<column>_ci95``, batch means of the
+correlated rows, :func:`rutlab.rigs.soil_bin.steadiness.mean_interval`): the uncertainty of the
+point, not the signal's fluctuation (``<column>_std``, in sweep.csv).  A filled marker is a run
+whose window is steady by every criterion of :mod:`rutlab.rigs.soil_bin.steadiness`, an open one
+a run that is not (shown) steady: its point is not a result.  Runs of an older rutlab without
+these fields are drawn open and without an error bar.  Figures use the Agg canvas and are
+written atomically, as the run plots of :mod:`rutlab.rigs.soil_bin.plots`.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from rutlab.rigs.soil_bin.plots import new_figure, save_figure
@@ -42,8 +47,8 @@ def plot_sweep(rows: Sequence[Mapping], keys: Sequence[tuple[str, str]], out_dir
 def sweep_figures(rows: Sequence[Mapping], keys: Sequence[tuple[str, str]]) -> list[tuple[str, Figure]]:
     """The sweep's figures, one per entry of :data:`SWEEP_PLOTS`, as (file name, Figure).
 
-    rows : one mapping per finished run: the swept keys' values and, for each column of
-           :data:`SWEEP_PLOTS`, its steady mean and ``<column>_std`` (the rows of sweep.csv)
+    rows : one mapping per finished run: the swept keys' values, ``steady`` and, for each column
+           of :data:`SWEEP_PLOTS`, its steady mean and ``<column>_ci95`` (the rows of sweep.csv)
     keys : (dotted key, label) of the swept keys; the first is the x axis
     """
     (x_key, x_label), others = keys[0], keys[1:]
@@ -57,13 +62,20 @@ def sweep_figures(rows: Sequence[Mapping], keys: Sequence[tuple[str, str]]) -> l
             group = sorted(group, key=lambda r: r[x_key])
             label = ", ".join(f"{lab}={v:g}" if isinstance(v, float) else f"{lab}={v}"
                               for (_, lab), v in zip(others, values)) or None
-            ax.errorbar([r[x_key] for r in group], [factor * r[column] for r in group],
-                        yerr=[factor * r[f"{column}_std"] for r in group], color=f"C{i % 10}", marker="o",
-                        ms=4, lw=1.2, capsize=3, label=label)
+            x = np.array([r[x_key] for r in group], dtype=float)
+            y = factor * np.array([r[column] for r in group], dtype=float)
+            err = factor * np.array([np.nan if r.get(f"{column}_ci95") is None else r[f"{column}_ci95"]
+                                     for r in group], dtype=float)
+            steady = np.array([r.get("steady") is True for r in group])
+            color = f"C{i % 10}"
+            ax.errorbar(x, y, yerr=err, color=color, marker="none", lw=1.2, capsize=3, label=label)
+            ax.plot(x[steady], y[steady], "o", ms=5, color=color)
+            ax.plot(x[~steady], y[~steady], "o", ms=5, mfc="white", color=color)
+        ax.plot([], [], "o", ms=5, color="0.3", label="steady")
+        ax.plot([], [], "o", ms=5, mfc="white", color="0.3", label="not steady")
         ax.set_xlabel(x_label)
         ax.set_ylabel(ylabel)
         ax.grid(True, lw=0.4, alpha=0.5)
-        if others:
-            ax.legend(loc="best", fontsize="small")
+        ax.legend(loc="best", fontsize="small")
         figures.append((f"{stem}_{x_label}.png", fig))
     return figures

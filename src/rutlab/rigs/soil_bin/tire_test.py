@@ -79,6 +79,7 @@ from rutlab.fem.tire import (
 )
 from rutlab.fem.tire.materials import BEAD, BELT, CARCASS, SIDEWALL, TREAD
 from rutlab.rigs.soil_bin import active_region
+from rutlab.rigs.soil_bin.steadiness import mean_interval
 
 HISTORY_COLUMNS = (
     "time_s", "pressure_Pa", "rim_x_m", "rim_z_m", "rim_vx_m_s", "rim_vz_m_s", "spin_rad_s", "slip",
@@ -403,7 +404,9 @@ def steady_window(scenario, history: dict) -> tuple[float, float]:
 
 
 def steady_statistics(scenario, history: dict) -> dict:
-    """Means and standard deviations over the steady window of the reported quantities."""
+    """Over the steady window, for each reported quantity: its mean, the standard deviation of its
+    rows (the signal's fluctuation) and ``ci95``, the half-width of the 95 % confidence interval
+    of the mean (batch means of the correlated rows, :func:`steadiness.mean_interval`)."""
     t0, t1 = steady_window(scenario, history)
     t = np.asarray(history["time_s"])
     sel = (t >= t0) & (t <= t1)
@@ -413,5 +416,6 @@ def steady_statistics(scenario, history: dict) -> dict:
         if key not in history:                      # a resumed run of an older version
             continue
         v = np.asarray(history[key], dtype=float)[sel]
-        out[key] = {"mean": float(np.nanmean(v)), "std": float(np.nanstd(v))}
+        out[key] = {"mean": float(np.nanmean(v)), "std": float(np.nanstd(v)),
+                    "ci95": mean_interval(v)["half_width"]}
     return out
