@@ -1,12 +1,11 @@
 """The soil-bin tire test end to end on a small case: every output file, the protocol, and the
 steady-state acceptance properties of issue 5.
 
-The case is the built-in scenario made cheaper: coarser upscaled gravel (equivalent radius
-16-20 mm), a 1,500-element tire, the paper's load, pressure, slip and protocol times, and 0.2 m
-of travel with a lighter rig damper (3,000 N s/m). Reference values: in a steady state the
-rim's vertical momentum balance gives vertical reaction = applied load (the damper force and
-the rim's acceleration average out); the paper's Fig. 7 shows a rut below the track and berms
-beside it.
+The case is :mod:`small_case` (the built-in scenario made cheaper, with the built-in gravel's
+rolling friction), run once per worker by the ``small_case_run`` fixture.  Reference values: in
+a steady state the rim's vertical momentum balance gives vertical reaction = applied load (the
+damper force and the rim's acceleration average out); the paper's Fig. 7 shows a rut below the
+track and berms beside it.
 """
 
 import csv
@@ -17,47 +16,34 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from small_case import CASE, GROUP
 
 from rutlab.core.checkpoint import load_checkpoint
 from rutlab.rigs.scenario import scenario_from_dict
 from rutlab.rigs.soil_bin.run import run_scenario
 from rutlab.rigs.soil_bin.tire_test import HISTORY_COLUMNS
 
-pytestmark = pytest.mark.xdist_group("soil_bin_run")     # one worker computes the module's run once
+pytestmark = pytest.mark.xdist_group(GROUP)     # one worker computes the small case's run once
 
-CASE = {
-    "run": {"name": "small", "output_interval": 2.5e-3, "vtk_interval": 0.05, "checkpoint_interval": 0.05,
-            "progress": False},
-    "gravel": {"radius_min": 0.016, "radius_max": 0.020},
-    "bin": {"length": 0.8, "width": 0.48},
-    "bed": {"height": 0.15, "rest_energy": 5e-4, "deposition_friction": 0.1},
-    "tire": {"elements": 1500, "mass_scaling_time_step": 5.5e-6},
-    "test": {"velocity": 1.0, "slip": 0.2, "travel": 0.2, "vertical_damping": 3000.0, "steady_window": 0.08,
-             "end_clearance": 0.05},
-}
-
-
-DAMPER_SHARE = 0.06
+DAMPER_SHARE = 0.015
 """Bound on the rig damper's window mean over the load.  Its mean is -c (sinkage rate): over
-seeds 0-3 of this case (``run.seed``, 2026-12-24, internal tire damping) 2.82, 2.58, 1.58 and
-3.94 % of the load (mean 2.7 %, standard deviation 1.0 %); mean + 3 standard deviations is 5.6 %.
-A released damper (``test.damper_release`` 0.04 s, seed 0) gives 0 here but lets the loaded tire
-bounce (vertical force standard deviation 3,328 N against about 800 N with the damper, window
-mean 1.6 % above the load), so this case keeps it."""
+seeds 0-3 of this case (``run.seed``, 2026-12-24, internal tire damping, rolling friction 0.45)
+-0.57, +0.18, +0.30 and +0.06 % of the load (mean -0.01 %, standard deviation 0.39 %; |mean| + 3
+standard deviations = 1.2 %): the sinkage no longer drifts, so the damper carries next to
+nothing (2.7 % on average without rolling friction, when the tire kept digging in).  The case
+keeps the damper: released at 0.04 s (``test.damper_release``, seed 0) the loaded tire bounces
+through the window (vertical force 10,790 +- 1,905 N against 10,305 +- 179 N with it)."""
 
 X_MOMENTUM_CHANGE = 20.0
 """Bound (N) on the change of the tire's x momentum over the steady window divided by the
 window's duration, the gap between the window means of the drawbar pull and of the terrain's x
-force.  Seeds 0-3 of this case (2026-12-24): -5.2, -2.2, +3.1, -5.0 N (mean -2.3 N, standard
-deviation 3.9 N; |mean| + 3 standard deviations = 14 N)."""
+force.  Seeds 0-3 of this case (2026-12-24): -4.2, -8.4, -1.4, -1.9 N (mean -4.0 N, standard
+deviation 3.2 N; |mean| + 3 standard deviations = 13.6 N)."""
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("run")
-    scenario = scenario_from_dict(CASE)
-    summary = run_scenario(scenario, out)
-    return scenario, summary, out
+def run(small_case_run):
+    return small_case_run
 
 
 @pytest.mark.slow
@@ -213,8 +199,8 @@ def test_the_rim_reactions_balance_the_terrain(run):
     angular and vertical momentum change only through its deformation and its bounce):
     * y moment: driving torque against the moment of the spheres' forces about the axle;
     * z: load against the spheres' vertical force plus the rig damper's force.
-    Measured on seeds 0-3 (2026-12-24): moment -3.6, -3.3, +3.2, -5.7 N m (standard error 39 N m
-    on seed 0), z -109, -134, -285, -130 N (311 N).  The values are printed."""
+    Measured on seeds 0-3 (2026-12-24, rolling friction 0.45): moment -0.0, +6.9, +4.6, +3.9 N m
+    (standard errors 12-21 N m), z -84, -46, -11, -17 N (64-140 N).  The values are printed."""
     scenario, summary, out = run
     c = _window_columns(summary, out, ("torque_Nm", "terrain_torque_Nm", "vertical_force_N", "damper_force_N"))
     checks = {
@@ -267,18 +253,6 @@ ACTIVE_BOX = {"enabled": True, "ahead": 0.46, "behind": 0.33}
 of the axle (front contact half-length + passive zone, 0.453 m) and 0.33 m behind it (rear
 contact half-length + two particle diameters)."""
 
-BOX_SEEDS = {
-    "vertical_force_N": (133.9, -123.3, 70.1),
-    "tractive_force_N": (-79.0, 754.2, 335.3),
-    "torque_Nm": (-84.4, 100.5, -0.6),
-    "sinkage_m": (-3.275e-3, -3.775e-3, -3.622e-3),
-}
-"""Box minus fully active window means on the same bed, seeds 0, 1, 3 of this case (seed 2 stops
-in both runs, and in the version before the cord-layer step change, at the sphere-tread overlap
-bound of 0.8 r, issue 17), measured with ``rutlab sweep`` on 2026-12-23.  The window standard
-deviations were 415-890 N, 470-1,260 N, 120-390 N m and 0.8-3.9 mm."""
-
-
 @pytest.fixture(scope="module")
 def boxed(run, tmp_path_factory):
     """The small case again on the same bed (its bed.h5), with only the particles in
@@ -292,38 +266,25 @@ def boxed(run, tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_a_large_enough_active_region_gives_the_same_steady_forces(run, boxed):
+def test_a_large_enough_active_region_gives_the_same_steady_means(run, boxed):
     """Issue 16 §2: with the moving active region the window means of vertical force, drawbar
-    pull and torque are the fully active bed's within their standard deviations,
-    |m_box - m_full| <= sqrt(s_box^2 + s_full^2).  Measured over seeds 0, 1, 3
-    (:data:`BOX_SEEDS`): differences up to 0.16, 0.59 and 0.26 of that bound, of both signs.
-    The region did freeze particles (1,284 of 1,435 active on average over the window, seed 0)
-    and the tire never touched a frozen one."""
+    pull, torque and sinkage are the fully active bed's within their standard deviations,
+    |m_box - m_full| <= sqrt(s_box^2 + s_full^2).  Measured box minus full over seeds 0-3
+    (2026-12-24, internal tire damping, rolling friction 0.45), and as fractions of that bound:
+    vertical force +21, +57, +4, +20 N (0.08, 0.19, 0.01, 0.05); drawbar pull +152, +95, +119,
+    +190 N (0.39, 0.15, 0.28, 0.79); torque +53, +17, +29, +62 N m (0.26, 0.08, 0.14, 0.44);
+    sinkage -0.23, -0.23, -0.36, -0.66 mm (0.20, 0.32, 0.40, 0.77); window standard deviations
+    130-230 N, 220-440 N, 100-160 N m and 0.4-0.9 mm.  The differences have one sign on every seed
+    (drawbar pull +139 +- 40 N, 3 % of it; sinkage -0.37 +- 0.20 mm, 2 %): the frozen bed one passive zone ahead of the
+    contact (``rutlab check`` asks for two; this 0.8 m bin is too short for them) holds back a
+    little of the gravel the tire pushes.  That bias is within the window fluctuation here, as
+    the issue asks; without rolling friction, when the tire dug in to 38 mm, it was -3.6 mm of
+    sinkage (0.8-1.8 of the bound, docs/soil-bin.md §2).  The region did freeze particles (about
+    1,215 of 1,435 active on average over the window) and the tire never touched a frozen one."""
     _, full, _ = run
-    for key in ("vertical_force_N", "tractive_force_N", "torque_Nm"):
+    for key in ("vertical_force_N", "tractive_force_N", "torque_Nm", "sinkage_m"):
         a, b = full["steady"][key], boxed["steady"][key]
         assert abs(a["mean"] - b["mean"]) <= math.hypot(a["std"], b["std"]), (key, a, b)
     region = boxed["active_region"]
     assert region["enabled"] and region["active_particles_window_max"] < region["particles"] == full["particles"]
     assert region["frozen_tire_contacts_max"] == 0
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="issue 16 §2: a box one passive zone ahead lowers the sinkage by "
-                   "3.3-3.8 mm here (6-8 mm in a 1.6 m bin); a box two zones ahead agrees in the 1.6 m "
-                   "bin, but this 0.8 m bin is too short for one (docs/soil-bin.md §2)")
-def test_a_large_enough_active_region_gives_the_same_sinkage(run, boxed):
-    """The same claim for the sinkage does not hold: box minus full is -3.28, -3.78, -3.62 mm on
-    seeds 0, 1, 3 (mean -3.56 mm, scatter 0.26 mm, about 9 % of the 38 mm sinkage), against
-    window bounds of 1.8-4.7 mm (0.8-1.8 of them); a smaller box (0.35 m ahead, 0.30 m behind) gave -3.45, -5.39,
-    -6.12 mm.  A difference of one sign on every seed is a bias of the frozen region, not seed
-    scatter: its front edge, one passive zone ahead of the contact, holds back the gravel the
-    tire bulldozes.  In a 1.6 m bin (seeds 1, 3) a box 0.46 m ahead gave -7.8 and -6.2 mm, one
-    0.7 m ahead (2.2 zones) +0.1 and -3.5 mm, within the window scatter (docs/soil-bin.md §2;
-    rutlab check now asks for two zones).  This 0.8 m bin is too short for such a box.  Kept as an
-    expected failure, so that the pytest summary shows XPASS if the case changes.  It is not strict: one chaotic trajectory on another machine may land inside the
-    margin by chance.  The assertion is the physical claim: |m_box - m_full| within 3 x the seed
-    scatter of the difference."""
-    _, full, _ = run
-    a, b = full["steady"]["sinkage_m"], boxed["steady"]["sinkage_m"]
-    assert abs(a["mean"] - b["mean"]) <= 3.0 * float(np.std(BOX_SEEDS["sinkage_m"], ddof=1)), (a, b)

@@ -185,3 +185,14 @@ def test_window_mean_interval_covers_the_true_mean_at_its_nominal_rate(noise, ra
         hits += abs(m["mean"] - 5.0) <= m["half_width"]
         assert m["block"] >= block
     assert abs(hits / 400 - rate) <= 3 * np.sqrt(rate * (1 - rate) / 400)
+
+
+def test_a_window_of_one_or_two_correlation_lengths_has_no_finite_mean_interval():
+    """Rows smooth over 40 of 60 (the suite's small case: a 0.08 m window against a correlation
+    length of about 0.1 m of travel): fewer than MIN_EFFECTIVE_SAMPLES effective samples, so the
+    interval of the mean is unknown (infinite, null in summary.json), not a number tens of times
+    the rows' standard deviation."""
+    from rutlab.rigs.soil_bin.steadiness import MIN_EFFECTIVE_SAMPLES
+
+    m = mean_interval(5.0 + _moving_average(np.random.default_rng(5), 60, 40, 1.0))
+    assert m["n_eff"] < MIN_EFFECTIVE_SAMPLES and m["half_width"] == np.inf

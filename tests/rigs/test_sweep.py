@@ -186,7 +186,8 @@ def test_sweep_gathers_every_run(sweep):
         for k in STEADY:
             assert float(row[k]) == summary["steady"][k]["mean"]
             assert float(row[f"{k}_std"]) == summary["steady"][k]["std"]
-            assert float(row[f"{k}_ci95"]) == summary["steady"][k]["ci95"] > 0.0
+            ci = summary["steady"][k]["ci95"]                  # null: too few effective samples
+            assert row[f"{k}_ci95"] == "" if ci is None else float(row[f"{k}_ci95"]) == ci > 0.0
         assert row["steady"] == str(summary["steadiness"]["steady"])
         assert float(row["wall_s"]) == summary["wall_s"]
         assert summary["threads"] == 1 and summary["bed"]["file"] == str(beds[0])

@@ -72,6 +72,12 @@ BLOCK_RHO = 0.2
 """Largest lag-1 autocorrelation of the block means' residuals at which the blocks stop growing."""
 MIN_BLOCKS = 8
 """Fewest blocks of a trend fit (6 degrees of freedom before the AR(1) correction)."""
+MIN_EFFECTIVE_SAMPLES = 4.0
+"""Fewest effective samples for which :func:`mean_interval` gives a finite interval.  Below it
+the window holds about one or two independent stretches of travel: the t quantile (12.7 at one
+degree of freedom) times the AR(1) inflation (up to 14 at the capped lag-1 correlation 0.99)
+makes an interval tens of times wider than the signal's fluctuation, which says only that the
+window is too short, so the interval is reported as unknown (infinite; null in JSON)."""
 
 
 def _line_fit(x: np.ndarray, y: np.ndarray, level: float) -> dict:
@@ -144,6 +150,7 @@ def mean_interval(y, level: float = LEVEL) -> dict:
     (not the rows' scatter): batch means of the serially correlated rows, as for :func:`trend`,
     with the AR(1) variance inflation for what correlation the blocks keep.  Compare two runs'
     window means with these half-widths, sqrt(h1^2 + h2^2), not with their standard deviations.
+    With fewer than ``MIN_EFFECTIVE_SAMPLES`` effective samples the half-width is infinite.
     Returns mean, half_width, rho, n (rows), block, n_eff."""
     y = np.asarray(y, dtype=float)
     y = y[np.isfinite(y)]
@@ -151,7 +158,10 @@ def mean_interval(y, level: float = LEVEL) -> dict:
     if n < 3:
         return {"mean": float(y.mean()) if n else math.nan, "half_width": math.inf, "rho": math.nan,
                 "n": int(n), "block": 1, "n_eff": float(n)}
-    return {**_batched(np.arange(n, dtype=float), y, _mean_fit, level), "n": int(n)}
+    out = _batched(np.arange(n, dtype=float), y, _mean_fit, level)
+    if out["n_eff"] < MIN_EFFECTIVE_SAMPLES:
+        out["half_width"] = math.inf
+    return {**out, "n": int(n)}
 
 
 def _criterion(t: dict, threshold: float, unit: str) -> dict:
