@@ -170,7 +170,9 @@ def test_run_report_is_valid_html_with_every_figure_and_summary_numbers(sweep):
     _check_numbers(page, [summary])
     keys = {k for _, k, _, _ in page.cells}
     for q in ("vertical_force_N", "tractive_force_N", "torque_Nm", "sinkage_m", "deflection_m"):
-        assert {f"steady.{q}.mean", f"steady.{q}.ci95", f"steady.{q}.std"} <= keys
+        assert {f"steady.{q}.mean", f"steady.{q}.std"} <= keys
+        # the mean's interval is shown where it is known (this tiny window has too few samples: n/a)
+        assert (f"steady.{q}.ci95" in keys) == (summary["steady"][q]["ci95"] is not None)
     for c in summary["steadiness"]["criteria"]:
         assert {f"steadiness.criteria.{c}.ok", f"steadiness.criteria.{c}.value"} <= keys
     assert {"steadiness.steady", "steady.window_s.0", "steady.window_s.1", "dt_s", "fe_substeps",

@@ -68,7 +68,7 @@ def test_run_directory_contract(run):
     # summary: steady statistics and metadata
     js = json.loads((out / "summary.json").read_text())
     for key in ("vertical_force_N", "tractive_force_N", "torque_Nm", "sinkage_m"):
-        assert set(js["steady"][key]) == {"mean", "std"}
+        assert set(js["steady"][key]) == {"mean", "std", "ci95"}
     for key in ("rutlab_version", "wall_s", "steps", "threads", "dt_s", "fe_substeps", "coupling_scheme",
                 "mass_scaling", "bed"):
         assert key in js
@@ -111,8 +111,13 @@ def test_protocol_is_followed(run):
 @pytest.mark.slow
 def test_steady_state_acceptance(run):
     """Steady window: vertical reaction = load within 5 %; sinkage positive; the rig damper
-    carries less than DAMPER_SHARE of the load; a rut (negative displacement) under the track and berms
-    (positive) beside it.  Steadiness is judged on the trend, not on the scatter: the report's
+    carries less than DAMPER_SHARE of the load; the tire's lowest point below the undisturbed
+    surface (penetration = sinkage - deflection > 0: seeds 0-3 gave 9.4, 8.9, 12.2, 6.9 mm, mean
+    - 3 std = 2.7 mm).  That is a quarter of a grain diameter (36 mm) here, so no rut is resolved:
+    the mean vertical displacement of the surface layer (two diameters deep) under the track was
+    +1.9, +6.0, +4.6, +2.3 mm and beside it +2.5, +2.2, +2.7, +3.6 mm, the sheared dense bed
+    dilating; without rolling friction, when the tire penetrated about 28 mm, it left a rut
+    (negative under the track) and berms, as the paper's Fig. 7.  Steadiness is judged on the trend, not on the scatter: the report's
     sinkage trend is the least-squares slope of history.csv's sinkage against the rim's travel
     over the window, fitted to batch means of the rows (recomputed here with numpy.polyfit on
     the report's block length), and its verdict follows from its interval and threshold.  This small case is not required to be steady (0.08 m of window)."""
@@ -122,7 +127,7 @@ def test_steady_state_acceptance(run):
     assert abs(st["vertical_force_N"]["mean"] / load - 1.0) < 0.05
     assert st["sinkage_m"]["mean"] > 0.0
     assert abs(st["damper_force_N"]["mean"]) < DAMPER_SHARE * load
-    assert summary["rut_mean_displacement_m"] < 0.0 < summary["berm_mean_displacement_m"]
+    assert st["sinkage_m"]["mean"] - st["deflection_m"]["mean"] > 0.0
     rows = list(csv.DictReader((out / "history.csv").read_text().splitlines()))
     t0, t1 = st["window_s"]
     win = [r for r in rows if t0 <= float(r["time_s"]) <= t1]

@@ -19,6 +19,7 @@ written atomically, as the run plots of :mod:`rutlab.rigs.soil_bin.plots`.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -34,6 +35,13 @@ SWEEP_PLOTS = (
     ("torque", "torque_Nm", "torque (N m)", 1.0),
     ("sinkage", "sinkage_m", "sinkage (mm)", 1e3),
 )
+
+
+def _interval(row: Mapping, key: str) -> float:
+    """A row's half-width ``key``; NaN (no error bar) where it is unknown: None in a run's row,
+    '' in sweep.csv (the mean had too few effective samples, or an older rutlab wrote the row)."""
+    value = row.get(key)
+    return math.nan if value is None or value == "" else float(value)
 
 
 def plot_sweep(rows: Sequence[Mapping], keys: Sequence[tuple[str, str]], out_dir: str | os.PathLike) -> list[Path]:
@@ -64,8 +72,7 @@ def sweep_figures(rows: Sequence[Mapping], keys: Sequence[tuple[str, str]]) -> l
                               for (_, lab), v in zip(others, values)) or None
             x = np.array([r[x_key] for r in group], dtype=float)
             y = factor * np.array([r[column] for r in group], dtype=float)
-            err = factor * np.array([np.nan if r.get(f"{column}_ci95") is None else r[f"{column}_ci95"]
-                                     for r in group], dtype=float)
+            err = factor * np.array([_interval(r, f"{column}_ci95") for r in group])
             steady = np.array([r.get("steady") is True for r in group])
             color = f"C{i % 10}"
             ax.errorbar(x, y, yerr=err, color=color, marker="none", lw=1.2, capsize=3, label=label)
