@@ -80,6 +80,13 @@ makes an interval tens of times wider than the signal's fluctuation, which says 
 window is too short, so the interval is reported as unknown (infinite; null in JSON)."""
 
 
+def _lag1(res: np.ndarray, ss: float) -> float:
+    """Lag-1 autocorrelation of the residuals ``res`` (sum of squares ``ss``) with Kendall's
+    small-sample bias term, clipped to [0, 0.99] (module docstring)."""
+    rho = float(res[1:] @ res[:-1] / ss) if ss > 0.0 else 0.0
+    return min(max(rho + (1.0 + 3.0 * rho) / res.size, 0.0), 0.99)
+
+
 def _line_fit(x: np.ndarray, y: np.ndarray, level: float) -> dict:
     """Least-squares slope of y against x with the AR(1)-corrected interval (module docstring)."""
     n = x.size
@@ -88,8 +95,7 @@ def _line_fit(x: np.ndarray, y: np.ndarray, level: float) -> dict:
     b = float(xm @ (y - y.mean())) / sxx
     res = y - y.mean() - b * xm
     ssr = float(res @ res)
-    rho = float(res[1:] @ res[:-1] / ssr) if ssr > 0.0 else 0.0
-    rho = min(max(rho + (1.0 + 3.0 * rho) / n, 0.0), 0.99)       # Kendall's small-sample bias
+    rho = _lag1(res, ssr)
     n_eff = max(3.0, n * (1.0 - rho) / (1.0 + rho))
     se = math.sqrt(ssr / (n - 2) / sxx) * math.sqrt((1.0 + rho) / (1.0 - rho))
     half = float(stats.t.ppf(0.5 + 0.5 * level, n_eff - 2.0)) * se
@@ -111,19 +117,15 @@ def _batched(x: np.ndarray, y: np.ndarray, fit, level: float) -> dict:
     return {**out, "block": m}
 
 
-def _finite(x, y) -> tuple[np.ndarray, np.ndarray]:
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    ok = np.isfinite(x) & np.isfinite(y)
-    return x[ok], y[ok]
-
-
 def trend(x, y, level: float = LEVEL) -> dict:
     """Least-squares slope of y against x with its confidence interval at ``level``, fitted to
     batch means with the AR(1) correction for what correlation the blocks keep (module
     docstring).  Returns slope, half_width, rho (lag-1 autocorrelation of the block residuals),
     n (rows), block (rows per block), n_eff (effective number of blocks)."""
-    x, y = _finite(x, y)
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
     n = x.size
     if n < 4 or np.ptp(x) <= 0.0:
         return {"slope": math.nan, "half_width": math.inf, "rho": math.nan, "n": int(n), "block": 1,
@@ -137,8 +139,7 @@ def _mean_fit(_x: np.ndarray, y: np.ndarray, level: float) -> dict:
     n = y.size
     res = y - y.mean()
     ss = float(res @ res)
-    rho = float(res[1:] @ res[:-1] / ss) if ss > 0.0 else 0.0
-    rho = min(max(rho + (1.0 + 3.0 * rho) / n, 0.0), 0.99)
+    rho = _lag1(res, ss)
     n_eff = max(2.0, n * (1.0 - rho) / (1.0 + rho))
     se = math.sqrt(ss / (n - 1) / n) * math.sqrt((1.0 + rho) / (1.0 - rho))
     half = float(stats.t.ppf(0.5 + 0.5 * level, n_eff - 1.0)) * se
