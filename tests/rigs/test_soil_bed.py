@@ -88,6 +88,60 @@ def test_bed_file_round_trip_and_signature_check(bed, tmp_path):
     assert "gravel.sphere" in e.value.allowed
 
 
+def _sphere_overlaps(bed) -> dict[tuple[int, int], float]:
+    """Overlap r_i + r_j - |x_i - x_j| (m) of every touching pair of spheres of two particles."""
+    from scipy.spatial import cKDTree
+
+    m, x = bed.model, bed.state.sphere_position
+    pairs = cKDTree(x).query_pairs(2.0 * float(m.sphere_radius.max()), output_type="ndarray")
+    pairs = pairs[m.sphere_body[pairs[:, 0]] != m.sphere_body[pairs[:, 1]]]
+    gap = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1) - m.sphere_radius[pairs].sum(axis=1)
+    return {(int(i), int(j)): -g for (i, j), g in zip(pairs, gap) if g < 0.0}
+
+
+def test_a_bed_is_settled_again_under_other_contact_keys(bed, tmp_path):
+    """bed.resettle: the same grains under a Young's modulus ten times lower.  The bed carries
+    its own weight through the same contact network, so each contact force stays about the same
+    and its Hertz overlap, delta = (3 F / (4 E* sqrt(R)))^(2/3) (Johnson 1985, eq. 4.23), grows
+    by (E*_before / E*_after)^(2/3) = 10^(2/3) = 4.64; the grains move by a small part of their
+    radius.  Measured here: the median ratio over the 233 contacts kept (of 259 before, 282
+    after: the softer bed touches at more points, which share the load) 4.34, the median grain
+    moved 0.64 mm (5 % of the smallest radius; 0.015 mm when only the contact histories are
+    reset, at the same modulus), the surface 1.0 mm lower (the softer contacts' overlaps)."""
+    p = tmp_path / "bed.h5"
+    save_bed(p, bed)
+    softer = _small(gravel__young=1e7, bed__file=str(p), bed__resettle=True)
+    again = load_bed(p, softer)
+    assert again.model.materials[again.model.material_index("gravel")].young == 1e7
+    rep = again.report["resettled"]
+    assert rep["keys"] == ["gravel.young"] and rep["settled"] and rep["from_file"] == str(p)
+    assert again.state.time == 0.0 and again.report["settled"]
+    before, after = _sphere_overlaps(bed), _sphere_overlaps(again)
+    both = sorted(before.keys() & after.keys())
+    assert len(both) > 0.8 * len(before)
+    ratio = np.median([after[k] / before[k] for k in both])
+    assert ratio == pytest.approx(10 ** (2 / 3), rel=0.1)
+    moved = np.linalg.norm(again.state.body_position - bed.state.body_position, axis=1)
+    assert np.median(moved) < 0.1 * 0.012
+    assert -0.25 * 0.012 < again.report["surface_height_m"] - bed.report["surface_height_m"] < 0.0
+    # the run's bed file keeps the new contact keys: it loads as it is, without a second settle
+    save_bed(tmp_path / "again.h5", again)
+    assert load_bed(tmp_path / "again.h5", softer).state.time == 0.0
+
+
+def test_resettle_allows_contact_keys_only(bed, tmp_path):
+    p = tmp_path / "bed.h5"
+    save_bed(p, bed)
+    with pytest.raises(InputError) as e:
+        load_bed(p, _small(gravel__young=1e7, bed__file=str(p)))
+    assert "gravel.young" in e.value.allowed
+    with pytest.raises(InputError) as e:
+        load_bed(p, _small(gravel__young=1e7, gravel__radius_max=0.017, bed__file=str(p), bed__resettle=True))
+    assert "gravel.radius_max" in e.value.allowed and "gravel.young" not in e.value.allowed
+    with pytest.raises(ValueError, match="bed.resettle"):
+        _small(bed__resettle=True)
+
+
 @pytest.mark.slow
 def test_plate_compaction_stops_at_the_target_or_the_pressure_cap():
     """The plate stops at the target packing or at the pressure cap (a jammed bed is not

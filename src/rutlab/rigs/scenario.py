@@ -205,6 +205,18 @@ class BedSection(_Section):
     block_file: str = Field("", description="block file (HDF5, bed-block.h5 of an earlier run) to tile instead of "
                             "preparing the block; its gravel, bin width and bed keys must match (a relative path is "
                             "relative to the scenario file)")
+    resettle: bool = Field(False, description="with bed.file: a bed made with other contact keys of [gravel] "
+                           "(young, poisson, restitution, friction, rolling_friction and the linear-law keys) is "
+                           "rebuilt with the scenario's and settled again to bed.rest_energy (the same grains "
+                           "at other contact constants, for paired studies); its shapes, sizes, bin and bed keys "
+                           "must still match")
+
+    @model_validator(mode="after")
+    def _resettle_needs_a_file(self):
+        if self.resettle and not self.file:
+            raise ValueError("bed.resettle = true needs bed.file (the bed to settle again under the scenario's "
+                             "contact keys)")
+        return self
 
 
 TIRE_MATERIALS = ("tread", "sidewall", "bead", "carcass", "belt")

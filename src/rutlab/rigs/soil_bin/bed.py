@@ -48,7 +48,10 @@ of that fraction holding the same solid), settling times and wall time.
 and State with a *signature*, the scenario keys the bed was made from (``[gravel]``, ``[bin]``
 and ``[bed]`` except ``file``, and ``run.seed``; a ``[[gravel.templates]]`` file enters as the
 SHA-256 of its content, not its path). Loading a bed whose signature differs from
-the scenario is an :class:`InputError` naming the differing keys, never a silent mix.
+the scenario is an :class:`InputError` naming the differing keys, never a silent mix.  With
+``bed.resettle`` a bed that differs in the gravel's contact keys alone (:data:`CONTACT_KEYS`) is
+rebuilt under the scenario's and settled again (:func:`resettle`): the same grains at other
+contact constants, so that a study of those constants compares them on one bed.
 """
 
 from __future__ import annotations
@@ -122,10 +125,15 @@ LINEAR_LAW_KEYS = ("contact_law", "normal_stiffness", "tangential_stiffness_rati
 change (so the beds of versions before them still load)."""
 
 
+CONTACT_KEYS = ("young", "poisson", "restitution", "friction", "rolling_friction", "contact_law") + LINEAR_LAW_KEYS
+"""Gravel keys of the contact law alone: a bed made with other values holds the same grains, and
+``bed.resettle`` settles it again under the scenario's (:func:`resettle`)."""
+
+
 def signature(scenario) -> dict:
     """The scenario keys a bed depends on (see the module docstring)."""
     bed = scenario.bed.model_dump()
-    for key in ("file", "block_file", "checkpoint_interval"):
+    for key in ("file", "block_file", "checkpoint_interval", "resettle"):
         bed.pop(key, None)
     if not bed["block_length"]:
         bed.pop("block_length")          # an untiled bed: the signature of the versions before blocks
@@ -636,18 +644,60 @@ def save_bed(path, bed: Bed) -> None:
 
 def _differences(saved: dict, wanted: dict) -> list[str]:
     """The keys in which a saved bed's signature differs from the scenario's, for a message."""
-    return [f"{k} (bed file {va!r}, scenario {vb!r})" for k, va, vb in differences(saved, wanted)]
+    return _describe(differences(saved, wanted))
 
 
-def load_bed(path, scenario) -> Bed:
-    """Read a bed file and check it was made with this scenario's gravel, bin and bed keys."""
+def _describe(diffs) -> list[str]:
+    return [f"{k} (bed file {va!r}, scenario {vb!r})" for k, va, vb in diffs]
+
+
+def load_bed(path, scenario, progress=None) -> Bed:
+    """Read a bed file and check it was made with this scenario's gravel, bin and bed keys; with
+    ``bed.resettle``, a bed that differs in contact keys alone (:data:`CONTACT_KEYS`) is settled
+    again under the scenario's (:func:`resettle`)."""
     saved = load_checkpoint(path)
     for key in ("model", "state", "signature"):
         if key not in saved:
             raise InputError("bed.file", str(path), "a bed file written by rutlab (save_bed)")
     want = signature(scenario)
-    diff = _differences(saved["signature"], want)
-    if diff:
-        raise InputError("bed.file", str(path), "a bed made with the scenario's [gravel], [bin], [bed] and "
-                         "run.seed; this one differs in " + "; ".join(diff))
-    return Bed(saved["model"], saved["state"], saved["signature"], saved.get("report", {}))
+    diff = differences(saved["signature"], want)
+    contact = {f"gravel.{k}" for k in CONTACT_KEYS}
+    other = [d for d in diff if d[0] not in contact]
+    if other or (diff and not scenario.bed.resettle):
+        shown = other if scenario.bed.resettle else diff
+        raise InputError("bed.file", str(path), "a bed made with the scenario's [gravel], [bin], [bed] and run.seed"
+                         + (" (bed.resettle allows other contact keys only)" if scenario.bed.resettle else "")
+                         + "; this one differs in " + "; ".join(_describe(shown)))
+    bed = Bed(saved["model"], saved["state"], saved["signature"], saved.get("report", {}))
+    if not diff:
+        return bed
+    bed = resettle(bed, scenario, [d[0] for d in diff], progress)
+    bed.report["resettled"]["from_file"] = str(path)
+    return bed
+
+
+def resettle(bed: Bed, scenario, keys: list[str], progress=None) -> Bed:
+    """The bed's particles at their poses, rebuilt with the scenario's gravel material (``keys``:
+    the contact keys that differ from the bed file's) and settled until the mean kinetic energy
+    per particle is below ``bed.rest_energy`` x m g d, as the preparation's last phase: the same
+    grains at other contact constants.  The contact histories start from zero; the overlaps of
+    the old constants relax in the settle.  The surface height and packing are measured again
+    and the report records the change (``resettled``); the clock starts at zero."""
+    t_wall = time.perf_counter()
+    model, state = _rebuild(scenario, bed.model, bed.state, np.arange(bed.model.body_count))
+    dt = TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
+    rest = rest_threshold(scenario.bed.rest_energy, scenario, model)
+    settled, t = settle(model, state, dt, rest, scenario.bed.max_settle_time, progress, "resettle")
+    bn = scenario.bin
+    d = 2.0 * 0.5 * (scenario.gravel.radius_min + scenario.gravel.radius_max)
+    h = surface_height(model, state, 2.0 * d, 2.0 * d, bn.length, bn.width)
+    bulk = bulk_packing(model, state, bn.length, bn.width, d)
+    old = bed.report
+    report = dict(old, surface_height_m=h, packing_fraction=bulk.packing_fraction, equivalent_height_m=bulk.height,
+                  dt_s=dt, settled=bool(old.get("settled", True) and settled),
+                  resettled={"keys": keys, "settled": settled, "settle_time_s": t, "wall_s": time.perf_counter() - t_wall,
+                             "surface_height_before_m": old.get("surface_height_m"),
+                             "packing_fraction_before": old.get("packing_fraction")})
+    state.time = 0.0
+    state.step_count = 0
+    return Bed(model, state, signature(scenario), report)

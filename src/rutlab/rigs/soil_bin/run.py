@@ -77,13 +77,19 @@ SURFACE_LAYER = 2.0
 
 
 def obtain_bed(scenario, run_dir: Path, progress=None, checkpoints: BedCheckpoints | None = None) -> tuple[Bed, str]:
-    """Load ``bed.file`` if given (checked against the scenario), else prepare (continuing an
+    """Load ``bed.file`` if given (checked against the scenario; a bed settled again under other
+    contact keys, ``bed.resettle``, is saved as the run's ``bed.h5``), else prepare (continuing an
     interrupted preparation found by ``checkpoints``) and save one."""
     if scenario.bed.file:
         path = Path(scenario.bed.file)
         if not path.is_file():
             raise InputError("bed.file", str(path), "an existing bed file (or empty to prepare a bed)")
-        return load_bed(path, scenario), str(path)
+        bed = load_bed(path, scenario, progress)
+        if bed.report.get("resettled", {}).get("from_file") != str(path):
+            return bed, str(path)
+        path = run_dir / "bed.h5"
+        save_bed(path, bed)
+        return bed, str(path)
     bed = prepare_bed(scenario, progress, checkpoints)
     path = run_dir / "bed.h5"
     save_bed(path, bed)
