@@ -6,6 +6,7 @@ import pytest
 from rutlab.core.errors import InputError
 from rutlab.rigs.soil_bin.bed import insert_random, load_bed, prepare_bed, save_bed
 from rutlab.rigs.soil_bin.bed_measures import shape_counts
+from rutlab.rigs.soil_bin.run import obtain_bed
 from rutlab.rigs.scenario import Scenario
 
 pytestmark = pytest.mark.xdist_group("soil_bed")     # one worker builds the module fixture once
@@ -111,7 +112,9 @@ def test_a_bed_is_settled_again_under_other_contact_keys(bed, tmp_path):
     p = tmp_path / "bed.h5"
     save_bed(p, bed)
     softer = _small(gravel__young=1e7, bed__file=str(p), bed__resettle=True)
-    again = load_bed(p, softer)
+    (tmp_path / "run").mkdir()
+    again, path = obtain_bed(softer, tmp_path / "run")       # what rutlab run does with bed.file
+    assert path == str(tmp_path / "run" / "bed.h5")
     assert again.model.materials[again.model.material_index("gravel")].young == 1e7
     rep = again.report["resettled"]
     assert rep["keys"] == ["gravel.young"] and rep["settled"] and rep["from_file"] == str(p)
@@ -124,9 +127,10 @@ def test_a_bed_is_settled_again_under_other_contact_keys(bed, tmp_path):
     moved = np.linalg.norm(again.state.body_position - bed.state.body_position, axis=1)
     assert np.median(moved) < 0.1 * 0.012
     assert -0.25 * 0.012 < again.report["surface_height_m"] - bed.report["surface_height_m"] < 0.0
-    # the run's bed file keeps the new contact keys: it loads as it is, without a second settle
-    save_bed(tmp_path / "again.h5", again)
-    assert load_bed(tmp_path / "again.h5", softer).state.time == 0.0
+    # the run's bed file has the new contact keys: it loads as it is, without a second settle
+    back = load_bed(path, softer)
+    np.testing.assert_array_equal(back.state.body_position, again.state.body_position)
+    assert back.report["resettled"] == rep
 
 
 def test_resettle_allows_contact_keys_only(bed, tmp_path):
