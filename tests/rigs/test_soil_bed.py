@@ -179,6 +179,33 @@ def test_plate_compaction_stops_at_the_target_or_the_pressure_cap():
     assert rep["packing_fraction"] >= 0.62
 
 
+def test_a_softer_deposition_takes_a_longer_step_and_the_bed_ends_with_the_gravels_modulus():
+    """bed.deposition_young: the deposition settles at that modulus, on its longer stable step
+    (here the Rayleigh time, pi r sqrt(rho / G) / (0.1631 nu + 0.8766) (Li et al. 2005), sets it:
+    10^(1/2) = 3.16 x longer at a tenth of the modulus; the Hertz collision time would go as
+    E^(-2/5)), and
+    the trim settle and the bed end with the gravel's own modulus and step.  It changes the
+    bed: over seeds 0-3 of this bed at E = 1 GPa the packing fraction was 0.544 +- 0.011
+    deposited at 1 GPa and 0.568 +- 0.019 at 0.1 GPa (denser on every seed, by 0.015-0.038), in
+    72 % of the wall time; docs/soil-bin.md section 1."""
+    from rutlab.dem import timestep
+    from rutlab.rigs.soil_bin.bed import bin_builder
+
+    sc = _small(gravel__young=1e9, bed__deposition_young=1e8)
+    _, deposit = bin_builder(sc, deposition=True)
+    _, test = bin_builder(sc)
+    assert (deposit.young, test.young) == (1e8, 1e9)
+    steps = []
+    soft = prepare_bed(sc, progress=lambda phase, t, limit, ratio: steps.append(phase))
+    assert soft.model.materials[soft.model.material_index("gravel")].young == 1e9
+    assert soft.report["settled"] and {"settle", "trim"} <= set(steps)
+    stiff_dt = 0.8 * timestep.estimates(soft.model)["max_stable"]       # bed.TIME_STEP_FACTOR
+    assert soft.report["dt_s"] <= stiff_dt
+    stiff = prepare_bed(_small(gravel__young=1e9)).report
+    assert soft.report["dt_s"] == pytest.approx(stiff["dt_s"], rel=0.05)
+    assert soft.report["deposition_dt_s"] / stiff["deposition_dt_s"] == pytest.approx(10 ** 0.5, rel=0.02)
+
+
 def test_deposition_material_has_no_rolling_resistance():
     """bed.deposition_friction names a deposition material: that friction and mu_r = 0, so that
     the packing does not depend on the test's rolling friction; the trim settle and the test use
@@ -186,7 +213,7 @@ def test_deposition_material_has_no_rolling_resistance():
     from rutlab.rigs.soil_bin.bed import bin_builder
 
     sc = Scenario(gravel={"rolling_friction": 0.3}, bed={"deposition_friction": 0.1})
-    _, deposit = bin_builder(sc, friction=sc.bed.deposition_friction)
+    _, deposit = bin_builder(sc, deposition=True)
     _, test = bin_builder(sc)
     assert (deposit.friction, deposit.rolling_friction) == (0.1, 0.0)
     assert (test.friction, test.rolling_friction) == (sc.gravel.friction, 0.3)

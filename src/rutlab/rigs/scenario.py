@@ -190,6 +190,10 @@ class BedSection(_Section):
                                               "the bed is deposited and settled, -; automatic: gravel.friction "
                                               "(a low value makes a dense bed; the test uses gravel.friction); "
                                               "when given, the deposition also runs without rolling resistance")
+    deposition_young: float | None = Field(None, ge=1e5, le=1e12, description="Young's modulus of the particles "
+                                           "while the bed is deposited, settled and compacted, Pa; automatic: "
+                                           "gravel.young; the trim settle, the tiling and the test use "
+                                           "gravel.young (a softer deposition takes a longer time step)")
     compaction_packing: float = Field(0.0, ge=0.0, lt=0.74, description="target packing fraction of a plate "
                                       "compaction (0: no compaction), -")
     compaction_pressure: float = Field(2.0e4, gt=0.0, le=1e9, description="the compaction plate stops at this "

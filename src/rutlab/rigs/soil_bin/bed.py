@@ -12,7 +12,8 @@ Protocol (``prepare_bed``; keys of the scenario's ``[gravel]``, ``[bin]`` and ``
    that trimming leaves a full bed.
 2. **Settle** under gravity (with the particle friction ``deposition_friction`` if given, and
    then no rolling resistance: a common way to make a dense bed, since low friction lets the
-   particles pack closer) until the mean kinetic energy per particle is below
+   particles pack closer; with the Young's modulus ``deposition_young`` if given, whose longer
+   time step makes the deposition cheaper) until the mean kinetic energy per particle is below
    ``rest_energy`` x m g d (m, d: mean particle mass and diameter), checked every 10 ms after
    the first 50 ms, at most ``max_settle_time``.
 3. **Compact** (optional, ``compaction_packing`` > 0): a rigid frictionless plate comes down at
@@ -173,17 +174,19 @@ def distribution(scenario) -> SizeDistribution:
 
 
 def bin_builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 1e-3,
-                friction: float | None = None, periodic: bool = False) -> tuple[ModelBuilder, Material]:
+                deposition: bool = False, periodic: bool = False) -> tuple[ModelBuilder, Material]:
     """Builder with the gravel and the bin walls (floor z = 0, 0 <= x <= L, |y| <= W/2).
     ``overlap_tolerance``: the initial overlaps allowed (a settled bed has contact overlaps);
-    ``friction``: particle friction to use instead of the gravel's (the deposition material:
-    that friction and no rolling resistance, so that the packing of a bed deposited with
-    ``bed.deposition_friction`` does not depend on the test's rolling friction); ``periodic``:
+    ``deposition``: the deposition material instead of the gravel's, with ``bed.deposition_friction``
+    (if given; then no rolling resistance either, so that the packing of such a bed does not
+    depend on the test's rolling friction) and ``bed.deposition_young`` (if given); ``periodic``:
     periodic along x over [0, L) instead of the end walls (a bed block)."""
-    b_ = scenario.bin
+    b_, bd = scenario.bin, scenario.bed
     mat = scenario.gravel.material()
-    if friction is not None:
-        mat = replace(mat, friction=friction, rolling_friction=0.0)
+    if deposition and bd.deposition_friction is not None:
+        mat = replace(mat, friction=bd.deposition_friction, rolling_friction=0.0)
+    if deposition and bd.deposition_young is not None:
+        mat = replace(mat, young=bd.deposition_young)
     b = ModelBuilder(gravity=(0.0, 0.0, -GRAVITY), overlap_tolerance=overlap_tolerance,
                      characteristic_speed=max(CHARACTERISTIC_SPEED, math.sqrt(2 * GRAVITY * extra_height)))
     b.add_material(mat)
@@ -295,10 +298,11 @@ def settle(model, state, dt: float, rest: float, limit: float, progress=None, la
     return settled, state.time - t0
 
 
-def _rebuild(scenario, model, state, keep: np.ndarray, friction: float | None = None):
+def _rebuild(scenario, model, state, keep: np.ndarray, deposition: bool = False):
     """A new model and state with the particles ``keep`` only (at their current poses, at rest;
-    their contact overlaps are allowed, up to the DEM health bound), periodic if ``model`` is."""
-    b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=friction, periodic=model.periodic)
+    their contact overlaps are allowed, up to the DEM health bound), periodic if ``model`` is;
+    ``deposition``: with the deposition material (:func:`bin_builder`)."""
+    b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP, deposition=deposition, periodic=model.periodic)
     tpl = [model.templates[k] for k in model.body_template[keep]]
     b.add_particles(tpl, mat.name, state.body_position[keep], quaternion=state.body_quaternion[keep])
     return b.build()
@@ -395,6 +399,7 @@ def _measure(scenario, model, state, info: dict, dt: float, wall_s: float) -> di
         "settled": bool(info["settled"] and info["settled2"] and info.get("tiling", {}).get("settled", True)),
         "settle_time_s": info["t_settle"],
         "compaction_time_s": info.get("t_compact", 0.0), "trim_settle_time_s": info["t_settle2"], "dt_s": dt,
+        "deposition_dt_s": info.get("deposition_dt", dt),
         "wall_s": wall_s, **info.get("compaction", {}),
         "shapes": shape_counts(model),
         **({"shape_fits": gravel_shapes.fit_reports(scenario.gravel)} if scenario.gravel.templates else {}),
@@ -461,7 +466,7 @@ def _insert(scenario) -> Preparation:
             if attempt == INSERT_ATTEMPTS - 1:
                 raise
             column *= INSERT_GROWTH
-    b, mat = bin_builder(scenario, column, friction=bd.deposition_friction, periodic=periodic)
+    b, mat = bin_builder(scenario, column, deposition=True, periodic=periodic)
     b.add_particles(tpls, mat.name, pos, quaternion=quat)
     model, state = b.build()
     dt = TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
@@ -488,7 +493,7 @@ def _phase_compact(scenario, prep, progress, tick):
     bd = scenario.bed
     model, state = prep.model, prep.state
     top = float((state.sphere_position[:, 2] + model.sphere_radius).max())
-    b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP, friction=bd.deposition_friction,
+    b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP, deposition=True,
                          periodic=model.periodic)
     b.add_material(Material("plate", young=2.0e11, poisson=0.3, density=7850.0, friction=0.0,
                             restitution=mat.restitution, contact_law=mat.contact_law))
@@ -556,14 +561,20 @@ def _phase_compact_settle(scenario, prep, progress, tick):
            t0=prep.phase_start, tick=tick)
     prep.info["t_compact"] = prep.state.time - prep.info["compact_t0"]
     keep = np.arange(prep.model.body_count)
-    _next(prep, "trim", *_rebuild(scenario, prep.model, prep.state, keep, scenario.bed.deposition_friction))
+    _next(prep, "trim", *_rebuild(scenario, prep.model, prep.state, keep, deposition=True))
 
 
 def _phase_trim(scenario, prep, progress, tick):
     """Phase 4a: remove the particles whose centre is above the bed height; the gravel's own
     friction from here on."""
     keep = np.flatnonzero(prep.state.body_position[:, 2] <= scenario.bed.height)
-    _next(prep, "trim_settle", *_rebuild(scenario, prep.model, prep.state, keep))    # its clock starts at 0
+    model, state = _rebuild(scenario, prep.model, prep.state, keep)
+    # the gravel's own modulus from here: a softer deposition's step would be too long for it
+    # (with the deposition at gravel.young the deposition's step, at its higher impact speed, is
+    # the shorter one, and stays)
+    prep.info["deposition_dt"] = prep.dt
+    prep.dt = min(prep.dt, TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"])
+    _next(prep, "trim_settle", model, state)    # its clock starts at 0
 
 
 def _phase_trim_settle(scenario, prep, progress, tick):
