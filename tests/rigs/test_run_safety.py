@@ -307,6 +307,23 @@ def test_sigterm_while_the_bed_is_prepared_resumes_to_the_same_bed(bed_file, tmp
     assert_identical(a["state"], b["state"], "state")
 
 
+def test_rutlab_bed_prepares_the_runs_bed_and_keeps_it(bed_file, tmp_path):
+    """``rutlab bed``: the bed a run would prepare, bit for bit, in DIR/bed.h5 (no test run); run
+    again, it keeps the file; a run names it as bed.file."""
+    toml = tmp_path / "case.toml"
+    toml.write_text(dump_toml(scenario_from_dict(CASE)))
+    out = tmp_path / "bed"
+    for prepared in (True, False):
+        proc = subprocess.run(_cli("bed", toml, "--out", out, "--json"), capture_output=True, text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr
+        result = json.loads(proc.stdout)
+        assert result["prepared"] is prepared and result["file"] == str(out / "bed.h5") and result["settled"]
+    assert sorted(p.name for p in out.iterdir()) == ["bed.h5"]
+    a, b = load_checkpoint(bed_file), load_checkpoint(out / "bed.h5")
+    assert_identical(a["model"], b["model"], "model")
+    assert_identical(a["state"], b["state"], "state")
+
+
 def test_soil_bin_benchmark_starts_from_the_runs_own_state_after_the_load_ramp(reference, bed_file, tmp_path):
     """``rutlab bench soil-bin``: its start state is the scenario's run stopped at
     ``test.load_end`` (5 ms here), so that, stepped on to the next history row, it gives the

@@ -126,6 +126,17 @@ def _run(args) -> dict:
                                 overwrite=args.overwrite), out)
 
 
+def _bed(args) -> dict:
+    from rutlab.rigs.soil_bin.run import bed_only
+
+    path, scenario = _scenario(args)
+    out = Path(args.out) if args.out else Path("runs") / scenario.run.name
+    print(f"rutlab bed: scenario {path} -> {out / 'bed.h5'}", file=sys.stderr)
+    rep = bed_only(scenario, out, scenario_dir=path.parent)
+    keys = ("file", "prepared", "particles", "spheres", "surface_height_m", "packing_fraction", "settled", "wall_s")
+    return {k: rep.get(k) for k in keys} | ({"resettled": rep["resettled"]} if "resettled" in rep else {})
+
+
 def _resume(args) -> dict:
     from rutlab.rigs.soil_bin.run import resume_run
 
@@ -246,6 +257,12 @@ def parser() -> argparse.ArgumentParser:
                      help="start again in a run directory that holds an unfinished (stopped or killed) run")
     run.add_argument("--json", action="store_true", help="print the result as one JSON object")
     run.set_defaults(func=_run)
+    bd = sub.add_parser("bed", help="prepare a scenario's bed only (DIR/bed.h5, for bed.file of many runs); "
+                        "an interrupted preparation continues when run again")
+    bd.add_argument("scenario", nargs="?", default=None, help="scenario TOML file (default: the built-in one)")
+    bd.add_argument("--out", default=None, help="directory of bed.h5 (default: runs/<run.name>)")
+    bd.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    bd.set_defaults(func=_bed)
     chk = sub.add_parser("check", help="check a scenario before running it: errors (exit 2), warnings, "
                          "time step, size and run-time estimate")
     chk.add_argument("scenario", nargs="?", default=None, help="scenario TOML file (default: the built-in one)")

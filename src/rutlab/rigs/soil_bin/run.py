@@ -98,6 +98,30 @@ def obtain_bed(scenario, run_dir: Path, progress=None, checkpoints: BedCheckpoin
     return bed, str(path)
 
 
+def bed_only(scenario, out_dir, *, scenario_dir: Path | None = None) -> dict:
+    """``rutlab bed``: prepare the scenario's bed (or settle ``bed.file`` again, ``bed.resettle``)
+    into ``out_dir/bed.h5`` (a tiled bed's block beside it) without running the test, so that
+    many runs can name it as ``bed.file``.  An interrupted preparation continues from its
+    checkpoint; a ``bed.h5`` already there that matches the scenario is kept.  Returns the bed's
+    report with its ``file``."""
+    scenario = absolute_paths(scenario, scenario_dir)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "bed.h5"
+    if path.is_file() and not scenario.bed.file:
+        return dict(load_bed(path, scenario).report, file=str(path), prepared=False)
+    set_threads(scenario.run.threads)
+    progress = _Progress(scenario.run.progress, 1.0)
+    with StopRequests() as stop:
+        try:
+            bed, bed_path = obtain_bed(scenario, out_dir, progress.bed_update,
+                                       BedCheckpoints(out_dir / BED_CHECKPOINT, scenario.bed.checkpoint_interval,
+                                                      out_dir, stop))
+        finally:
+            progress.stop()
+    return dict(bed.report, file=bed_path, prepared=True)
+
+
 def _node_area(model, state) -> np.ndarray:
     """Tributary area (m^2) of every node of the outer surface (current configuration)."""
     seg = model.fem.mesh.surfaces["outer"]
