@@ -132,6 +132,15 @@ def test_preflight_warns_of_an_end_wall_in_the_passive_zone_and_prices_bed_block
         scenario_from_dict({"bed": {"block_length": 3.0}})
 
 
+def test_preflight_warns_that_a_deposition_modulus_changes_the_bed():
+    from rutlab.rigs.soil_bin.preflight import preflight
+
+    def warned(**bed):
+        return any(w.startswith("bed.deposition_young") for w in preflight(scenario_from_dict({"bed": bed}))["warnings"])
+
+    assert warned(deposition_young=1e8) and not warned() and not warned(deposition_young=1e9)
+
+
 def test_preflight_asks_for_an_active_box_two_passive_zones_ahead():
     """active.ahead >= front half of the contact + 2 passive zones (rutlab.rigs.soil_bin.preflight):
     measured on the small case in a 1.6 m bin (docs/soil-bin.md §2), a box one zone ahead

@@ -256,6 +256,10 @@ def warnings(scenario, limits: dict, est: dict, memory: float) -> list[str]:
         if 0.0 < act.depth < 0.5 * bed.height:
             out.append(f"active.depth = {act.depth:g} m is under half the bed depth: the load spreads into "
                        "frozen gravel")
+    if bed.deposition_young is not None and bed.deposition_young != g.young and not bed.file:
+        out.append(f"bed.deposition_young = {bed.deposition_young:.3g} Pa (gravel.young {g.young:.3g} Pa): the "
+                   "deposition modulus changes the bed (a tenth of it packed 0.024 denser, docs/soil-bin.md "
+                   "section 1)")
     if bed.insertion_fraction > 0.35:
         out.append(f"bed.insertion_fraction = {bed.insertion_fraction:g}: random insertion may not place "
                    "all particles")
