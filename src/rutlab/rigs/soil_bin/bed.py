@@ -62,6 +62,7 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numba import njit
 
 from rutlab.contact.materials import Material
 from rutlab.core.checkpoint import load_checkpoint, save_checkpoint
@@ -211,6 +212,42 @@ def bin_builder(scenario, extra_height: float = 0.0, overlap_tolerance: float = 
     return b, mat
 
 
+@njit(cache=True)
+def _clear_of_placed(xs, rr, keys, dims, periodic_x, period, head, nxt, px, pr):
+    """True when no member sphere (xs, rr; cells ``keys``) overlaps a placed sphere: the placed
+    spheres of the 27 cells around each one (cell lists ``head``/``nxt`` over the grid ``dims``,
+    cells 2 r_max wide, so every overlapping pair is in neighbouring cells), the x separation in
+    the minimum image when ``periodic_x``."""
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    for a in range(xs.shape[0]):
+        for dz in range(-1, 2):
+            cz = keys[a, 2] + dz
+            if cz < 0 or cz >= nz:
+                continue
+            for dy in range(-1, 2):
+                cy = keys[a, 1] + dy
+                if cy < 0 or cy >= ny:
+                    continue
+                for dx in range(-1, 2):
+                    cx = keys[a, 0] + dx
+                    if periodic_x:
+                        cx %= nx
+                    elif cx < 0 or cx >= nx:
+                        continue
+                    j = head[(cz * ny + cy) * nx + cx]
+                    while j >= 0:
+                        sx = xs[a, 0] - px[j, 0]
+                        if periodic_x:
+                            sx -= period * np.floor(sx / period + 0.5)
+                        sy = xs[a, 1] - px[j, 1]
+                        sz = xs[a, 2] - px[j, 2]
+                        rs = rr[a] + pr[j]
+                        if sx * sx + sy * sy + sz * sz < rs * rs:
+                            return False
+                        j = nxt[j]
+    return True
+
+
 def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int = 1000, periodic_x: bool = False):
     """Random sequential addition of clumps: for every template (largest first) a random centre
     and orientation such that every member sphere lies inside the box [lower, upper] and
@@ -225,16 +262,22 @@ def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int 
     period = float(upper[0] - lower[0]) if periodic_x else 0.0
     nx = max(1, int(period / cell)) if periodic_x else 0
     edge = np.array([period / nx if periodic_x else cell, cell, cell])
-    grid: dict[tuple, list[int]] = {}
-    placed_x: list[np.ndarray] = []
-    placed_r: list[float] = []
+    dims = np.floor((upper - lower) / edge).astype(np.int64) + 1
+    if periodic_x:
+        dims[0] = nx
+    head = np.full(int(np.prod(dims)), -1, np.int64)
+    total = sum(len(t.sphere_radius) for t in templates)
+    nxt = np.full(total, -1, np.int64)
+    px = np.zeros((total, 3))
+    pr = np.zeros(total)
+    placed = 0
     pos = np.zeros((n, 3))
     quat = np.zeros((n, 4))
     order = np.argsort([-t.bounding_radius for t in templates], kind="stable")
     solid_placed = 0.0
     for i in order:
         tpl = templates[i]
-        rr = np.asarray(tpl.sphere_radius)
+        rr = np.asarray(tpl.sphere_radius, float)
         for _ in range(tries):
             q = random_unit(1, rng)[0]
             off = np.asarray(tpl.sphere_offset) @ to_matrix(q).T
@@ -249,23 +292,14 @@ def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int 
             keys = np.floor((xs - lower) / edge).astype(np.int64)
             if periodic_x:
                 keys[:, 0] %= nx
-            near = {j for k in keys for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)
-                    for j in grid.get(((k[0] + dx) % nx if periodic_x else k[0] + dx, k[1] + dy, k[2] + dz), ())}
-            if near:
-                idx = np.fromiter(near, np.int64)
-                other = np.asarray([placed_x[j] for j in idx])
-                orad = np.asarray([placed_r[j] for j in idx])
-                sep = xs[:, None, :] - other[None]
-                if periodic_x:
-                    sep[..., 0] -= period * np.floor(sep[..., 0] / period + 0.5)
-                d2 = (sep ** 2).sum(axis=2)
-                if np.any(d2 < (rr[:, None] + orad[None]) ** 2):
-                    continue
+            if placed and not _clear_of_placed(xs, rr, keys, dims, periodic_x, period, head, nxt, px, pr):
+                continue
             pos[i], quat[i] = c, q
             for x, r, k in zip(xs, rr, keys):
-                grid.setdefault((int(k[0]), int(k[1]), int(k[2])), []).append(len(placed_x))
-                placed_x.append(x)
-                placed_r.append(float(r))
+                cid = (k[2] * dims[1] + k[1]) * dims[0] + k[0]
+                px[placed], pr[placed] = x, r
+                nxt[placed], head[cid] = head[cid], placed
+                placed += 1
             solid_placed += tpl.volume
             break
         else:
