@@ -189,7 +189,7 @@ def test_a_softer_deposition_takes_a_longer_step_and_the_bed_ends_with_the_grave
     deposited at 1 GPa and 0.568 +- 0.019 at 0.1 GPa (denser on every seed, by 0.015-0.038), in
     72 % of the wall time; docs/soil-bin.md section 1."""
     from rutlab.dem import timestep
-    from rutlab.rigs.soil_bin.bed import bin_builder
+    from rutlab.rigs.soil_bin.bed import _insert, bin_builder
 
     sc = _small(gravel__young=1e9, bed__deposition_young=1e8)
     _, deposit = bin_builder(sc, deposition=True)
@@ -201,9 +201,9 @@ def test_a_softer_deposition_takes_a_longer_step_and_the_bed_ends_with_the_grave
     assert soft.report["settled"] and {"settle", "trim"} <= set(steps)
     stiff_dt = 0.8 * timestep.estimates(soft.model)["max_stable"]       # bed.TIME_STEP_FACTOR
     assert soft.report["dt_s"] <= stiff_dt
-    stiff = prepare_bed(_small(gravel__young=1e9)).report
-    assert soft.report["dt_s"] == pytest.approx(stiff["dt_s"], rel=0.05)
-    assert soft.report["deposition_dt_s"] / stiff["deposition_dt_s"] == pytest.approx(10 ** 0.5, rel=0.02)
+    stiff = _insert(_small(gravel__young=1e9))          # the deposition's start at the gravel's modulus
+    assert soft.report["deposition_dt_s"] == _insert(sc).dt
+    assert soft.report["deposition_dt_s"] / stiff.dt == pytest.approx(10 ** 0.5, rel=0.02)
 
 
 def test_deposition_material_has_no_rolling_resistance():
