@@ -418,12 +418,18 @@ def prepare_bed(scenario, progress=None, checkpoints: BedCheckpoints | None = No
     return Bed(prep.model, prep.state, sig, report, prep.block)
 
 
-def _measure(scenario, model, state, info: dict, dt: float, wall_s: float) -> dict:
-    """The report of a finished bed (module docstring); its clock is reset to zero."""
+def _surface_and_packing(scenario, model, state):
+    """The bed's surface height (m) and bulk packing (module docstring), on cells and margins of
+    the gravel's mean diameter d."""
     bn = scenario.bin
     d = 2.0 * 0.5 * (scenario.gravel.radius_min + scenario.gravel.radius_max)
-    h = surface_height(model, state, 2.0 * d, 2.0 * d, bn.length, bn.width)
-    bulk = bulk_packing(model, state, bn.length, bn.width, d)
+    return (surface_height(model, state, 2.0 * d, 2.0 * d, bn.length, bn.width),
+            bulk_packing(model, state, bn.length, bn.width, d))
+
+
+def _measure(scenario, model, state, info: dict, dt: float, wall_s: float) -> dict:
+    """The report of a finished bed (module docstring); its clock is reset to zero."""
+    h, bulk = _surface_and_packing(scenario, model, state)
     state.time = 0.0
     state.step_count = 0
     return {
@@ -733,10 +739,7 @@ def resettle(bed: Bed, scenario, keys: list[str], progress=None) -> Bed:
     dt = TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
     rest = rest_threshold(scenario.bed.rest_energy, scenario, model)
     settled, t = settle(model, state, dt, rest, scenario.bed.max_settle_time, progress, "resettle")
-    bn = scenario.bin
-    d = 2.0 * 0.5 * (scenario.gravel.radius_min + scenario.gravel.radius_max)
-    h = surface_height(model, state, 2.0 * d, 2.0 * d, bn.length, bn.width)
-    bulk = bulk_packing(model, state, bn.length, bn.width, d)
+    h, bulk = _surface_and_packing(scenario, model, state)
     old = bed.report
     report = dict(old, surface_height_m=h, packing_fraction=bulk.packing_fraction, equivalent_height_m=bulk.height,
                   dt_s=dt, settled=bool(old.get("settled", True) and settled),
