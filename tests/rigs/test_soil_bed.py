@@ -105,10 +105,14 @@ def test_a_bed_is_settled_again_under_other_contact_keys(bed, tmp_path):
     its own weight through the same contact network, so each contact force stays about the same
     and its Hertz overlap, delta = (3 F / (4 E* sqrt(R)))^(2/3) (Johnson 1985, eq. 4.23), grows
     by (E*_before / E*_after)^(2/3) = 10^(2/3) = 4.64; the grains move by a small part of their
-    radius.  Measured here: the median ratio over the 233 contacts kept (of 259 before, 282
-    after: the softer bed touches at more points, which share the load) 4.34, the median grain
-    moved 0.64 mm (5 % of the smallest radius; 0.015 mm when only the contact histories are
-    reset, at the same modulus), the surface 1.0 mm lower (the softer contacts' overlaps)."""
+    radius.  The softer bed touches at more points, which share the load, so the ratio falls
+    below that.  Measured over seeds 0-3 of this bed (contacts kept 233-263 of 255-285, 0.90-0.95
+    of them; after, 282-327): median overlap ratio 4.34 / 4.36 / 3.99 / 4.26 (4.24 +- 0.17; the
+    band is 3 standard deviations: 3.73-4.75, which holds 10^(2/3) and excludes a linear law's 10
+    and a Rayleigh-like 10^(1/2)), median grain moved 0.053 / 0.042 / 0.039 / 0.037 r_min (0.015 mm
+    when only the contact histories are reset, at the same modulus), surface change -0.082 /
+    -0.061 / -0.154 / -0.051 r_min (-0.087 +- 0.046: lower on every seed, the softer contacts'
+    overlaps)."""
     p = tmp_path / "bed.h5"
     save_bed(p, bed)
     softer = _small(gravel__young=1e7, bed__file=str(p), bed__resettle=True)
@@ -121,12 +125,12 @@ def test_a_bed_is_settled_again_under_other_contact_keys(bed, tmp_path):
     assert again.state.time == 0.0 and again.report["settled"]
     before, after = _sphere_overlaps(bed), _sphere_overlaps(again)
     both = sorted(before.keys() & after.keys())
-    assert len(both) > 0.8 * len(before)
+    assert len(both) > 0.8 * len(before)          # 0.93 +- 0.02 over the four seeds
     ratio = np.median([after[k] / before[k] for k in both])
-    assert ratio == pytest.approx(10 ** (2 / 3), rel=0.1)
+    assert 4.24 - 3 * 0.17 < ratio < 4.24 + 3 * 0.17
     moved = np.linalg.norm(again.state.body_position - bed.state.body_position, axis=1)
-    assert np.median(moved) < 0.1 * 0.012
-    assert -0.25 * 0.012 < again.report["surface_height_m"] - bed.report["surface_height_m"] < 0.0
+    assert np.median(moved) < 0.1 * 0.012          # 0.043 +- 0.007 r_min over the four seeds
+    assert (-0.087 - 3 * 0.046) * 0.012 < again.report["surface_height_m"] - bed.report["surface_height_m"] < 0.0
     # the run's bed file has the new contact keys: it loads as it is, without a second settle
     back = load_bed(path, softer)
     np.testing.assert_array_equal(back.state.body_position, again.state.body_position)
