@@ -344,7 +344,11 @@ def _steady_section(runs, labels) -> Section:
               ("vertical force / load", "vertical_force_over_load"),
               ("sinkage / paper's 53.6 mm", "sinkage_over_paper"),
               ("rut mean displacement (m)", "rut_mean_displacement_m"),
-              ("berm mean displacement (m)", "berm_mean_displacement_m")]
+              ("berm mean displacement (m)", "berm_mean_displacement_m"),
+              ("net traction ratio DP / W", "traction.net_traction_ratio"),
+              ("gross traction ratio T / (R W)", "traction.gross_traction_ratio"),
+              ("motion resistance ratio", "traction.motion_resistance_ratio"),
+              ("tractive efficiency", "traction.tractive_efficiency")]
     rows += [[Cell(label)] + [c for i in range(n) for c in (_cell(runs, i, key), Cell(""), Cell(""))]
              for label, key in single]
     return Section("steady", "Steady window",

@@ -503,6 +503,7 @@ def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
     summary = {
         "rutlab_version": rutlab.__version__, "scenario": scenario.run.name,
         "steady": stats, "steadiness": steady, "load_N": scenario.test.load, "slip_set": scenario.test.slip,
+        "traction": tire_test.traction_ratios(scenario, history),
         "vertical_force_over_load": stats["vertical_force_N"]["mean"] / scenario.test.load
         if scenario.test.load > 0 else None,
         "paper_sinkage_m": PAPER_SINKAGE, "sinkage_over_paper": sink / PAPER_SINKAGE,

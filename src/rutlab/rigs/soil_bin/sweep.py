@@ -22,8 +22,9 @@ Sweep directory (``SWEEP_DIR``):
   (:func:`rutlab.rigs.soil_bin.bed.signature`: ``[gravel]``, ``[bin]``, ``[bed]``, ``run.seed``),
   prepared once on a worker; one bed when only non-bed keys are swept (none when the scenario
   names its own ``bed.file``);
-* ``sweep.csv``: one row per combination (:data:`CSV_STEADY` steady means and standard
-  deviations, status, wall time, run directory, error), rewritten atomically as runs complete;
+* ``sweep.csv``: one row per combination (:data:`CSV_STEADY` steady means, standard
+  deviations and intervals, the :data:`CSV_TRACTION` ratios, status, wall time, run directory,
+  error), rewritten atomically as runs complete;
 * ``plots/``: drawbar pull, torque and sinkage against the first swept key, one line per value
   of the others (:mod:`rutlab.rigs.soil_bin.sweep_plots`).
 
@@ -76,6 +77,9 @@ CSV_STEADY = ("vertical_force_N", "tractive_force_N", "torque_Nm", "sinkage_m")
 standard deviation, ``<name>_ci95`` the half-width of the mean's 95 % interval)."""
 MAX_RANGE_VALUES = 10000
 """Largest number of values a ``start:stop:step`` range may give (a guard against typos)."""
+CSV_TRACTION = ("net_traction_ratio", "gross_traction_ratio", "motion_resistance_ratio", "tractive_efficiency")
+"""Traction ratios of ``summary.json`` ``traction`` in sweep.csv
+(:func:`rutlab.rigs.soil_bin.tire_test.traction_ratios`; empty for a run of an older rutlab)."""
 RESUMED_STATUSES = ("preparing", "running", "stopped")
 """Run statuses a re-run sweep continues (:func:`rutlab.rigs.soil_bin.run.resume_run`)."""
 
@@ -293,6 +297,8 @@ def _row(c: Combination, status: str, summary: dict | None = None, error: str = 
             row[k] = summary["steady"][k]["mean"]
             row[f"{k}_std"] = summary["steady"][k]["std"]
             row[f"{k}_ci95"] = summary["steady"][k].get("ci95")       # None: a summary of an older rutlab
+        for k in CSV_TRACTION:
+            row[k] = summary.get("traction", {}).get(k)
         row["steady"] = summary.get("steadiness", {}).get("steady")
         row["wall_s"] = summary["wall_s"]
     return row
@@ -305,7 +311,8 @@ def _failed_row(c: Combination) -> dict:
 
 def _write(sweep_dir: Path, params: Sequence[Param], combos: list[Combination], rows: dict) -> None:
     columns = ["name", *(p.key for p in params), "status"]
-    columns += [c for k in CSV_STEADY for c in (k, f"{k}_std", f"{k}_ci95")] + ["steady", "wall_s", "run_dir", "error"]
+    columns += [c for k in CSV_STEADY for c in (k, f"{k}_std", f"{k}_ci95")] + list(CSV_TRACTION)
+    columns += ["steady", "wall_s", "run_dir", "error"]
     write_csv_atomic(sweep_dir / "sweep.csv", columns, [[rows[c.name].get(k) for k in columns] for c in combos])
     done = [rows[c.name] for c in combos if rows[c.name]["status"] == "finished"]
     if done:

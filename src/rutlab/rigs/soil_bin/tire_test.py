@@ -419,3 +419,34 @@ def steady_statistics(scenario, history: dict) -> dict:
         out[key] = {"mean": float(np.nanmean(v)), "std": float(np.nanstd(v)),
                     "ci95": mean_interval(v)["half_width"]}
     return out
+
+
+def traction_ratios(scenario, history: dict) -> dict:
+    """The tractive performance over the steady window, in the dimensionless forms of the
+    traction literature (ASAE/ASABE D497 and Brixius 1987, as used by Wong, Theory of Ground
+    Vehicles, 4th ed. 2008, ch. 3 and 5), with W the window mean of the measured vertical
+    force (the dynamic load), DP the drawbar pull, T the drive torque and R the radius of the
+    slip's definition (``Scenario.reference_radius``):
+
+    * net traction ratio NTR = DP / W;
+    * gross traction ratio GTR = T / (R W) (the torque's traction at R);
+    * motion resistance ratio MRR = GTR - NTR (the resistance of the rolling wheel, from the
+      torque balance GT = DP + MR);
+    * tractive efficiency TE = P_out / P_in = mean(DP v) / mean(T omega) over the window rows,
+      v and omega the rim's measured forward velocity and spin (None where the input power is
+      not positive, e.g. a towed wheel).  At steady v and omega, TE = (NTR / GTR)(1 - s)
+      with s = 1 - v / (omega R).
+    """
+    t0, t1 = steady_window(scenario, history)
+    t = np.asarray(history["time_s"])
+    sel = (t >= t0) & (t <= t1)
+    col = lambda k: np.asarray(history[k], dtype=float)[sel]  # noqa: E731
+    w, dp, torque = np.nanmean(col("vertical_force_N")), np.nanmean(col("tractive_force_N")), np.nanmean(col("torque_Nm"))
+    r = scenario.reference_radius
+    p_in = float(np.nanmean(col("torque_Nm") * col("spin_rad_s")))
+    p_out = float(np.nanmean(col("tractive_force_N") * col("rim_vx_m_s")))
+    ntr, gtr = (float(dp / w), float(torque / (r * w))) if w > 0 else (None, None)
+    return {"load_N": float(w), "radius_m": r, "net_traction_ratio": ntr, "gross_traction_ratio": gtr,
+            "motion_resistance_ratio": None if ntr is None else gtr - ntr,
+            "tractive_efficiency": p_out / p_in if p_in > 0 else None,
+            "input_power_W": p_in, "output_power_W": p_out}
