@@ -20,6 +20,7 @@ import csv
 import json
 
 import numba
+import numpy as np
 import pytest
 from matplotlib.image import imread
 
@@ -265,18 +266,24 @@ def test_failed_run_is_reported_and_a_stopped_run_resumed(sweep, tmp_path, capsy
 
 def test_sweep_plot_error_bars_are_the_mean_intervals_and_open_markers_not_steady():
     """The DP-slip plot: error bars are each point's ``_ci95`` (the 95 % interval of the window
-    mean), filled markers the steady runs, open markers the others (issue 17 §3: steady at every
-    slip, the flag shown on the plot)."""
+    mean; none where the window had too few effective samples), behind them a pale bar of +- the
+    window's row standard deviation for every run, filled markers the steady runs, open markers
+    the others (issue 17 §3: steady at every slip, the flag shown on the plot)."""
     from rutlab.rigs.soil_bin.sweep_plots import sweep_figures
 
     rows = [{"test.slip": s, "steady": st, "tractive_force_N": dp, "tractive_force_N_ci95": h,
-             "torque_Nm": 1.0, "torque_Nm_ci95": 0.1, "sinkage_m": 0.02, "sinkage_m_ci95": 1e-3}
-            for s, st, dp, h in ((0.0, True, -300.0, 50.0), (0.2, False, 3000.0, 400.0))]
+             "tractive_force_N_std": sd, "torque_Nm": 1.0, "torque_Nm_ci95": 0.1, "torque_Nm_std": 0.5,
+             "sinkage_m": 0.02, "sinkage_m_ci95": 1e-3, "sinkage_m_std": 2e-3}
+            for s, st, dp, h, sd in ((0.0, True, -300.0, 50.0, 200.0), (0.2, False, 3000.0, None, 900.0))]
     name, fig = sweep_figures(rows, [("test.slip", "slip")])[0]
     assert name == "dp_slip.png"
     ax = fig.axes[0]
-    bars = [c for c in ax.collections if c.get_segments()]
-    ends = sorted((seg[0][1], seg[1][1]) for seg in bars[0].get_segments())
-    assert ends == [(-350.0, -250.0), (2600.0, 3400.0)]
+    bars = [c for c in ax.collections if len(c.get_segments())]
+    # the interval: only where it is finite (the second run's window had too few samples)
+    ends = sorted((seg[0][1], seg[1][1]) for seg in bars[0].get_segments() if len(seg) == 2 and np.all(np.isfinite(seg)))
+    assert ends == [(-350.0, -250.0)]
+    # behind it the window std of every run, the interval's absence notwithstanding
+    spread = sorted((seg[0][1], seg[1][1]) for seg in bars[1].get_segments() if len(seg) == 2 and np.all(np.isfinite(seg)))
+    assert spread == [(-500.0, -100.0), (2100.0, 3900.0)]
     filled = {tuple(line.get_xdata()): line.get_markerfacecolor() for line in ax.lines if len(line.get_xdata())}
     assert filled[(0.2,)] == "white" and filled[(0.0,)] != "white"

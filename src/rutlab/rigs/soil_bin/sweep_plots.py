@@ -10,7 +10,9 @@ Files written, ``<x>`` being the label of the first swept key (``slip`` for ``te
 One line per combination of the other swept keys' values (the legend names them).  The error
 bars are the 95 % confidence interval of each window mean (``<column>_ci95``, batch means of the
 correlated rows, :func:`rutlab.rigs.soil_bin.steadiness.mean_interval`): the uncertainty of the
-point, not the signal's fluctuation (``<column>_std``, in sweep.csv).  A filled marker is a run
+point.  Behind them, wide and pale, the signal's fluctuation over the window (+- ``<column>_std``,
+the rows' standard deviation): it stays when the window is too short for a finite interval
+(``<column>_ci95`` empty), so such a point still shows how much its signal wandered.  A filled marker is a run
 whose window is steady by every criterion of :mod:`rutlab.rigs.soil_bin.steadiness`, an open one
 a run that is not (shown) steady: its point is not a result.  Runs of an older rutlab without
 these fields are drawn open and without an error bar.  Figures use the Agg canvas and are
@@ -76,10 +78,13 @@ def sweep_figures(rows: Sequence[Mapping], keys: Sequence[tuple[str, str]]) -> l
             steady = np.array([r.get("steady") is True for r in group])
             color = f"C{i % 10}"
             ax.errorbar(x, y, yerr=err, color=color, marker="none", lw=1.2, capsize=3, label=label)
+            spread = factor * np.array([_interval(r, f"{column}_std") for r in group])
+            ax.errorbar(x, y, yerr=spread, color=color, fmt="none", lw=4, alpha=0.2, capsize=0)
             ax.plot(x[steady], y[steady], "o", ms=5, color=color)
             ax.plot(x[~steady], y[~steady], "o", ms=5, mfc="white", color=color)
         ax.plot([], [], "o", ms=5, color="0.3", label="steady")
         ax.plot([], [], "o", ms=5, mfc="white", color="0.3", label="not steady")
+        ax.plot([], [], "-", lw=4, alpha=0.2, color="0.3", label="+- window std")
         ax.set_xlabel(x_label)
         ax.set_ylabel(ylabel)
         ax.grid(True, lw=0.4, alpha=0.5)
