@@ -208,6 +208,36 @@ def test_run_and_resume_refuse_to_lose_or_mix_work(reference, bed_file, tmp_path
         resume_run(tmp_path / "nothing")
 
 
+def test_a_run_stopped_by_an_overlap_bound_continues_with_a_raised_bound_bit_identically(reference, bed_file,
+                                                                                          tmp_path):
+    """A sphere-tire overlap bound below the tiny case's overlaps (0.1 r: its soft tread meets
+    the bed while inflating, before the first checkpoint after the start) stops the run with a
+    diagnosis that names the scenario key (tire.overlap_bound, not the solver's
+    health.surface_overlap) and says how to go on; with the reference's bound (0.8) written into
+    scenario.toml, ``rutlab resume`` continues from the last good checkpoint and ends bit for bit
+    as the reference run: a health bound decides only when a run stops (RESUMABLE_KEYS)."""
+    from rutlab.core.errors import NumericalError
+
+    ref, _ = reference
+    data = {k: dict(v) for k, v in CASE.items()}
+    data["bed"]["file"] = str(bed_file)
+    data["tire"]["overlap_bound"] = 0.1
+    out = tmp_path / "run"
+    with pytest.raises(NumericalError) as err:
+        run_scenario(scenario_from_dict(data), out)
+    diag = json.loads((out / "diagnostic.json").read_text())
+    assert diag["what"] == "overlap" and diag["solver"] == "coupling" and diag["bound"] == 0.1
+    assert "tire.overlap_bound" in diag["hint"] and "health." not in diag["hint"]
+    assert "rutlab resume" in diag["hint"] and "tire.overlap_bound" in str(err.value)
+    assert 0.0 <= diag["last_good_checkpoint"]["time_s"] < diag["time"]
+    text = (out / "scenario.toml").read_text()
+    assert text.count("overlap_bound = 0.1\n") == 1
+    (out / "scenario.toml").write_text(text.replace("overlap_bound = 0.1\n", "overlap_bound = 0.8\n"))
+    summary = resume_run(out)
+    assert summary["run_segments"] == 2
+    _same_run(ref, out)
+
+
 @pytest.fixture(scope="module")
 def stopped(bed_file, tmp_path_factory):
     """A run stopped at 3 ms (inflating, the tire touching the bed), to be doctored and resumed."""

@@ -198,9 +198,12 @@ BED_CHECKPOINT = "bed-checkpoint.h5"
 """The checkpoint of a bed preparation in progress (removed once bed.h5 is written)."""
 TIMING_COLUMNS = ("time_s", "wall_s_per_step")
 """Columns of timing.csv: the wall time per coupled step over each history interval."""
-RESUMABLE_KEYS = ("run.threads", "run.progress")
+RESUMABLE_KEYS = ("run.threads", "run.progress", "run.overlap_bound", "tire.overlap_bound")
 """Scenario keys that may differ between a checkpoint and the run directory's scenario.toml when a
-run is resumed (they do not change the results)."""
+run is resumed (they do not change the results): the thread count, the progress bar and the
+health check's overlap bounds, which only decide when a run stops (a run that failed on one
+continues from its last good checkpoint with a raised bound, bit for bit as a run started with
+it)."""
 
 
 def _write_status(run_dir: Path, status: str, state=None, **extra) -> None:
@@ -366,6 +369,30 @@ def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
             progress.stop()
 
 
+SCENARIO_TERMS = (
+    ("health.surface_overlap", "tire.overlap_bound"),
+    ("health.overlap", "run.overlap_bound"),
+    ("raise the Young's modulus of the surface or gravel material", "raise tire.tread_young or gravel.young"),
+    ("raise the Young's modulus (", "raise gravel.young ("),
+    ("reduce dt to", "reduce run.dt to"),
+)
+"""The solvers' names in a health check's cause and hint, and the scenario keys that set them."""
+
+
+def _in_scenario_terms(exc: NumericalError) -> None:
+    """Name the scenario's keys in ``exc``'s cause and hint (:data:`SCENARIO_TERMS`), and say that a
+    raised overlap bound continues the run from its last good checkpoint (:data:`RESUMABLE_KEYS`)."""
+    for field in ("cause", "hint"):
+        text = getattr(exc, field)
+        if text:
+            for solver_name, key in SCENARIO_TERMS:
+                text = text.replace(solver_name, key)
+            setattr(exc, field, text)
+    if exc.what == "overlap" and exc.hint:
+        exc.hint += ("; a raised bound continues this run: edit it in the run directory's scenario.toml and run "
+                     "rutlab resume RUN_DIR (from the last good checkpoint)")
+
+
 def health_bounds(scenario) -> CouplingHealthBounds:
     """The health bounds of the test: the scenario's sphere-sphere and sphere-tire overlap
     bounds and the drive speed (the tread's speed, forward speed + spin x outer radius)."""
@@ -440,6 +467,7 @@ def _run_test(scenario, run_dir, model, state, rig, history, series, session, pr
     try:
         reason = run_loop(loop, state, schedule, halt)
     except NumericalError as exc:
+        _in_scenario_terms(exc)
         diagnostic = dict(exc.diagnostic)
         diagnostic["last_good_checkpoint"] = {"file": str(run_dir / "checkpoint.h5"),
                                               "time_s": session["checkpoint_time_s"],
