@@ -24,6 +24,9 @@ import matplotlib
 import numpy as np
 from scipy.optimize import least_squares
 
+from rutlab.rigs.scenario import load_scenario
+from rutlab.rigs.soil_bin.tire_test import traction_ratios
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
@@ -54,8 +57,8 @@ def run_row(d: Path) -> dict:
         v = h[col][w] * scale
         blocks = np.array([v[block == b].mean() for b in range(nb)])
         row[col] = (v.mean(), blocks.std(ddof=1), blocks.std(ddof=1) / np.sqrt(nb))
-    p_in = np.mean(h["torque_Nm"][w] * h["spin_rad_s"][w])
-    row["efficiency"] = np.mean(h["tractive_force_N"][w] * h["rim_vx_m_s"][w]) / p_in if p_in > 0 else np.nan
+    traction = traction_ratios(load_scenario(d / "scenario.toml"), {k: h[k] for k in h.dtype.names})
+    row["efficiency"] = traction["tractive_efficiency"] if traction["tractive_efficiency"] is not None else np.nan
     return row
 
 

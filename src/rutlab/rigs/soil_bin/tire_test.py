@@ -403,13 +403,18 @@ def steady_window(scenario, history: dict) -> tuple[float, float]:
     return float(t[inside][0]), float(t[-1])
 
 
+def _window_rows(scenario, history: dict) -> tuple[tuple[float, float], np.ndarray]:
+    """The steady window (t0, t1) and the mask of its history rows."""
+    t0, t1 = steady_window(scenario, history)
+    t = np.asarray(history["time_s"])
+    return (t0, t1), (t >= t0) & (t <= t1)
+
+
 def steady_statistics(scenario, history: dict) -> dict:
     """Over the steady window, for each reported quantity: its mean, the standard deviation of its
     rows (the signal's fluctuation) and ``ci95``, the half-width of the 95 % confidence interval
     of the mean (batch means of the correlated rows, :func:`steadiness.mean_interval`)."""
-    t0, t1 = steady_window(scenario, history)
-    t = np.asarray(history["time_s"])
-    sel = (t >= t0) & (t <= t1)
+    (t0, t1), sel = _window_rows(scenario, history)
     out = {"window_s": [t0, t1], "window_travel_m": scenario.test.steady_window, "samples": int(sel.sum())}
     for key in ("vertical_force_N", "tractive_force_N", "terrain_force_x_N", "torque_Nm", "terrain_torque_Nm",
                 "damper_force_N", "sinkage_m", "deflection_m", "slip"):
@@ -437,9 +442,7 @@ def traction_ratios(scenario, history: dict) -> dict:
       not positive, e.g. a towed wheel).  At steady v and omega, TE = (NTR / GTR)(1 - s)
       with s = 1 - v / (omega R).
     """
-    t0, t1 = steady_window(scenario, history)
-    t = np.asarray(history["time_s"])
-    sel = (t >= t0) & (t <= t1)
+    _, sel = _window_rows(scenario, history)
     col = lambda k: np.asarray(history[k], dtype=float)[sel]  # noqa: E731
     w, dp, torque = np.nanmean(col("vertical_force_N")), np.nanmean(col("tractive_force_N")), np.nanmean(col("torque_Nm"))
     r = scenario.reference_radius
