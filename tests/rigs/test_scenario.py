@@ -39,6 +39,7 @@ def test_builtin_and_paper_scenarios_load():
     long = load_scenario(ROOT / "examples" / "steady_long.toml")
     assert long.test.steady_window == 1.2 and long.test.travel == 2.0 and long.bin.length == pytest.approx(7 * 0.425)
     assert long.gravel == steady.gravel and long.active == steady.active and long.tire == steady.tire
+    assert steady.test.damper_release == long.test.damper_release == 0.08     # docs/soil-bin.md §4
 
 
 def test_bin_too_short_is_named():

@@ -25,8 +25,14 @@ Sweep directory (``SWEEP_DIR``):
 * ``sweep.csv``: one row per combination (:data:`CSV_STEADY` steady means, standard
   deviations and intervals, the :data:`CSV_TRACTION` ratios, status, wall time, run directory,
   error), rewritten atomically as runs complete;
+* ``replicates.csv`` (when ``run.seed`` is swept): the seeds as independent replications of
+  each combination of the other keys (:mod:`rutlab.rigs.soil_bin.replicates`): across-seed means
+  with their t intervals, the steadiness trends pooled over the seeds, and the pooled
+  ``steady`` flag;
 * ``plots/``: drawbar pull, torque and sinkage against the first swept key, one line per value
-  of the others (:mod:`rutlab.rigs.soil_bin.sweep_plots`).
+  of the others (:mod:`rutlab.rigs.soil_bin.sweep_plots`); with ``run.seed`` and other keys
+  swept, one point per combination of the others: the seeds' mean, its across-seed interval and
+  the pooled steady flag.
 
 Re-running a sweep skips finished runs, resumes stopped or killed ones from their checkpoint
 (bit-identically, :func:`rutlab.rigs.soil_bin.run.resume_run`) and reports failed ones (numerical
@@ -64,6 +70,8 @@ from rutlab.core.output import write_csv_atomic
 from rutlab.core.threads import set_threads
 from rutlab.rigs.soil_bin.bed import BedCheckpoints, prepare_bed, save_bed, signature
 from rutlab.rigs.soil_bin.preflight import preflight
+from rutlab.rigs.soil_bin.replicates import (SEED_KEY, STEADY_COLUMNS, TRACTION_COLUMNS, replicate_columns,
+                                              replicate_rows)
 from rutlab.rigs.scenario import Scenario, absolute_paths, load_scenario, scenario_from_dict
 from rutlab.rigs.soil_bin.run import RESUMABLE_KEYS, resume_run, run_scenario
 from rutlab.rigs.soil_bin.sweep_plots import plot_sweep
@@ -72,12 +80,12 @@ ALIASES = {"slip": "test.slip", "load": "test.load", "velocity": "test.velocity"
 """Short names of the most swept keys."""
 FIXED_KEYS = ("run.progress",)
 """Keys the sweep sets itself (no progress bars in workers)."""
-CSV_STEADY = ("vertical_force_N", "tractive_force_N", "torque_Nm", "sinkage_m")
+CSV_STEADY = STEADY_COLUMNS
 """Steady-window quantities of ``summary.json`` in sweep.csv (mean, ``<name>_std`` the rows'
 standard deviation, ``<name>_ci95`` the half-width of the mean's 95 % interval)."""
 MAX_RANGE_VALUES = 10000
 """Largest number of values a ``start:stop:step`` range may give (a guard against typos)."""
-CSV_TRACTION = ("net_traction_ratio", "gross_traction_ratio", "motion_resistance_ratio", "tractive_efficiency")
+CSV_TRACTION = TRACTION_COLUMNS
 """Traction ratios of ``summary.json`` ``traction`` in sweep.csv
 (:func:`rutlab.rigs.soil_bin.tire_test.traction_ratios`; empty for a run of an older rutlab)."""
 RESUMED_STATUSES = ("preparing", "running", "stopped")
@@ -315,8 +323,16 @@ def _write(sweep_dir: Path, params: Sequence[Param], combos: list[Combination], 
     columns += ["steady", "wall_s", "run_dir", "error"]
     write_csv_atomic(sweep_dir / "sweep.csv", columns, [[rows[c.name].get(k) for k in columns] for c in combos])
     done = [rows[c.name] for c in combos if rows[c.name]["status"] == "finished"]
+    keys = [(p.key, p.label) for p in params]
+    if done and SEED_KEY in (k for k, _ in keys):
+        summaries = {r["name"]: json.loads((Path(r["run_dir"]) / "summary.json").read_text()) for r in done}
+        replicated = replicate_rows(done, summaries, [k for k, _ in keys])
+        rep_columns = replicate_columns([k for k, _ in keys])
+        write_csv_atomic(sweep_dir / "replicates.csv", rep_columns, [[r.get(k) for k in rep_columns] for r in replicated])
+        if len(keys) > 1:                   # the seeds' means, not one line per seed
+            done, keys = replicated, [(k, lab) for k, lab in keys if k != SEED_KEY]
     if done:
-        plot_sweep(done, [(p.key, p.label) for p in params], sweep_dir / "plots")
+        plot_sweep(done, keys, sweep_dir / "plots")
 
 
 def _compute(client, todo: list[Combination], record: Callable[[Combination, dict], None],
