@@ -132,7 +132,7 @@ def test_a_sweep_over_seeds_writes_replicates_and_plots_the_seed_means(tmp_path)
     seeds' mean, sd and t interval, the pooled trends and flag; the DP plot draws the means."""
     from types import SimpleNamespace
 
-    from rutlab.rigs.soil_bin.sweep import _write, parse_param
+    from rutlab.rigs.soil_bin.sweep import _replicate_lines, _write, parse_param
 
     params = [parse_param("slip=0,0.2"), parse_param("run.seed=0,1,2")]
     rng = np.random.default_rng(9)
@@ -160,3 +160,6 @@ def test_a_sweep_over_seeds_writes_replicates_and_plots_the_seed_means(tmp_path)
         assert float(r["tractive_force_N_sd"]) == m["sd"]
         assert r["steady"] in ("True", "False") and r["drawbar_pull_trend_ok"] in ("True", "False")
     assert (tmp_path / "plots" / "dp_slip.png").exists()
+    lines = _replicate_lines(tmp_path / "replicates.csv", params[:1])
+    m = across_seeds(means[0.2])
+    assert lines[1].startswith(f"  slip=0.2: 3 seeds, drawbar pull {m['mean']:.4g} +- {m['ci95']:.3g} N, sinkage ")

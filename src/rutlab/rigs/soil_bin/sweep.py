@@ -50,6 +50,7 @@ with as many workers as cores).  Workers of an external cluster should be starte
 from __future__ import annotations
 
 import copy
+import csv
 import functools
 import hashlib
 import itertools
@@ -377,8 +378,9 @@ def run_sweep(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenari
     retry_failed : start failed runs again from scratch instead of reporting them.
     report : called with one line per event (start, each run done).
     Returns ``runs`` (combinations), ``finished`` and ``failed`` (runs in that state now, this
-    sweep or an earlier one), ``skipped`` (not run this time: finished or failed before) and
-    ``sweep_csv``.  No run starts unless every combination is valid.
+    sweep or an earlier one), ``skipped`` (not run this time: finished or failed before),
+    ``sweep_csv`` and, when ``run.seed`` is swept, ``replicates_csv`` (each replicated point is
+    also reported).  No run starts unless every combination is valid.
     """
     if workers is not None and not (isinstance(workers, int) and workers >= 1):
         raise InputError("--workers", workers, "an integer >= 1 (LocalCluster worker processes)")
@@ -410,5 +412,29 @@ def run_sweep(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenari
         with _client(scheduler, workers, threads) as client:
             _compute(client, todo, record, say)
     statuses = [rows[c.name]["status"] for c in combos]
-    return {"runs": len(combos), "finished": statuses.count("finished"), "failed": statuses.count("failed"),
-            "skipped": skipped, "sweep_csv": str(sweep_dir / "sweep.csv")}
+    result = {"runs": len(combos), "finished": statuses.count("finished"), "failed": statuses.count("failed"),
+              "skipped": skipped, "sweep_csv": str(sweep_dir / "sweep.csv")}
+    if (sweep_dir / "replicates.csv").is_file() and any(p.key == SEED_KEY for p in params):
+        result["replicates_csv"] = str(sweep_dir / "replicates.csv")
+        for line in _replicate_lines(sweep_dir / "replicates.csv", [p for p in params if p.key != SEED_KEY]):
+            say(line)
+    return result
+
+
+def _replicate_lines(path: Path, others: Sequence[Param]) -> list[str]:
+    """One line per replicated point of replicates.csv: its seeds' mean drawbar pull and sinkage
+    with their 95 % intervals, and the pooled steady flag with the criteria that fail."""
+    def pm(row, key, scale, unit):
+        half = row[f"{key}_ci95"]
+        return f"{scale * float(row[key]):.4g}" + (f" +- {scale * float(half):.3g}" if half else "") + f" {unit}"
+
+    lines = []
+    with path.open(newline="") as fh:
+        for row in csv.DictReader(fh):
+            name = "_".join(f"{p.label}={row[p.key]}" for p in others) or "all"
+            failing = [n for n in ("sinkage_trend", "vertical_force_trend", "drawbar_pull_trend")
+                       if row[f"{n}_ok"] != "True"]
+            flag = "steady" if row["steady"] == "True" else "not steady (" + (", ".join(failing) or "window") + ")"
+            lines.append(f"  {name}: {row['runs']} seeds, drawbar pull {pm(row, 'tractive_force_N', 1.0, 'N')}, "
+                         f"sinkage {pm(row, 'sinkage_m', 1e3, 'mm')}, {flag}")
+    return lines
