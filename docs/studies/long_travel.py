@@ -44,13 +44,14 @@ def main(out: str, runs: list[str]) -> None:
     for i, d in enumerate(map(Path, runs)):
         summary = json.loads((d / "summary.json").read_text())
         summaries.append(summary)
+        seed = load_scenario(d / "scenario.toml").run.seed
         h = np.genfromtxt(d / "history.csv", delimiter=",", names=True)
         centre, means = blocks(h)
         t0, t1 = summary["steady"]["window_s"]
         x0 = np.interp(t0, h["time_s"], h["rim_x_m"]) - h["rim_x_m"][0]
         x1 = np.interp(t1, h["time_s"], h["rim_x_m"]) - h["rim_x_m"][0]
         st = summary["steadiness"]
-        print(f"\n{d.name}: seed {load_scenario(d / 'scenario.toml').run.seed}, wall {summary['wall_s']:.0f} s, window "
+        print(f"\n{d.name}: seed {seed}, wall {summary['wall_s']:.0f} s, window "
               f"{x0:.2f}-{x1:.2f} m of travel, steady {st['steady']}")
         for name, c in st["criteria"].items():
             ci = c.get("ci95")
@@ -62,7 +63,7 @@ def main(out: str, runs: list[str]) -> None:
             print(f"| {x - BLOCK / 2:.1f}-{x + BLOCK / 2:.1f} | "
                   + " | ".join(f"{means[c][b]:,.1f}" if f > 1 else f"{means[c][b]:,.0f}" for c, _, f in COLUMNS) + " |")
         for ax, (c, label, f) in zip(axes, COLUMNS):
-            ax.plot(centre, means[c], "o-", ms=3, lw=1, color=f"C{i}", label=d.name)
+            ax.plot(centre, means[c], "o-", ms=3, lw=1, color=f"C{i}", label=f"seed {seed}")
             ax.axvspan(x0, x1, color=f"C{i}", alpha=0.06)
             ax.set_ylabel(label)
             ax.grid(True, lw=0.4, alpha=0.5)

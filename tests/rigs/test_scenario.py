@@ -40,6 +40,9 @@ def test_builtin_and_paper_scenarios_load():
     assert long.test.steady_window == 1.2 and long.test.travel == 2.0 and long.bin.length == pytest.approx(7 * 0.425)
     assert long.gravel == steady.gravel and long.active == steady.active and long.tire == steady.tire
     assert steady.test.damper_release == long.test.damper_release == 0.08     # docs/soil-bin.md §4
+    three = load_scenario(ROOT / "examples" / "steady_3m.toml")
+    assert three.test.travel == 3.0 and three.test.steady_window == 2.4 and three.bin.length == pytest.approx(10 * 0.425)
+    assert three.gravel == steady.gravel and three.active == steady.active and three.test.damper_release == 0.08
 
 
 def test_bin_too_short_is_named():
