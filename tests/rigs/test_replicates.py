@@ -14,20 +14,12 @@ import math
 
 import numpy as np
 import pytest
+from synthetic import ar1 as _ar1
 
 from rutlab.rigs.soil_bin.replicates import across_seeds, pooled_trend, replicate
 from rutlab.rigs.soil_bin.steadiness import FORCE_TREND, steadiness
 
 LOAD = 10163.0
-
-
-def _ar1(rng, n, sigma, rho):
-    e = rng.normal(0.0, sigma * np.sqrt(1.0 - rho * rho), n)
-    out = np.empty(n)
-    out[0] = rng.normal(0.0, sigma)
-    for i in range(1, n):
-        out[i] = rho * out[i - 1] + e[i]
-    return out
 
 
 def _history(rng, dp_slope=0.0, dp_sigma=0.01, rho=0.5, n=120, travel=0.6):

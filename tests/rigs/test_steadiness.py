@@ -6,21 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from synthetic import ar1 as _ar1
 
 from rutlab.rigs.soil_bin.steadiness import (FORCE_TREND, SINKAGE_TREND, contact_length, failed, mean_interval,
                                              steadiness, trend)
 
 LOAD = 10163.0
-
-
-def _ar1(rng, n, sigma, rho):
-    """Stationary AR(1) noise of standard deviation sigma and lag-1 correlation rho."""
-    e = rng.normal(0.0, sigma * np.sqrt(1.0 - rho * rho), n)
-    out = np.empty(n)
-    out[0] = rng.normal(0.0, sigma)
-    for i in range(1, n):
-        out[i] = rho * out[i - 1] + e[i]
-    return out
 
 
 def _history(rng, sink_slope=0.0, fz_slope=0.0, dp_slope=0.0, n=120, travel=0.6, rho=0.5):
