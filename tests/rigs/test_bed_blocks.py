@@ -9,14 +9,23 @@
   interior slices were within +-1.9 (packing) and +-2.7 (floor pressure), so the test asks
   |z| <= 4, while the slices against the bin's end walls (a real seam: the wall layering)
   reached z = -1.1 to -23 in packing.
+* The copies keep the block's contact state (tangential and rolling histories): before the
+  final settle, the contact force and torque on every particle of an inner copy equal those on
+  its block particle to round-off (1e-9 of m g; with the histories dropped they differ by the
+  friction forces, a good part of m g), and only the particles by the end walls settle, so
+  that the number settled does not grow with the bin length.
 * A block file is reused for another bin length without preparing a block again, and refused
   with the differing keys when it was made for other gravel or another bin width.
 """
+
+import copy
 
 import numpy as np
 import pytest
 
 from rutlab.core.errors import InputError
+from rutlab.dem import active as dem_active
+from rutlab.dem.simulation import compute_forces
 from rutlab.rigs.scenario import Scenario
 from rutlab.rigs.soil_bin.bed import BLOCK_FILE, _tile_preparation, block_path, prepare_bed, save_bed
 from rutlab.rigs.soil_bin.bed_measures import x_profile
@@ -65,6 +74,45 @@ def test_the_tiled_bed_is_made_of_translated_copies_of_the_block(tiled):
     assert tiled.report["settled"] and tiled.report["particles"] == tiled.model.body_count
 
 
+def _block_particle(block, s, b):
+    """The block particle of which tiled particle b is a copy, and the copy's shift k."""
+    bx = block.state.body_position
+    k = np.round((s.body_position[b, 0] - bx[:, 0]) / BLOCK)
+    hit = np.flatnonzero(np.all(np.abs(s.body_position[b] - bx - np.outer(k, [BLOCK, 0, 0])) < 1e-12, axis=1))
+    return int(hit[0]), int(k[hit[0]])
+
+
+def test_the_copies_keep_the_block_contact_state(tiled):
+    block = tiled.block
+    prep = _tile_preparation(_scenario(), block)
+    m, s = prep.model, prep.state
+    zone = prep.info["tiling"]["end_zone_m"]
+    x = s.body_position[:, 0]
+    assert np.array_equal(s.body_active, (x < zone) | (x > LENGTH - zone)) and 0 < s.body_active.sum() < m.body_count
+    dem_active.set_active(m, s, np.ones(m.body_count, bool))
+    compute_forces(m, s, 0.0)
+    at_rest = copy.deepcopy(block.state)           # the copies start at rest: no damping forces
+    for a in (at_rest.body_velocity, at_rest.body_angular_momentum, at_rest.body_angular_velocity):
+        a[:] = 0.0
+    compute_forces(block.model, at_rest, 0.0)
+    weight = block.model.body_mass * 9.81
+    inner = np.flatnonzero((x > BLOCK) & (x < 2 * BLOCK))          # copy 1: every neighbour kept
+    assert inner.size > 50
+    for b in inner:
+        src, k = _block_particle(block, s, b)
+        assert k == 1
+        for field in ("body_force", "body_torque"):
+            tiled_v, block_v = getattr(s, field)[b], getattr(at_rest, field)[src]
+            assert np.allclose(tiled_v, block_v, rtol=0.0, atol=1e-9 * weight[src]), (field, b, tiled_v, block_v)
+    # the same without the carried histories: the friction forces are lost
+    s.pair_history[:] = 0.0
+    s.pair_rolling[:] = 0.0
+    compute_forces(m, s, 0.0)
+    gap = max(np.abs(s.body_force[b] - at_rest.body_force[_block_particle(block, s, b)[0]]).max() / weight[0]
+              for b in inner)
+    assert gap > 0.05
+
+
 def test_the_seams_between_copies_leave_no_mark(tiled):
     centres = np.round(np.arange(0.05, LENGTH - 0.049, 0.05), 6)
     slices = [(c - 0.025, c + 0.025) for c in centres]
@@ -89,6 +137,8 @@ def test_a_block_file_tiles_another_bin_and_is_checked(tiled, tmp_path):
     rep = longer.report["block"]
     assert rep["copies"] == 4 and rep["block_file"] == str(block_file)
     assert longer.report["settle_time_s"] == tiled.block.report["settle_time_s"]     # the block's, not redone
+    # the end zones are the same block particles at any length: what settles does not grow with it
+    assert rep["settled_particles"] == tiled.report["block"]["settled_particles"] < tiled.model.body_count / 2
     with pytest.raises(InputError) as e:
         prepare_bed(_scenario(width=0.3, block_file=str(block_file)))
     assert e.value.field == "bed.block_file" and "bin" in str(e.value) and "width" in str(e.value)

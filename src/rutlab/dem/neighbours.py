@@ -83,34 +83,37 @@ def _quiet_spheres(grid, period, sphere_active, k, out):
         out[i] = not sphere_active[i] and not hot[grid.cell_of[i]]
 
 
-@njit(cache=True, inline="always")
-def _copy_row(i, old_start, old_col, out, base, row_count, fill):
-    """Row i of the previous CSR list (``old_start``, ``old_col``): its length into
-    ``row_count[i]`` (fill=False) or its entries into ``out`` from ``base`` (fill=True)."""
-    a = old_start[i]
-    length = old_start[i + 1] - a
-    if fill:
-        for m in range(length):
-            out[base + m] = old_col[a + m]
-    else:
-        row_count[i] = length
+@njit(cache=True, parallel=True)
+def _copy_rows(rows, old_start, old_col, start, out, fill):
+    """The rows ``rows`` of the previous CSR list (``old_start``, ``old_col``): their lengths into
+    ``start[i]`` (fill=False) or their entries into ``out`` from ``start[i]`` (fill=True)."""
+    for m in prange(rows.shape[0]):
+        i = rows[m]
+        a = old_start[i]
+        length = old_start[i + 1] - a
+        if fill:
+            base = start[i]
+            for q in range(length):
+                out[base + q] = old_col[a + q]
+        else:
+            start[i] = length
 
 
 @njit(cache=True, parallel=True)
-def _pairs(position, radius, body, skin, grid, period, quiet, old_start, old_col, row_count, out_j, fill):
-    """Count (fill=False) or fill (fill=True) the half list (``grid`` a
+def _pairs(position, radius, body, skin, grid, period, rows, row_count, out_j, fill):
+    """Count (fill=False) or fill (fill=True) the rows ``rows`` of the half list (``grid`` a
     :class:`rutlab.core.cell_grid.CellGrid` of the sphere centres, periodic along the axes with
     ``period`` > 0, distances in the minimum image).  Sphere i visits the cells that hold every
     centre within its reach r_i + r_max + skin along each axis (:func:`_cell_range`), so a
     small sphere searches a smaller box than a large one; a cell's items are visited from the
     highest index down to the first j <= i (the half list), so the rejected half costs one test.
-    A row lists its partners cell by cell in a fixed order (descending within a cell).  The rows
-    of the ``quiet`` spheres are copied from the previous list (``old_start``, ``old_col``)."""
+    A row lists its partners cell by cell in a fixed order (descending within a cell).  The
+    threads share the list of searched rows, not the sphere range: in a bed with a small active
+    region the searched rows are a few contiguous stretches of it."""
     cell_start = grid.cell_start
     cell_items = grid.cell_items
     dims = grid.dims
     lo = grid.lo
-    n = position.shape[0]
     nx = dims[0]
     ny = dims[1]
     nz = dims[2]
@@ -122,10 +125,8 @@ def _pairs(position, radius, body, skin, grid, period, quiet, old_start, old_col
     periodic_z = period[2] > 0.0
     periodic_any = periodic_x or periodic_y or periodic_z
     r_max = radius.max()
-    for i in prange(n):
-        if quiet[i]:
-            _copy_row(i, old_start, old_col, out_j, row_count[i], row_count, fill)
-            continue
+    for m_row in prange(rows.shape[0]):
+        i = rows[m_row]
         xi = position[i, 0]
         yi = position[i, 1]
         zi = position[i, 2]
@@ -221,15 +222,11 @@ def _inherit(old_start, old_col, old_hist, new_start, new_col, new_hist):
 
 
 @njit(cache=True, parallel=True)
-def _walls(position, radius, skin, walls, keep, old_start, old_col, row_count, out_w, start, fill):
-    """Count (fill=False) or fill (fill=True) the sphere-wall list; the rows of the ``keep``
-    spheres are copied from the previous list (``old_start``, ``old_col``)."""
-    n = position.shape[0]
+def _walls(position, radius, skin, walls, rows, row_count, out_w, start, fill):
+    """Count (fill=False) or fill (fill=True) the rows ``rows`` of the sphere-wall list."""
     nw = walls.wall_kind.shape[0]
-    for i in prange(n):
-        if keep[i]:
-            _copy_row(i, old_start, old_col, out_w, start[i], row_count, fill)
-            continue
+    for m in prange(rows.shape[0]):
+        i = rows[m]
         k = 0
         for w in range(nw):
             active, gap, _, _, _ = wall_gap(w, walls, position[i, 0], position[i, 1], position[i, 2])
@@ -337,12 +334,15 @@ def build_pairs(position, radius, body, skin, origin=(0.0, 0.0, 0.0), period=(0.
         _quiet_spheres(grid, period, sphere_active, reach, quiet)
     else:
         old_start, old_col = np.zeros(1, np.int64), np.zeros(0, np.int32)
+    searched, copied = np.flatnonzero(~quiet), np.flatnonzero(quiet)
     row_count = np.zeros(n, np.int64)
     dummy = np.zeros(0, np.int32)
-    _pairs(position, radius, body, skin, grid, period, quiet, old_start, old_col, row_count, dummy, False)
+    _pairs(position, radius, body, skin, grid, period, searched, row_count, dummy, False)
+    _copy_rows(copied, old_start, old_col, row_count, dummy, False)
     start = _prefix(row_count)
     col = np.empty(start[-1], np.int32)
-    _pairs(position, radius, body, skin, grid, period, quiet, old_start, old_col, start[:-1].copy(), col, True)
+    _pairs(position, radius, body, skin, grid, period, searched, start, col, True)
+    _copy_rows(copied, old_start, old_col, start, col, True)
     rstart, rk, ri = _reverse(start, col, n)
     return start, col, rstart, rk, ri
 
@@ -356,13 +356,15 @@ def build_walls(position, radius, skin, walls, keep=None, old_start=None, old_co
     n = position.shape[0]
     if keep is None or old_start is None:
         keep, old_start, old_col = np.zeros(n, np.bool_), np.zeros(1, np.int64), np.zeros(0, np.int32)
+    searched, copied = np.flatnonzero(~keep), np.flatnonzero(keep)
     row_count = np.zeros(n, np.int64)
     dummy = np.zeros(0, np.int32)
-    start0 = np.zeros(n + 1, np.int64)
-    _walls(position, radius, skin, walls, keep, old_start, old_col, row_count, dummy, start0, False)
+    _walls(position, radius, skin, walls, searched, row_count, dummy, row_count, False)
+    _copy_rows(copied, old_start, old_col, row_count, dummy, False)
     start = _prefix(row_count)
     col = np.empty(start[-1], np.int32)
-    _walls(position, radius, skin, walls, keep, old_start, old_col, row_count, col, start, True)
+    _walls(position, radius, skin, walls, searched, row_count, col, start, True)
+    _copy_rows(copied, old_start, old_col, start, col, True)
     return start, col
 
 

@@ -68,11 +68,12 @@ from rutlab.contact.materials import Material
 from rutlab.core.checkpoint import load_checkpoint, save_checkpoint
 from rutlab.core.config import differences
 from rutlab.core.errors import InputError, RunStopped
-from rutlab.dem import timestep
+from rutlab.dem import active as dem_active
+from rutlab.dem import neighbours, timestep
 from rutlab.dem.model import ModelBuilder
 from rutlab.dem.quaternion import random_unit, to_matrix
 from rutlab.dem.simulation import run as dem_run
-from rutlab.dem.simulation import run_until
+from rutlab.dem.simulation import compute_forces, run_until
 from rutlab.dem.size_distribution import SizeDistribution
 from rutlab.rigs.soil_bin import gravel_shapes
 from rutlab.rigs.soil_bin.bed_measures import bulk_packing, particle_volumes, shape_counts, surface_height
@@ -88,6 +89,9 @@ REBUILD_OVERLAP = 0.2
 """Overlap (fraction of the smaller radius) allowed when a settled bed is rebuilt (trimming)."""
 TIME_STEP_FACTOR = 0.8
 """Preparation time step as a fraction of the DEM stable limit."""
+END_ZONE_DIAMETERS = 4.0
+"""A tiled bed settles the particles within this many largest particle diameters of its end
+walls; the rest keeps the block's equilibrium, frozen (``_carry_contacts``)."""
 INSERT_ATTEMPTS = 4
 INSERT_GROWTH = 1.25
 """A random insertion that finds no place is retried in a column this much taller, at most
@@ -311,14 +315,16 @@ def insert_random(templates, lower, upper, rng: np.random.Generator, tries: int 
 
 def settle(model, state, dt: float, rest: float, limit: float, progress=None, label: str = "settle",
            *, t0: float | None = None, tick=None) -> tuple[bool, float]:
-    """Run until the mean kinetic energy per particle is below ``rest`` (J); (settled, time).
+    """Run until the mean kinetic energy per particle (of the active particles,
+    ``rutlab.dem.active``) is below ``rest`` (J); (settled, time).
 
     t0 : the time the settling started (default now; a resumed preparation passes the saved one);
     tick : called after every criterion check (``Preparation`` checkpoints and stop requests)."""
     t0 = state.time if t0 is None else t0
 
     def rested(model, state) -> bool:
-        ke = float(state.body_kinetic_energy(model)[model.body_free].mean())
+        moving = model.body_free if getattr(state, "body_active", None) is None else model.body_free & state.body_active
+        ke = float(state.body_kinetic_energy(model)[moving].mean())
         if progress is not None:
             progress(label, state.time - t0, limit, ke / rest)
         if state.time - t0 >= SETTLE_MIN and ke < rest:
@@ -638,8 +644,8 @@ def _phase_tile(scenario, prep, progress, tick):
 
 def _tile_preparation(scenario, block: Bed, info: dict | None = None) -> Preparation:
     """Copies k = 0, 1, ... of the periodic ``block`` at x + k L_b fill the bin [0, L]; the
-    particles with a member sphere beyond x = 0 or x = L are removed (the end walls); the
-    ``tile_settle`` phase next."""
+    particles with a member sphere beyond x = 0 or x = L are removed (the end walls); the copies
+    keep the block's contact state (:func:`_carry_contacts`); the ``tile_settle`` phase next."""
     bm, bs = block.model, block.state
     lb = float(bm.domain_period[0])
     length = scenario.bin.length
@@ -647,7 +653,7 @@ def _tile_preparation(scenario, block: Bed, info: dict | None = None) -> Prepara
     r = bm.sphere_radius
     xs_lo = np.minimum.reduceat(bs.sphere_position[:, 0] - r, bm.body_sphere_start[:-1])
     xs_hi = np.maximum.reduceat(bs.sphere_position[:, 0] + r, bm.body_sphere_start[:-1])
-    pos, quat, tpl, removed = [], [], [], 0
+    pos, quat, tpl, source, removed = [], [], [], [], 0
     for k in range(copies):
         shift = k * lb
         keep = (xs_lo + shift >= 0.0) & (xs_hi + shift <= length)
@@ -655,9 +661,14 @@ def _tile_preparation(scenario, block: Bed, info: dict | None = None) -> Prepara
         pos.append(bs.body_position[keep] + (shift, 0.0, 0.0))
         quat.append(bs.body_quaternion[keep])
         tpl += [bm.templates[t] for t in bm.body_template[keep]]
+        source.append(np.stack([np.flatnonzero(keep), np.full(int(keep.sum()), k)], axis=1))
     b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP)
     b.add_particles(tpl, mat.name, np.concatenate(pos), quaternion=np.concatenate(quat))
     model, state = b.build()
+    _carry_contacts(bm, bs, model, state, np.concatenate(source), copies)
+    zone = END_ZONE_DIAMETERS * 2.0 * scenario.gravel.radius_max
+    x = state.body_position[:, 0]
+    dem_active.set_active(model, state, (x < zone) | (x > length - zone))
     dt = block.report.get("dt_s") or TIME_STEP_FACTOR * timestep.estimates(model)["max_stable"]
     rest = rest_threshold(scenario.bed.rest_energy, scenario, model)
     info = dict(info) if info is not None else {
@@ -665,14 +676,91 @@ def _tile_preparation(scenario, block: Bed, info: dict | None = None) -> Prepara
         "settled": block.report.get("settled", True), "settled2": True, "t_settle": block.report.get("settle_time_s"),
         "t_settle2": block.report.get("trim_settle_time_s")}
     info["tiling"] = {"block_length_m": lb, "copies": copies, "block_particles": bm.body_count,
-                      "removed_at_end_walls": removed, "block_file": scenario.bed.block_file or None}
+                      "removed_at_end_walls": removed, "block_file": scenario.bed.block_file or None,
+                      "end_zone_m": zone, "settled_particles": int(state.body_active.sum())}
     return Preparation("tile_settle", model, state, state.time, dt, rest, info)
 
 
+def _carry_contacts(bm, bs, model, state, source: np.ndarray, copies: int) -> None:
+    """Give the tiled bed (``model``, ``state``) the contact state of its block (``bm``, ``bs``):
+    the tangential and rolling histories of every sphere pair and sphere-wall contact.
+
+    ``source`` (nb, 2): the block particle and the copy k of each tiled particle.  A block pair
+    (a, b) whose minimum image crosses the block's periodic boundary (x_b - x_a > L_b / 2, or
+    < -L_b / 2) joins copy k of a to copy k - 1 (or k + 1) of b; both must be kept.  A pair that
+    changes order in the tiled list (i > j) changes sign: the history is that of i relative to j
+    and the rolling torque the one on i.  The copies are then in the block's equilibrium, and only
+    the particles by the end walls, whose neighbours were removed there, have to settle."""
+    tiled_of = np.full((bm.body_count, copies), -1, np.int64)
+    tiled_of[source[:, 0], source[:, 1]] = np.arange(source.shape[0])
+    block_start, tiled_start = bm.body_sphere_start, model.body_sphere_start
+    lb = float(bm.domain_period[0])
+    rows = np.repeat(np.arange(bm.sphere_count), np.diff(bs.pair_start))
+    cols = bs.pair_col.astype(np.int64)
+    dx = bs.sphere_position[cols, 0] - bs.sphere_position[rows, 0]
+    step_b = np.where(dx > 0.5 * lb, -1, np.where(dx < -0.5 * lb, 1, 0))
+    body_a, body_b = bm.sphere_body[rows], bm.sphere_body[cols]
+    off_a, off_b = rows - block_start[body_a], cols - block_start[body_b]
+    rolling = model.rolling_enabled
+    pi, pj, ph, pr = [], [], [], []
+    for k in range(copies):
+        kb = k + step_b
+        ok = (kb >= 0) & (kb < copies)
+        ta = tiled_of[body_a[ok], k]
+        tb = tiled_of[body_b[ok], kb[ok]]
+        kept = (ta >= 0) & (tb >= 0)
+        i = tiled_start[ta[kept]] + off_a[ok][kept]
+        j = tiled_start[tb[kept]] + off_b[ok][kept]
+        sign = np.where(i < j, 1.0, -1.0)[:, None]
+        pi.append(np.minimum(i, j))
+        pj.append(np.maximum(i, j))
+        ph.append(sign * bs.pair_history[ok][kept])
+        if rolling:
+            pr.append(sign * bs.pair_rolling[ok][kept])
+    old_start, old_col, order = _csr(np.concatenate(pi), np.concatenate(pj), model.sphere_count)
+    state.pair_history = neighbours.inherit(old_start, old_col, np.concatenate(ph)[order], state.pair_start,
+                                            state.pair_col)
+    if rolling:
+        state.pair_rolling = neighbours.inherit(old_start, old_col, np.concatenate(pr)[order], state.pair_start,
+                                                state.pair_col)
+    names = [w.name for w in model.walls]
+    wall_of = np.array([names.index(w.name) for w in bm.walls], np.int64)
+    wrows = np.repeat(np.arange(bm.sphere_count), np.diff(bs.wall_start))
+    wbody, woff = bm.sphere_body[wrows], wrows - block_start[bm.sphere_body[wrows]]
+    wi, ww, wh, wr = [], [], [], []
+    for k in range(copies):
+        t = tiled_of[wbody, k]
+        kept = t >= 0
+        wi.append(tiled_start[t[kept]] + woff[kept])
+        ww.append(wall_of[bs.wall_col[kept]])
+        wh.append(bs.wall_history[kept])
+        if rolling:
+            wr.append(bs.wall_rolling[kept])
+    old_start, old_col, order = _csr(np.concatenate(wi), np.concatenate(ww), model.sphere_count)
+    state.wall_history = neighbours.inherit(old_start, old_col, np.concatenate(wh)[order], state.wall_start,
+                                            state.wall_col)
+    if rolling:
+        state.wall_rolling = neighbours.inherit(old_start, old_col, np.concatenate(wr)[order], state.wall_start,
+                                                state.wall_col)
+    state.forces_current = False
+
+
+def _csr(rows: np.ndarray, cols: np.ndarray, n: int):
+    """(start (n+1,), col int32, order): the entries (rows, cols) as a CSR list sorted by row and
+    column, and the permutation that sorts them."""
+    order = np.lexsort((cols, rows))
+    start = np.zeros(n + 1, np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=start[1:])
+    return start, cols[order].astype(np.int32), order
+
+
 def _phase_tile_settle(scenario, prep, progress, tick):
-    """Phase 5b: settle the tiled bed against its end walls."""
+    """Phase 5b: settle the particles by the end walls of the tiled bed (the rest frozen in the
+    block's equilibrium), then make every particle active again, with its contact forces."""
     settled, t = settle(prep.model, prep.state, prep.dt, prep.rest, scenario.bed.max_settle_time, progress, "tile",
                         t0=prep.phase_start, tick=tick)
+    dem_active.set_active(prep.model, prep.state, np.ones(prep.model.body_count, np.bool_))
+    compute_forces(prep.model, prep.state, 0.0)         # the frozen particles' forces, at rest
     prep.info["tiling"].update(settled=settled, settle_time_s=t)
     _next(prep, "done")
 

@@ -10,7 +10,8 @@ skips the preparation.
 Timed, in one process on the same start state:
 
 * ``steps`` steps of the test loop's own work: the rig's damping forces, the coupled step
-  with the run's health bounds, a history row every ``run.output_interval``;
+  with the run's health bounds, a history row and the moving active region's update
+  (``rutlab.rigs.soil_bin.active_region``) every ``run.output_interval``;
 * ``steps`` DEM-only steps of the same bed (the checkpoint's DEM model and state, the same
   dt, no tire): the figure the coupled step is measured against.
 
@@ -19,7 +20,7 @@ Reported (one JSON object with ``--json``): ``ms_per_step``, ``coupled_sphere_st
 step in each stage (``dem_*`` from the DEM state's stage timers, ``fe_*`` from the FE state's:
 ``fe_substeps`` for the sub-steps of a coupled step, one compiled call (``rutlab.fem.substeps``),
 ``coupling_*`` from the coupling's timers,
-``rig_and_outputs`` for damping and history rows, ``python_and_launch`` for the rest: Python
+``rig_and_outputs`` for damping, history rows and the active region's updates, ``python_and_launch`` for the rest: Python
 between the timed stages, kernel launches, health records).  The stage timers are
 ``time.perf_counter`` around each stage, so a share below about a microsecond per call is
 noise.
@@ -41,8 +42,9 @@ from rutlab.core.config import dump_toml
 from rutlab.core.errors import InputError, RunStopped
 from rutlab.core.threads import set_threads
 from rutlab.coupling import step
+from rutlab.dem import active as dem_active
 from rutlab.dem.simulation import step as dem_step
-from rutlab.rigs.soil_bin import tire_test
+from rutlab.rigs.soil_bin import active_region, tire_test
 from rutlab.rigs.soil_bin.run import health_bounds, run_scenario
 
 START_STATE = "checkpoint.h5"
@@ -119,6 +121,7 @@ def run(scenario, steps: int = 200, workdir: str | os.PathLike = "bench-work", t
         if k % every == 0:
             t1 = time.perf_counter()
             previous = tire_test.measure(scenario, model, state, rig, previous, impulses)
+            active_region.update(scenario, model, state, rig.surface_height)
             rig_s += time.perf_counter() - t1
     wall = time.perf_counter() - t0
     dem_stages, fe_stages, cpl_stages = dict(ds.stage_seconds), dict(fs.stage_seconds), dict(cs.stage_seconds)
@@ -139,6 +142,7 @@ def run(scenario, steps: int = 200, workdir: str | os.PathLike = "bench-work", t
     return {
         "code": "rutlab", "problem": "soil_bin", "scenario": scenario.run.name,
         "spheres": model.dem.sphere_count, "particles": model.dem.body_count,
+        "active_spheres_at_end": dem_active.counts(model.dem, state.dem)["active_spheres"],
         "elements": model.fem.element_count, "fe_substeps": model.fe_substeps,
         "steps": steps, "dt": dt, "start_time_s": start_time, "threads": numba.get_num_threads(),
         "wall_s": wall, "ms_per_step": 1e3 * wall / steps,
