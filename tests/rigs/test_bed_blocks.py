@@ -5,10 +5,13 @@
   the block and the tiling.
 * No seam: along x, the packing and the floor pressure of slices centred on the seams between
   copies are those of the other interior slices.  Margin measured over seeds 0-3 (this bed:
-  0.6 x 0.24 m, 0.1 m deep, block 0.2 m, slices 0.05 m): the seam slices' z-scores against the
-  interior slices were within +-1.9 (packing) and +-2.7 (floor pressure), so the test asks
-  |z| <= 4, while the slices against the bin's end walls (a real seam: the wall layering)
-  reached z = -1.1 to -23 in packing.
+  0.6 x 0.24 m, 0.1 m deep, block 0.2 m, slices 0.05 m), with the copies keeping the block's
+  contacts (2026-12-25): the seam slices' z-scores against the interior slices were -0.18,
+  3.02, 1.60, -0.12 (packing) and 1.09, 1.30, 2.48, 0.72 (floor pressure); before, with the
+  whole tiled bed settled again, within +-1.9 and +-2.7.  So the test asks |z| <= 4 (the
+  z-score of one slice against seven, a t statistic with 6 degrees of freedom, exceeds 3 in
+  about 2 % of draws), while the slices against the bin's end walls (a real seam: the wall
+  layering) reached z = -6.6 to +0.5 in packing (before: -1.1 to -23).
 * The copies keep the block's contact state (tangential and rolling histories): before the
   final settle, the contact force and torque on every particle of an inner copy equal those on
   its block particle to round-off (1e-9 of m g; with the histories dropped they differ by the

@@ -30,7 +30,7 @@ import pytest
 from identical import assert_identical
 from rutlab.core.checkpoint import load_checkpoint
 from rutlab.core.config import dump_toml
-from rutlab.core.errors import RunStopped
+from rutlab.core.errors import InputError, RunStopped
 from rutlab.rigs.soil_bin.bed import prepare_bed, save_bed
 from rutlab.rigs.scenario import scenario_from_dict
 from rutlab.rigs.soil_bin.run import resume_run, run_scenario
@@ -396,6 +396,14 @@ def test_soil_bin_benchmark_starts_from_the_runs_own_state_after_the_load_ramp(r
         assert result["ms_per_step"] == pytest.approx(result["dem_only_ms_per_step"] * result["coupled_over_dem"])
         assert all(0.0 <= v <= 1.0 for k, v in result["shares"].items() if k != "python_and_launch")
         assert sum(v for k, v in result["shares"].items() if k != "python_and_launch") <= 1.0 + 1e-9
+    # --from RUN_DIR: the run directory's own last checkpoint and scenario
+    ck = load_checkpoint(ref / "checkpoint.h5")
+    there = bench.run(None, steps=5, workdir=tmp_path, from_run=ref)
+    assert there["start_time_s"] == ck["state"].time and there["scenario"] == ck["scenario"]["run"]["name"]
+    assert there["spheres"] == ck["model"].dem.sphere_count and not there["start_state_computed"]
+    with pytest.raises(InputError) as e:
+        bench.run(None, steps=5, from_run=tmp_path / "nowhere")
+    assert e.value.field == "--from"
 
 
 def test_a_run_until_steady_ends_at_the_first_steady_row_and_says_so(reference, bed_file, tmp_path, monkeypatch):

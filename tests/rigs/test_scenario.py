@@ -33,16 +33,17 @@ def test_builtin_and_paper_scenarios_load():
     load_scenario(DEFAULT_SCENARIO)
     paper = load_scenario(ROOT / "examples" / "paper.toml")
     assert paper.gravel.radius_min == 0.005 and paper.test.slip == 0.2 and paper.tire.outer_radius == 0.445
-    steady = load_scenario(ROOT / "examples" / "steady.toml")
-    assert steady.active.enabled and steady.test.until_steady and steady.bed.block_length > 0.0
     assert paper.active.enabled and paper.test.until_steady and paper.bed.block_length > 0.0
-    long = load_scenario(ROOT / "examples" / "steady_long.toml")
-    assert long.test.steady_window == 1.2 and long.test.travel == 2.0 and long.bin.length == pytest.approx(7 * 0.425)
-    assert long.gravel == steady.gravel and long.active == steady.active and long.tire == steady.tire
-    assert steady.test.damper_release == long.test.damper_release == 0.08     # docs/soil-bin.md §4
+    # the steady scenario: 1.8 m, the window its last 1.2 m (after the 0.6 m transient of the 3 m
+    # runs, docs/soil-bin.md §4), seven 0.425 m blocks, the damper released at 0.08 s
+    steady = load_scenario(ROOT / "examples" / "steady.toml")
+    assert steady.active.enabled and not steady.test.until_steady and steady.bed.block_length == 0.425
+    assert steady.test.travel == 1.8 and steady.test.steady_window == 1.2
+    assert steady.bin.length == pytest.approx(7 * 0.425) and steady.test.damper_release == 0.08
     three = load_scenario(ROOT / "examples" / "steady_3m.toml")
     assert three.test.travel == 3.0 and three.test.steady_window == 2.4 and three.bin.length == pytest.approx(10 * 0.425)
     assert three.gravel == steady.gravel and three.active == steady.active and three.test.damper_release == 0.08
+    assert three.tire == steady.tire
 
 
 def test_bin_too_short_is_named():

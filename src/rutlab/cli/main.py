@@ -3,7 +3,7 @@
     rutlab bench dem [--problem settle|clumps] [--n N] [--steps S] [--threads T] [--data FILE] [--layers L]
                      [--peers DIR] [--json]
     rutlab bench fem [--elements N] [--steps S] [--threads T] [--json]
-    rutlab bench soil-bin [SCENARIO] [--steps S] [--threads T] [--workdir DIR] [--json]
+    rutlab bench soil-bin [SCENARIO] [--steps S] [--threads T] [--workdir DIR] [--from RUN_DIR] [--json]
     rutlab bench coupled [--elements N] [--steps S] [--threads T] [--length L] [--width W]
                          [--layers K] [--press-depth D] [--json]
     rutlab repose [--shape S] [--seeds 0,1,2] [--diameter-ratio R] [--lift-speed V]
@@ -65,6 +65,8 @@ def _bench_soil_bin(args) -> dict:
     from rutlab.rigs.scenario import absolute_paths
     from rutlab.rigs.soil_bin import bench
 
+    if args.from_run is not None:
+        return bench.run(None, args.steps, args.workdir, args.threads, from_run=args.from_run)
     path, scenario = _scenario(args)
     return bench.run(absolute_paths(scenario, path.parent), args.steps, args.workdir, args.threads)
 
@@ -246,6 +248,8 @@ def parser() -> argparse.ArgumentParser:
     sb.add_argument("--steps", type=int, default=200)
     sb.add_argument("--threads", type=int, default=None)
     sb.add_argument("--workdir", default="bench-work", help="where the start states are kept")
+    sb.add_argument("--from", dest="from_run", default=None, metavar="RUN_DIR",
+                    help="start from the last checkpoint of this run directory (rutlab run), with its scenario")
     sb.add_argument("--json", action="store_true")
     sb.set_defaults(func=_bench_soil_bin)
     run = sub.add_parser("run", help="soil-bin tire test (rigs/soil_bin/run.py); no argument: the built-in scenario")

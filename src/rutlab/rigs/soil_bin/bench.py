@@ -5,7 +5,9 @@ Start state (made once per scenario and kept in ``workdir``): the scenario is ru
 :func:`rutlab.rigs.soil_bin.run.run_scenario` up to ``test.load_end`` (inflated, loaded, the
 drive about to start) into ``workdir/<name>-<hash of the scenario>/``; its bed and checkpoint
 are what every later call starts from.  A scenario whose ``bed.file`` names a prepared bed
-skips the preparation.
+skips the preparation.  ``from_run`` (``--from RUN_DIR``) starts instead from the last
+checkpoint of a run directory written by ``rutlab run``, with that run's scenario: the cost of a
+long run where it stands (its active region, bin length and contacts), without changing the run.
 
 Timed, in one process on the same start state:
 
@@ -88,14 +90,33 @@ def _reset(*timers: dict) -> None:
             t[k] = 0.0
 
 
-def run(scenario, steps: int = 200, workdir: str | os.PathLike = "bench-work", threads: int | None = None) -> dict:
+def run_checkpoint(run_dir) -> tuple[object, dict]:
+    """(scenario, checkpoint contents) of the run directory ``run_dir`` (``rutlab run``)."""
+    from rutlab.rigs.scenario import scenario_from_dict
+
+    path = Path(run_dir) / START_STATE
+    if not path.is_file():
+        raise InputError("--from", str(run_dir), "a run directory of rutlab run with a checkpoint.h5")
+    saved = load_checkpoint(path)
+    if "session" not in saved or "scenario" not in saved:
+        raise InputError("--from", str(run_dir), "a run directory whose checkpoint.h5 was written by rutlab run")
+    return scenario_from_dict(saved["scenario"]), saved
+
+
+def run(scenario, steps: int = 200, workdir: str | os.PathLike = "bench-work", threads: int | None = None,
+        from_run: str | os.PathLike | None = None) -> dict:
     """Time ``steps`` test steps of ``scenario`` and ``steps`` DEM-only steps of its bed (module
-    docstring); returns the figures."""
+    docstring); with ``from_run``, of that run directory's checkpoint and scenario (``scenario``
+    is then ignored); returns the figures."""
     if not (isinstance(steps, int) and steps >= 1):
         raise InputError("steps", steps, "an integer >= 1")
-    set_threads(threads if threads is not None else scenario.run.threads)
     t_setup = time.perf_counter()
-    saved, computed = start_state(scenario, Path(workdir))
+    if from_run is not None:
+        scenario, saved = run_checkpoint(from_run)
+        computed = False
+    set_threads(threads if threads is not None else scenario.run.threads)
+    if from_run is None:
+        saved, computed = start_state(scenario, Path(workdir))
     setup_s = time.perf_counter() - t_setup
     model, state, rig = saved["model"], saved["state"], saved["rig"]
     state.upgrade()
@@ -110,6 +131,7 @@ def run(scenario, steps: int = 200, workdir: str | os.PathLike = "bench-work", t
     _reset(ds.stage_seconds, fs.stage_seconds, cs.stage_seconds)
     rig_s = 0.0
     impulses = np.array(saved["session"].get("tire_impulses", np.zeros(len(tire_test.IMPULSE_COLUMNS))))
+    active_region.update(scenario, model, state, rig.surface_height)
     previous = None                                     # the first row a sample, then interval averages
     t0 = time.perf_counter()
     for k in range(1, steps + 1):
@@ -127,7 +149,8 @@ def run(scenario, steps: int = 200, workdir: str | os.PathLike = "bench-work", t
     dem_stages, fe_stages, cpl_stages = dict(ds.stage_seconds), dict(fs.stage_seconds), dict(cs.stage_seconds)
     # the same bed without the tire: the checkpoint's DEM model and state, read again
     dm = saved["model"].dem
-    ds_alone = load_checkpoint(start_directory(scenario, Path(workdir)) / START_STATE)["state"].dem
+    source = Path(from_run) if from_run is not None else start_directory(scenario, Path(workdir))
+    ds_alone = load_checkpoint(source / START_STATE)["state"].dem
     for _ in range(2):
         dem_step(dm, ds_alone, dt)
     t0 = time.perf_counter()
