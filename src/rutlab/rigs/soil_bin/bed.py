@@ -644,8 +644,9 @@ def _phase_tile(scenario, prep, progress, tick):
 
 def _tile_preparation(scenario, block: Bed, info: dict | None = None) -> Preparation:
     """Copies k = 0, 1, ... of the periodic ``block`` at x + k L_b fill the bin [0, L]; the
-    particles with a member sphere beyond x = 0 or x = L are removed (the end walls); the copies
-    keep the block's contact state (:func:`_carry_contacts`); the ``tile_settle`` phase next."""
+    particles with a member sphere beyond x = 0 or x = L are removed (the end walls); the
+    particles are numbered in cell order along the bin (:func:`_cell_order`); the copies keep the
+    block's contact state (:func:`_carry_contacts`); the ``tile_settle`` phase next."""
     bm, bs = block.model, block.state
     lb = float(bm.domain_period[0])
     length = scenario.bin.length
@@ -662,10 +663,12 @@ def _tile_preparation(scenario, block: Bed, info: dict | None = None) -> Prepara
         quat.append(bs.body_quaternion[keep])
         tpl += [bm.templates[t] for t in bm.body_template[keep]]
         source.append(np.stack([np.flatnonzero(keep), np.full(int(keep.sum()), k)], axis=1))
+    pos, quat, source = np.concatenate(pos), np.concatenate(quat), np.concatenate(source)
+    order = _cell_order(pos, 2.0 * scenario.gravel.radius_max)
     b, mat = bin_builder(scenario, overlap_tolerance=REBUILD_OVERLAP)
-    b.add_particles(tpl, mat.name, np.concatenate(pos), quaternion=np.concatenate(quat))
+    b.add_particles([tpl[i] for i in order], mat.name, pos[order], quaternion=quat[order])
     model, state = b.build()
-    _carry_contacts(bm, bs, model, state, np.concatenate(source), copies)
+    _carry_contacts(bm, bs, model, state, source[order], copies)
     zone = END_ZONE_DIAMETERS * 2.0 * scenario.gravel.radius_max
     x = state.body_position[:, 0]
     dem_active.set_active(model, state, (x < zone) | (x > length - zone))
@@ -679,6 +682,14 @@ def _tile_preparation(scenario, block: Bed, info: dict | None = None) -> Prepara
                       "removed_at_end_walls": removed, "block_file": scenario.bed.block_file or None,
                       "end_zone_m": zone, "settled_particles": int(state.body_active.sum())}
     return Preparation("tile_settle", model, state, state.time, dt, rest, info)
+
+
+def _cell_order(position: np.ndarray, cell: float) -> np.ndarray:
+    """The particles in the order of the cells of edge ``cell`` that hold their centres, x slowest,
+    then y, then z: particles that touch are near in memory (the kernels' partners are then in
+    cache), and a moving active region is a few stretches of consecutive particles."""
+    c = np.floor((position - position.min(axis=0)) / cell).astype(np.int64)
+    return np.lexsort((c[:, 2], c[:, 1], c[:, 0]))
 
 
 def _carry_contacts(bm, bs, model, state, source: np.ndarray, copies: int) -> None:
