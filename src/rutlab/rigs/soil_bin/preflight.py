@@ -44,16 +44,21 @@ from rutlab.core.errors import InputError
 from rutlab.coupling import timestep as coupling_timestep
 from rutlab.rigs.soil_bin import tire_test
 from rutlab.rigs.soil_bin.bed import TIME_STEP_FACTOR as BED_FACTOR
-from rutlab.rigs.soil_bin.bed import bin_builder
+from rutlab.rigs.soil_bin.bed import END_ZONE_DIAMETERS, bin_builder
 from rutlab.rigs.soil_bin.gravel_shapes import unit_templates
 from rutlab.rigs.soil_bin.steadiness import LEAD_IN_CONTACT_LENGTHS, MIN_CONTACT_LENGTHS
 
-DEM_SECONDS_PER_SPHERE_STEP = 0.27e-6
-"""Measured cost of the DEM phase on the 2-core development machine (s per sphere-step)."""
-FE_SECONDS_PER_ELEMENT_STEP = 0.44e-6
-"""Measured cost of one FE sub-step on the 2-core development machine (s per element-step)."""
-PREPARATION_TIME = 0.8
-"""Simulated time (s) a bed preparation typically needs (fall, settle, trim, settle)."""
+DEM_SECONDS_PER_SPHERE_STEP = 0.15e-6
+"""Measured cost of the DEM phase on the 2-core development machine (s per moving sphere-step, 2
+threads; 2026-12-25): 0.136 us in the built-in scenario's test (22,900 spheres, all moving),
+0.169 us in the steady scenario's (about 38,000 moving spheres of 106,756, the active region's
+bookkeeping included), 0.11 us in its block's deposition."""
+FE_SECONDS_PER_ELEMENT_STEP = 0.22e-6
+"""Measured cost of one FE sub-step on the 2-core development machine (s per element-step, 2
+threads; 2026-12-25: 1.0-1.2 ms per coupled step for 2 sub-steps of 2,520 elements)."""
+PREPARATION_TIME = 0.55
+"""Simulated time (s) a bed (or block) preparation typically needs: the deposition settle (0.41 s
+built-in, 0.46 s steady scenario) and the trim settle (0.05-0.06 s)."""
 PACKING = 0.57
 """Packing fraction assumed for the particle count (the built-in bed: 0.574)."""
 BYTES_PER_SPHERE = 2000.0
@@ -63,8 +68,9 @@ dense bed."""
 UNSCALED_FE_STEP = 2.5e-6
 """FE stable step of the unscaled built-in tire (s; its deforming bead elements, 2,520-element
 mesh, safety factor included), for the estimate without mass scaling."""
-TILE_SETTLE_TIME = 0.2
-"""Simulated time (s) the settle of a tiled bed typically needs (measured 0.18 s, issue 16)."""
+TILE_SETTLE_TIME = 0.23
+"""Simulated time (s) the end-zone settle of a tiled bed needs (0.21-0.25 s measured, 2026-12-25):
+only the particles within ``END_ZONE_DIAMETERS`` of the end walls move."""
 PASSIVE_SINKAGE = 0.0536
 """Sinkage (m) for the passive-zone estimate: the seed paper's steady sinkage at 20 % slip."""
 PASSIVE_FRICTION_ANGLE = 45.0
@@ -127,9 +133,10 @@ def estimate(scenario, limits: dict | None = None) -> dict:
     substeps = max(1, math.ceil(dt / dt_fe))
     steps = scenario.end_time / dt
     bed = scenario.bed
-    # a tiled bed prepares its block (unless given) and settles the whole bin once
+    # a tiled bed prepares its block (unless given) and settles the particles of its end zones
     prepared = spheres * (bed.block_length / b.length if bed.block_length else 1.0)
-    prep_time = (0.0 if bed.block_file else PREPARATION_TIME * prepared) + (TILE_SETTLE_TIME * spheres
+    end_zones = min(1.0, 2.0 * END_ZONE_DIAMETERS * 2.0 * g.radius_max / b.length)
+    prep_time = (0.0 if bed.block_file else PREPARATION_TIME * prepared) + (TILE_SETTLE_TIME * spheres * end_zones
                                                                            if bed.block_length else 0.0)
     bed_s = 0.0 if bed.file else (prep_time / (BED_FACTOR * limits["max_stable"]) * DEM_SECONDS_PER_SPHERE_STEP)
     moving = spheres * active_fraction(scenario)
