@@ -117,7 +117,7 @@ def test_preflight_warns_of_an_end_wall_in_the_passive_zone_and_prices_bed_block
     1943), z = 53.6 mm (the paper's sinkage), phi = 45 deg, d = 32 mm for the built-in gravel:
     0.0536 x 2.41421 + 0.064 = 0.1934 m.  A tiled bed prepares its block only, plus the settle
     of its end zones (0.23 s against 0.55 s for a preparation, for the particles within 4
-    diameters of 32 mm of either end: 2 x 0.128 m of the 2 m bin)."""
+    diameters of 14 mm, the default 5-7 mm gravel's, of either end: 2 x 0.056 m of the 2 m bin)."""
     from rutlab.rigs.soil_bin.preflight import passive_zone, preflight
 
     s = load_scenario()
@@ -131,7 +131,7 @@ def test_preflight_warns_of_an_end_wall_in_the_passive_zone_and_prices_bed_block
     whole = preflight(far)["estimate"]["bed_s"]
     tiled = preflight(scenario_from_dict({"bin": {"length": 2.0}, "test": {"end_clearance": 0.2},
                                           "bed": {"block_length": 0.5}}))["estimate"]["bed_s"]
-    assert tiled == pytest.approx(whole * (0.55 * 0.25 + 0.23 * 2 * 0.128 / 2.0) / 0.55, rel=1e-9)
+    assert tiled == pytest.approx(whole * (0.55 * 0.25 + 0.23 * 2 * 0.056 / 2.0) / 0.55, rel=1e-9)
     with pytest.raises(InputError, match="bed.block_file"):
         preflight(scenario_from_dict({"bed": {"block_length": 0.3, "block_file": "/nonexistent/block.h5"}}))
     with pytest.raises(InputError, match="bed.block_length"):
