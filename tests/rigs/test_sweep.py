@@ -29,7 +29,7 @@ from rutlab.core.config import dump_toml
 from rutlab.core.errors import InputError, RunStopped
 from rutlab.rigs.scenario import scenario_from_dict
 from rutlab.rigs.soil_bin.run import run_scenario
-from rutlab.rigs.soil_bin.sweep import parse_param, plan, run_sweep
+from rutlab.rigs.soil_bin.sweep import parse_param, plan, priorities, run_sweep
 
 CASE = {
     "run": {"name": "tiny", "output_interval": 5e-4, "vtk_interval": 0.0, "checkpoint_interval": 5e-3,
@@ -106,6 +106,19 @@ def test_plan_is_the_validated_cartesian_product(tmp_path):
     # only non-bed keys vary: one shared bed, named in every scenario (absolute path)
     assert len({c.bed for c in combos}) == 1 and combos[0].bed.parent == tmp_path.resolve()
     assert all(c.scenario.bed.file == str(combos[0].bed) for c in combos)
+
+
+def test_interrupted_runs_go_first_then_the_order_of_the_values(tmp_path):
+    """A sweep run again finishes the runs it had started (their checkpoint.h5) before it starts
+    new ones; otherwise the order of the --param values."""
+    combos = plan(_case(), [parse_param("slip=0,0.45,0.1,0.3")], tmp_path, threads=1)
+    first = priorities(combos)
+    assert sorted(first, key=first.get, reverse=True) == ["slip=0", "slip=0.45", "slip=0.1", "slip=0.3"]
+    for name in ("slip=0.1", "slip=0.3"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "checkpoint.h5").write_bytes(b"")
+    first = priorities(combos)
+    assert sorted(first, key=first.get, reverse=True) == ["slip=0.1", "slip=0.3", "slip=0", "slip=0.45"]
 
 
 def test_plan_shares_a_bed_per_bed_signature(tmp_path):

@@ -336,10 +336,19 @@ def _write(sweep_dir: Path, params: Sequence[Param], combos: list[Combination], 
         plot_sweep(done, keys, sweep_dir / "plots")
 
 
+def priorities(todo: list[Combination]) -> dict[str, int]:
+    """The Dask priority of each run (higher first): the runs that have a checkpoint (started by
+    an earlier sweep and interrupted) before the others, so that a sweep run again finishes what
+    it started before it starts anything new, and within each group the order of the plan (the
+    order of the ``--param`` values)."""
+    n = len(todo)
+    return {c.name: (n - i) + (n if (c.run_dir / "checkpoint.h5").is_file() else 0) for i, c in enumerate(todo)}
+
+
 def _compute(client, todo: list[Combination], record: Callable[[Combination, dict], None],
              say: Callable[[str], None]) -> None:
-    """Submit the shared beds and the runs (each run waits for its bed) and record every run's
-    row as it completes, failed or not."""
+    """Submit the shared beds and the runs (each run waits for its bed; :func:`priorities`) and
+    record every run's row as it completes, failed or not."""
     from dask.distributed import as_completed
 
     beds = {}
@@ -349,8 +358,10 @@ def _compute(client, todo: list[Combination], record: Callable[[Combination, dic
                                         key=f"rutlab-bed-{c.bed.stem}-{uuid.uuid4().hex[:8]}")
     if beds:
         say(f"  preparing {len(beds)} shared bed(s) on the workers")
+    first = priorities(todo)
     futures = {client.submit(_run_task, str(c.run_dir), c.scenario, beds.get(c.bed), pure=False,
-                             key=f"rutlab-run-{c.name}-{uuid.uuid4().hex[:8]}"): c for c in todo}
+                             key=f"rutlab-run-{c.name}-{uuid.uuid4().hex[:8]}", priority=first[c.name]): c
+               for c in todo}
     for done, f in enumerate(as_completed(futures), 1):
         c = futures[f]
         if f.status == "finished":
