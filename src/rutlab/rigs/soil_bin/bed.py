@@ -728,12 +728,11 @@ def _carry_contacts(bm, bs, model, state, source: np.ndarray, copies: int) -> No
         ph.append(sign * bs.pair_history[ok][kept])
         if rolling:
             pr.append(sign * bs.pair_rolling[ok][kept])
-    old_start, old_col, order = _csr(np.concatenate(pi), np.concatenate(pj), model.sphere_count)
-    state.pair_history = neighbours.inherit(old_start, old_col, np.concatenate(ph)[order], state.pair_start,
-                                            state.pair_col)
+    rows, cols = np.concatenate(pi), np.concatenate(pj)
+    state.pair_history = _carried(rows, cols, np.concatenate(ph), model.sphere_count, state.pair_start, state.pair_col)
     if rolling:
-        state.pair_rolling = neighbours.inherit(old_start, old_col, np.concatenate(pr)[order], state.pair_start,
-                                                state.pair_col)
+        state.pair_rolling = _carried(rows, cols, np.concatenate(pr), model.sphere_count, state.pair_start,
+                                      state.pair_col)
     names = [w.name for w in model.walls]
     wall_of = np.array([names.index(w.name) for w in bm.walls], np.int64)
     wrows = np.repeat(np.arange(bm.sphere_count), np.diff(bs.wall_start))
@@ -747,22 +746,21 @@ def _carry_contacts(bm, bs, model, state, source: np.ndarray, copies: int) -> No
         wh.append(bs.wall_history[kept])
         if rolling:
             wr.append(bs.wall_rolling[kept])
-    old_start, old_col, order = _csr(np.concatenate(wi), np.concatenate(ww), model.sphere_count)
-    state.wall_history = neighbours.inherit(old_start, old_col, np.concatenate(wh)[order], state.wall_start,
-                                            state.wall_col)
+    rows, cols = np.concatenate(wi), np.concatenate(ww)
+    state.wall_history = _carried(rows, cols, np.concatenate(wh), model.sphere_count, state.wall_start, state.wall_col)
     if rolling:
-        state.wall_rolling = neighbours.inherit(old_start, old_col, np.concatenate(wr)[order], state.wall_start,
-                                                state.wall_col)
+        state.wall_rolling = _carried(rows, cols, np.concatenate(wr), model.sphere_count, state.wall_start,
+                                      state.wall_col)
     state.forces_current = False
 
 
-def _csr(rows: np.ndarray, cols: np.ndarray, n: int):
-    """(start (n+1,), col int32, order): the entries (rows, cols) as a CSR list sorted by row and
-    column, and the permutation that sorts them."""
+def _carried(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int, new_start, new_col) -> np.ndarray:
+    """The history array of the list (``new_start``, ``new_col``) that carries ``values`` of the
+    entries (``rows``, ``cols``), in any order (``rutlab.dem.neighbours.inherit``; absent: zero)."""
     order = np.lexsort((cols, rows))
     start = np.zeros(n + 1, np.int64)
     np.cumsum(np.bincount(rows, minlength=n), out=start[1:])
-    return start, cols[order].astype(np.int32), order
+    return neighbours.inherit(start, cols[order].astype(np.int32), values[order], new_start, new_col)
 
 
 def _phase_tile_settle(scenario, prep, progress, tick):
