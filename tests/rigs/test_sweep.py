@@ -29,7 +29,7 @@ from rutlab.core.config import dump_toml
 from rutlab.core.errors import InputError, RunStopped
 from rutlab.rigs.scenario import scenario_from_dict
 from rutlab.rigs.soil_bin.run import run_scenario
-from rutlab.rigs.soil_bin.sweep import parse_param, plan, priorities, run_sweep
+from rutlab.rigs.soil_bin.sweep import parse_param, plan, run_order, run_sweep
 
 CASE = {
     "run": {"name": "tiny", "output_interval": 5e-4, "vtk_interval": 0.0, "checkpoint_interval": 5e-3,
@@ -112,13 +112,11 @@ def test_interrupted_runs_go_first_then_the_order_of_the_values(tmp_path):
     """A sweep run again finishes the runs it had started (their checkpoint.h5) before it starts
     new ones; otherwise the order of the --param values."""
     combos = plan(_case(), [parse_param("slip=0,0.45,0.1,0.3")], tmp_path, threads=1)
-    first = priorities(combos)
-    assert sorted(first, key=first.get, reverse=True) == ["slip=0", "slip=0.45", "slip=0.1", "slip=0.3"]
+    assert [c.name for c in run_order(combos)] == ["slip=0", "slip=0.45", "slip=0.1", "slip=0.3"]
     for name in ("slip=0.1", "slip=0.3"):
         (tmp_path / name).mkdir()
         (tmp_path / name / "checkpoint.h5").write_bytes(b"")
-    first = priorities(combos)
-    assert sorted(first, key=first.get, reverse=True) == ["slip=0.1", "slip=0.3", "slip=0", "slip=0.45"]
+    assert [c.name for c in run_order(combos)] == ["slip=0.1", "slip=0.3", "slip=0", "slip=0.45"]
 
 
 def test_plan_shares_a_bed_per_bed_signature(tmp_path):
@@ -232,6 +230,24 @@ def test_rerun_skips_finished_runs(sweep, tmp_path, capsys):
     other.write_text(dump_toml(_case(test={**CASE["test"], "load": 5000.0})))
     assert main(["sweep", str(other), "--param", "slip=0.1,0.3", "--out", str(out)]) == 2
     assert "test.load" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("sweep")
+def test_runs_start_in_order_one_per_worker(sweep, tmp_path):
+    """Three runs on 2 workers, on the first sweep's bed: the first two of the order start at
+    once, the third only when one of them has finished (it starts after the first end), whatever
+    worker Dask would have queued it on."""
+    first, _, _, _ = sweep
+    bed = next(first.glob("bed-*.h5"))
+    base = _case(bed={**CASE["bed"], "file": str(bed)})
+    out = tmp_path / "order"
+    run_sweep(base, [parse_param("slip=0.1,0.2,0.3")], out, workers=2)
+    # a run writes scenario.toml as it starts and summary.json as it ends
+    span = {name: ((out / name / "scenario.toml").stat().st_mtime, (out / name / "summary.json").stat().st_mtime)
+            for name in ("slip=0.1", "slip=0.2", "slip=0.3")}
+    assert span["slip=0.3"][0] >= min(span["slip=0.1"][1], span["slip=0.2"][1]), span
+    assert span["slip=0.2"][0] < span["slip=0.1"][1], span     # the first two side by side
 
 
 @pytest.mark.slow

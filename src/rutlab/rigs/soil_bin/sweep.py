@@ -336,19 +336,27 @@ def _write(sweep_dir: Path, params: Sequence[Param], combos: list[Combination], 
         plot_sweep(done, keys, sweep_dir / "plots")
 
 
-def priorities(todo: list[Combination]) -> dict[str, int]:
-    """The Dask priority of each run (higher first): the runs that have a checkpoint (started by
-    an earlier sweep and interrupted) before the others, so that a sweep run again finishes what
-    it started before it starts anything new, and within each group the order of the plan (the
-    order of the ``--param`` values)."""
-    n = len(todo)
-    return {c.name: (n - i) + (n if (c.run_dir / "checkpoint.h5").is_file() else 0) for i, c in enumerate(todo)}
+def run_order(todo: list[Combination]) -> list[Combination]:
+    """The order in which the runs start: those that have a checkpoint (started by an earlier
+    sweep and interrupted) before the others, so that a sweep run again finishes what it started
+    before it starts anything new, and within each group the order of the plan (the order of the
+    ``--param`` values)."""
+    return sorted(todo, key=lambda c: not (c.run_dir / "checkpoint.h5").is_file())
+
+
+def _slots(client) -> int:
+    """Runs that may be in flight at once: the task threads of the cluster's workers (at least 1)."""
+    return max(1, sum(client.nthreads().values()))
 
 
 def _compute(client, todo: list[Combination], record: Callable[[Combination, dict], None],
              say: Callable[[str], None]) -> None:
-    """Submit the shared beds and the runs (each run waits for its bed; :func:`priorities`) and
-    record every run's row as it completes, failed or not."""
+    """Submit the shared beds, then the runs in :func:`run_order`, never more at once than the
+    cluster has task threads (each run waits for its bed), and record every run's row as it
+    completes, failed or not.  Dask's own priorities do not hold the order: a run that depends on
+    a bed is assigned to a worker as soon as the bed is ready, so several can queue on one worker
+    while the first of the order waits on another (seen: a sweep run again started a new run
+    before an interrupted one)."""
     from dask.distributed import as_completed
 
     beds = {}
@@ -358,11 +366,20 @@ def _compute(client, todo: list[Combination], record: Callable[[Combination, dic
                                         key=f"rutlab-bed-{c.bed.stem}-{uuid.uuid4().hex[:8]}")
     if beds:
         say(f"  preparing {len(beds)} shared bed(s) on the workers")
-    first = priorities(todo)
-    futures = {client.submit(_run_task, str(c.run_dir), c.scenario, beds.get(c.bed), pure=False,
-                             key=f"rutlab-run-{c.name}-{uuid.uuid4().hex[:8]}", priority=first[c.name]): c
-               for c in todo}
-    for done, f in enumerate(as_completed(futures), 1):
+    waiting = list(reversed(run_order(todo)))
+    futures: dict = {}
+    running = as_completed()
+
+    def top_up() -> None:
+        while waiting and running.count() < _slots(client):
+            c = waiting.pop()
+            f = client.submit(_run_task, str(c.run_dir), c.scenario, beds.get(c.bed), pure=False,
+                              key=f"rutlab-run-{c.name}-{uuid.uuid4().hex[:8]}")
+            futures[f] = c
+            running.add(f)
+
+    top_up()
+    for done, f in enumerate(running, 1):
         c = futures[f]
         if f.status == "finished":
             summary = f.result()
@@ -377,6 +394,7 @@ def _compute(client, todo: list[Combination], record: Callable[[Combination, dic
             error = prefix + (_message(exc) if exc else f"task {f.status}")
             record(c, _row(c, "failed", error=error))
             say(f"  [{done}/{len(todo)}] {c.name}: failed: {error}")
+        top_up()
 
 
 def run_sweep(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenario_dir: Path | None = None,
