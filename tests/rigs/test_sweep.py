@@ -119,6 +119,22 @@ def test_interrupted_runs_go_first_then_the_order_of_the_values(tmp_path):
     assert [c.name for c in run_order(combos)] == ["slip=0.1", "slip=0.3", "slip=0", "slip=0.45"]
 
 
+def test_plan_one_at_a_time_varies_each_key_alone(tmp_path):
+    """One factor at a time: the base run, then each value of each key with the others at the
+    scenario's values; a value equal to the scenario's is the base run; a bed key gets its own bed."""
+    combos = plan(_case(), [parse_param("slip=0.1,0.2"), parse_param("bin.width=0.44,0.5")], tmp_path,
+                  one_at_a_time=True)
+    assert [c.name for c in combos] == ["base", "slip=0.1", "bin.width=0.5"]
+    assert [c.values for c in combos] == [
+        {"test.slip": 0.2, "bin.width": 0.44, "factor": "base"},
+        {"test.slip": 0.1, "bin.width": 0.44, "factor": "slip"},
+        {"test.slip": 0.2, "bin.width": 0.5, "factor": "bin.width"}]
+    assert combos[0].scenario.model_dump() == plan(_case(), [parse_param("slip=0.2")], tmp_path)[0].scenario.model_dump()
+    assert combos[0].bed == combos[1].bed != combos[2].bed
+    with pytest.raises(InputError, match="sweep combination slip=2"):
+        plan(_case(), [parse_param("slip=0.1,2")], tmp_path, one_at_a_time=True)
+
+
 def test_plan_shares_a_bed_per_bed_signature(tmp_path):
     combos = plan(_case(), [parse_param("slip=0.1,0.3"), parse_param("gravel.friction=0.5,0.8")], tmp_path)
     beds = {c.name: c.bed for c in combos}
@@ -235,19 +251,26 @@ def test_rerun_skips_finished_runs(sweep, tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.xdist_group("sweep")
 def test_runs_start_in_order_one_per_worker(sweep, tmp_path):
-    """Three runs on 2 workers, on the first sweep's bed: the first two of the order start at
-    once, the third only when one of them has finished (it starts after the first end), whatever
-    worker Dask would have queued it on."""
+    """A one-at-a-time sweep of slip on 2 workers, on the first sweep's bed: base (slip 0.2, the
+    scenario's), slip = 0.1 and 0.3.  The first two of the order start at once, the third only
+    when one of them has finished, whatever worker Dask would have queued it on; sweep.csv names
+    the factor of each run and the plots go through the base run."""
     first, _, _, _ = sweep
     bed = next(first.glob("bed-*.h5"))
     base = _case(bed={**CASE["bed"], "file": str(bed)})
     out = tmp_path / "order"
-    run_sweep(base, [parse_param("slip=0.1,0.2,0.3")], out, workers=2)
+    result = run_sweep(base, [parse_param("slip=0.1,0.2,0.3")], out, workers=2, one_at_a_time=True)
+    assert (result["runs"], result["finished"]) == (3, 3)
     # a run writes scenario.toml as it starts and summary.json as it ends
     span = {name: ((out / name / "scenario.toml").stat().st_mtime, (out / name / "summary.json").stat().st_mtime)
-            for name in ("slip=0.1", "slip=0.2", "slip=0.3")}
-    assert span["slip=0.3"][0] >= min(span["slip=0.1"][1], span["slip=0.2"][1]), span
-    assert span["slip=0.2"][0] < span["slip=0.1"][1], span     # the first two side by side
+            for name in ("base", "slip=0.1", "slip=0.3")}
+    assert span["slip=0.3"][0] >= min(span["base"][1], span["slip=0.1"][1]), span
+    assert span["slip=0.1"][0] < span["base"][1], span         # the first two side by side
+    rows = _rows(out)
+    assert [(n, r["factor"], float(r["test.slip"])) for n, r in rows.items()] == [
+        ("base", "base", 0.2), ("slip=0.1", "slip", 0.1), ("slip=0.3", "slip", 0.3)]
+    assert all(r["status"] == "finished" for r in rows.values())
+    assert (out / "plots" / "dp_slip.png").read_bytes()[:8] == PNG
 
 
 @pytest.mark.slow

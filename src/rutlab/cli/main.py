@@ -18,7 +18,7 @@
     rutlab run [SCENARIO.toml] [--out DIR] [--stop-at T] [--overwrite]   the soil-bin tire test
     rutlab resume RUN_DIR [--stop-at T]                    continue a stopped or killed run
     rutlab sweep [SCENARIO.toml] --param KEY=v1,v2,... [--param ...] [--out DIR] [--workers N]
-                 [--threads T] [--scheduler ADDRESS] [--retry-failed]   one run per combination, on Dask
+                 [--threads T] [--scheduler ADDRESS] [--retry-failed] [--one-at-a-time]   one run per combination, on Dask
     rutlab check [SCENARIO.toml]                           validate a scenario, print warnings and estimates
     rutlab report RUN_DIR [RUN_DIR ...] [--out FILE]       one HTML page of a run, a comparison or a sweep
 
@@ -154,7 +154,7 @@ def _sweep(args) -> dict:
     out = Path(args.out) if args.out else Path("sweeps") / scenario.run.name
     result = run_sweep(scenario, params, out, scenario_dir=path.parent, threads=args.threads, workers=args.workers,
                        scheduler=args.scheduler, retry_failed=args.retry_failed,
-                       report=lambda line: print(line, file=sys.stderr))
+                       one_at_a_time=args.one_at_a_time, report=lambda line: print(line, file=sys.stderr))
     if result["failed"]:
         _print(result, args.json, "sweep")
         raise NumericalError(f"{result['failed']} of {result['runs']} runs failed (errors in {result['sweep_csv']}, "
@@ -288,6 +288,9 @@ def parser() -> argparse.ArgumentParser:
     sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="address of an existing Dask scheduler (workers started with --nthreads 1) instead of a LocalCluster")
     sw.add_argument("--retry-failed", action="store_true", help="start failed runs again from scratch")
+    sw.add_argument("--one-at-a-time", action="store_true",
+                    help="the scenario itself (run base) and each --param varied alone, the others at the "
+                         "scenario's values (a convergence study), instead of the Cartesian product")
     sw.add_argument("--json", action="store_true", help="print the result as one JSON object")
     sw.set_defaults(func=_sweep)
     rep = sub.add_parser("report", help="one self-contained HTML page of a run, of several runs compared, or of a "

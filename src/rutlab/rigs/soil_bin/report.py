@@ -70,7 +70,7 @@ from rutlab.rigs.soil_bin.rut_animation import (
     rut_animation,
 )
 from rutlab.rigs.soil_bin.sweep import ALIASES
-from rutlab.rigs.soil_bin.sweep_plots import SWEEP_PLOTS, sweep_figures
+from rutlab.rigs.soil_bin.sweep_plots import FACTOR_KEY, SWEEP_PLOTS, sweep_figures
 from rutlab.rigs.soil_bin.tire_test import steady_statistics
 
 __all__ = ["REPORT_HISTORIES", "RunRecord", "format_value", "load_run", "lookup", "rut_map", "write_report"]
@@ -199,7 +199,7 @@ def load_sweep(path: Path) -> Sweep:
     if "name" not in columns or "status" not in columns:
         raise InputError("SWEEP_DIR", str(path), "a sweep directory written by rutlab sweep (sweep.csv with "
                          "name and status columns)")
-    swept = columns[1:columns.index("status")]
+    swept = [c for c in columns[1:columns.index("status")] if c != FACTOR_KEY]
     labels = {v: k for k, v in ALIASES.items()}
     keys = [(k, labels.get(k, k)) for k in swept]
     runs = [load_run(path / str(r["name"])) for r in rows if r["status"] == "finished"]
@@ -543,9 +543,10 @@ def _scenario_section(runs, labels) -> Section:
 def _sweep_section(sweep: Sweep) -> Section:
     finished = [r for r in sweep.rows if r["status"] == "finished"]
     figures = sweep_figures(finished, sweep.keys) if finished else []
-    images = [_image(f"steady {ylabel} against {sweep.keys[0][1]}, error bars one standard deviation over the "
-                     f"steady window ({name})", figure_png(fig))
-              for (name, fig), (_, _, ylabel, _) in zip(figures, SWEEP_PLOTS)]
+    ylabels = {stem: ylabel for stem, _, ylabel, _ in SWEEP_PLOTS}
+    images = [_image(f"steady {ylabels[stem]} against {x_label}, error bars the 95 % interval of the window "
+                     f"mean, pale bars one standard deviation over the steady window ({name})", figure_png(fig))
+              for name, fig in figures for stem, x_label in [name.removesuffix(".png").split("_", 1)]]
     rows = [[Cell(format_value(r.get(c))) for c in sweep.columns if c != "run_dir"] for r in sweep.rows]
     return Section("sweep", "Sweep", notes=[(f"sweep.csv of {sweep.path}: {len(finished)} of {len(sweep.rows)} runs "
                                             "finished (docs/sweep.md).")],

@@ -75,7 +75,7 @@ from rutlab.rigs.soil_bin.replicates import (SEED_KEY, STEADY_COLUMNS, TRACTION_
                                               replicate_rows)
 from rutlab.rigs.scenario import Scenario, absolute_paths, load_scenario, scenario_from_dict
 from rutlab.rigs.soil_bin.run import RESUMABLE_KEYS, resume_run, run_scenario
-from rutlab.rigs.soil_bin.sweep_plots import plot_sweep
+from rutlab.rigs.soil_bin.sweep_plots import FACTOR_KEY, plot_sweep
 
 ALIASES = {"slip": "test.slip", "load": "test.load", "velocity": "test.velocity", "pressure": "test.pressure"}
 """Short names of the most swept keys."""
@@ -175,12 +175,17 @@ def _text(value) -> str:
 
 
 def plan(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenario_dir: Path | None = None,
-         threads: int = 1) -> list[Combination]:
+         threads: int = 1, one_at_a_time: bool = False) -> list[Combination]:
     """Every combination of ``params`` applied to ``scenario``, validated, with its run directory
     under ``sweep_dir`` and its shared bed; nothing is run.
 
     threads : Numba threads of each run (``run.threads``, unless swept).
     scenario_dir : relative ``bed.file`` paths are relative to it (the scenario file's folder).
+    one_at_a_time : instead of the Cartesian product, the scenario itself (run ``base``) and each
+        value of each parameter with every other key at the scenario's value (one factor at a
+        time, a convergence study); a value equal to the scenario's is the base run.  Each run's
+        ``values`` hold every swept key (the base's where not varied) and ``FACTOR_KEY``: the
+        label of the key it varies, or ``base``.
     """
     if not params:
         raise InputError("--param", "none", "at least one swept key, e.g. --param slip=0.1,0.2")
@@ -192,20 +197,33 @@ def plan(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenario_dir
     sweep_dir = Path(sweep_dir).resolve()
     base = scenario.model_dump(mode="json")
     base["run"].update(progress=False, threads=threads)
-    combos = []
-    for texts in itertools.product(*(p.texts for p in params)):
+    if one_at_a_time:
+        settings = [((), None)] + [(((p, t),), p) for p in params for t in p.texts]
+    else:
+        settings = [(tuple(zip(params, texts)), None) for texts in itertools.product(*(p.texts for p in params))]
+    combos, seen = [], set()
+    for setting, factor in settings:
         data = copy.deepcopy(base)
-        for p, t in zip(params, texts):
+        for p, t in setting:
             section, name = p.key.split(".")
             data[section][name] = t
         try:
             s = absolute_paths(scenario_from_dict(data), scenario_dir or Path.cwd())
             check = preflight(s)
         except InputError as exc:
-            where = ", ".join(f"{p.label}={t}" for p, t in zip(params, texts))
+            where = ", ".join(f"{p.label}={t}" for p, t in setting) or "base (the scenario as given)"
             raise InputError(exc.field, exc.value, f"{exc.allowed} (sweep combination {where})") from None
         values = {p.key: functools.reduce(getattr, p.key.split("."), s) for p in params}
-        name = "_".join(f"{p.label}={_text(values[p.key])}" for p in params)
+        if one_at_a_time:
+            if factor is not None and values[factor.key] == combos[0].values[factor.key]:
+                continue                                  # the scenario's own value: the base run
+            name = "base" if factor is None else f"{factor.label}={_text(values[factor.key])}"
+            values[FACTOR_KEY] = "base" if factor is None else factor.label
+            if name in seen:
+                raise InputError("--param", name, "distinct values (two values give the same run directory)")
+            seen.add(name)
+        else:
+            name = "_".join(f"{p.label}={_text(values[p.key])}" for p in params)
         combos.append(Combination(name, values, s, sweep_dir / name, None, tuple(check["warnings"])))
     names = [c.name for c in combos]
     if len(set(names)) < len(names):
@@ -319,13 +337,14 @@ def _failed_row(c: Combination) -> dict:
 
 
 def _write(sweep_dir: Path, params: Sequence[Param], combos: list[Combination], rows: dict) -> None:
-    columns = ["name", *(p.key for p in params), "status"]
+    one_at_a_time = any(FACTOR_KEY in c.values for c in combos)
+    columns = ["name", *([FACTOR_KEY] if one_at_a_time else []), *(p.key for p in params), "status"]
     columns += [c for k in CSV_STEADY for c in (k, f"{k}_std", f"{k}_ci95")] + list(CSV_TRACTION)
     columns += ["steady", "wall_s", "run_dir", "error"]
     write_csv_atomic(sweep_dir / "sweep.csv", columns, [[rows[c.name].get(k) for k in columns] for c in combos])
     done = [rows[c.name] for c in combos if rows[c.name]["status"] == "finished"]
     keys = [(p.key, p.label) for p in params]
-    if done and SEED_KEY in (k for k, _ in keys):
+    if done and not one_at_a_time and SEED_KEY in (k for k, _ in keys):
         summaries = {r["name"]: json.loads((Path(r["run_dir"]) / "summary.json").read_text()) for r in done}
         replicated = replicate_rows(done, summaries, [k for k, _ in keys])
         rep_columns = replicate_columns([k for k, _ in keys])
@@ -399,12 +418,15 @@ def _compute(client, todo: list[Combination], record: Callable[[Combination, dic
 
 def run_sweep(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenario_dir: Path | None = None,
               threads: int = 1, workers: int | None = None, scheduler: str | None = None,
-              retry_failed: bool = False, report: Callable[[str], None] | None = None) -> dict:
+              retry_failed: bool = False, one_at_a_time: bool = False,
+              report: Callable[[str], None] | None = None) -> dict:
     """Run every combination (:func:`plan`) on Dask and gather sweep.csv and the plots.
 
     workers : LocalCluster worker processes (default: the cores // ``threads``); ignored with
         ``scheduler``, the address of an existing Dask scheduler (``tcp://host:8786``).
     retry_failed : start failed runs again from scratch instead of reporting them.
+    one_at_a_time : the base scenario and each parameter varied alone (:func:`plan`) instead of
+        the Cartesian product; sweep.csv gets the ``factor`` column, plots/ one set per factor.
     report : called with one line per event (start, each run done).
     Returns ``runs`` (combinations), ``finished`` and ``failed`` (runs in that state now, this
     sweep or an earlier one), ``skipped`` (not run this time: finished or failed before),
@@ -414,7 +436,7 @@ def run_sweep(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenari
     if workers is not None and not (isinstance(workers, int) and workers >= 1):
         raise InputError("--workers", workers, "an integer >= 1 (LocalCluster worker processes)")
     say = report or (lambda line: None)
-    combos = plan(scenario, params, sweep_dir, scenario_dir=scenario_dir, threads=threads)
+    combos = plan(scenario, params, sweep_dir, scenario_dir=scenario_dir, threads=threads, one_at_a_time=one_at_a_time)
     sweep_dir = Path(sweep_dir).resolve()
     rows, todo = {}, []
     for c in combos:
@@ -443,7 +465,7 @@ def run_sweep(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenari
     statuses = [rows[c.name]["status"] for c in combos]
     result = {"runs": len(combos), "finished": statuses.count("finished"), "failed": statuses.count("failed"),
               "skipped": skipped, "sweep_csv": str(sweep_dir / "sweep.csv")}
-    if (sweep_dir / "replicates.csv").is_file() and any(p.key == SEED_KEY for p in params):
+    if not one_at_a_time and (sweep_dir / "replicates.csv").is_file() and any(p.key == SEED_KEY for p in params):
         result["replicates_csv"] = str(sweep_dir / "replicates.csv")
         for line in _replicate_lines(sweep_dir / "replicates.csv", [p for p in params if p.key != SEED_KEY]):
             say(line)

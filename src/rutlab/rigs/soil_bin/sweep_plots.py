@@ -7,7 +7,9 @@ Files written, ``<x>`` being the label of the first swept key (``slip`` for ``te
 ``torque_<x>.png``   steady drive torque (N m)
 ``sinkage_<x>.png``  steady sinkage (mm)
 
-One line per combination of the other swept keys' values (the legend names them).  The error
+One line per combination of the other swept keys' values (the legend names them).  A
+one-at-a-time sweep (rows with a :data:`FACTOR_KEY`) gets one set per swept key instead, each
+through the base run: ``dp_<label>.png`` etc. of every key that was varied.  The error
 bars are the 95 % confidence interval of each window mean (``<column>_ci95``, batch means of the
 correlated rows, :func:`rutlab.rigs.soil_bin.steadiness.mean_interval`): the uncertainty of the
 point.  Behind them, wide and pale, the signal's fluctuation over the window (+- ``<column>_std``,
@@ -39,6 +41,10 @@ SWEEP_PLOTS = (
 )
 
 
+FACTOR_KEY = "factor"
+"""Column of a one-at-a-time sweep's rows: the label of the key a run varies, or ``base``."""
+
+
 def _interval(row: Mapping, key: str) -> float:
     """A row's half-width ``key``; NaN (no error bar) where it is unknown: None in a run's row,
     '' in sweep.csv (the mean had too few effective samples, or an older rutlab wrote the row)."""
@@ -59,8 +65,13 @@ def sweep_figures(rows: Sequence[Mapping], keys: Sequence[tuple[str, str]]) -> l
 
     rows : one mapping per finished run: the swept keys' values, ``steady`` and, for each column
            of :data:`SWEEP_PLOTS`, its steady mean and ``<column>_ci95`` (the rows of sweep.csv)
-    keys : (dotted key, label) of the swept keys; the first is the x axis
+    keys : (dotted key, label) of the swept keys; the first is the x axis (one-at-a-time: each
+           in turn, through the base run)
     """
+    if rows and FACTOR_KEY in rows[0]:
+        return [figure for key, label in keys if any(r[FACTOR_KEY] == label for r in rows)
+                for figure in sweep_figures([{k: v for k, v in r.items() if k != FACTOR_KEY} for r in rows
+                                             if r[FACTOR_KEY] in ("base", label)], [(key, label)])]
     (x_key, x_label), others = keys[0], keys[1:]
     groups: dict[tuple, list[Mapping]] = {}
     for row in rows:
