@@ -271,6 +271,24 @@ def test_runs_start_in_order_one_per_worker(sweep, tmp_path):
         ("base", "base", 0.2), ("slip=0.1", "slip", 0.1), ("slip=0.3", "slip", 0.3)]
     assert all(r["status"] == "finished" for r in rows.values())
     assert (out / "plots" / "dp_slip.png").read_bytes()[:8] == PNG
+    # convergence.csv: each run's effect on the steady means against the base run's, with the
+    # 95 % half-width of a difference of two independent means, sqrt(h1^2 + h2^2)
+    with (out / "convergence.csv").open() as fh:
+        effects = {r["name"]: r for r in csv.DictReader(fh)}
+    assert list(effects) == ["slip=0.1", "slip=0.3"]
+    b = rows["base"]
+    for name, e in effects.items():
+        r = rows[name]
+        assert (e["factor"], float(e["value"]), float(e["base_value"])) == ("slip", float(r["test.slip"]), 0.2)
+        for k in STEADY:
+            assert float(e[f"{k}_effect"]) == pytest.approx(float(r[k]) - float(b[k]), rel=1e-12)
+            if r[f"{k}_ci95"] and b[f"{k}_ci95"]:
+                half = float(e[f"{k}_effect_ci95"])
+                assert half == pytest.approx(np.hypot(float(r[f"{k}_ci95"]), float(b[f"{k}_ci95"])), rel=1e-12)
+                assert e[f"{k}_within"] == str(abs(float(e[f"{k}_effect"])) <= half)
+            else:
+                assert e[f"{k}_effect_ci95"] == "" and e[f"{k}_within"] == ""
+        assert float(e["wall_ratio"]) == pytest.approx(float(r["wall_s"]) / float(b["wall_s"]))
 
 
 @pytest.mark.slow

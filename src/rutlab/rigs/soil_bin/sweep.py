@@ -336,6 +336,33 @@ def _failed_row(c: Combination) -> dict:
     return _row(c, "failed", error=" ".join(str(reason).split()))
 
 
+EFFECT_COLUMNS = ("name", FACTOR_KEY, "value", "base_value",
+                  *(c for k in CSV_STEADY for c in (k, f"{k}_effect", f"{k}_effect_ci95", f"{k}_effect_percent",
+                                                     f"{k}_within")),
+                  "steady", "base_steady", "wall_ratio")
+"""convergence.csv of a one-at-a-time sweep (:func:`effect_row`)."""
+
+
+def effect_row(base: dict, row: dict, key: str) -> dict:
+    """The effect of a one-at-a-time run's factor (the swept ``key`` it varies) on each steady mean: ``<q>_effect`` = mean -
+    base mean, ``<q>_effect_ci95`` = sqrt(ci95^2 + ci95_base^2) (the 95 % half-width of the
+    difference of two independent window means, each from its batch means; None where either is
+    unknown), ``<q>_effect_percent`` = 100 effect / |base mean|, ``<q>_within`` = |effect| <=
+    effect_ci95 (the factor's effect is not resolved from the window noise: converged in it at
+    that resolution); ``wall_ratio`` the run's wall time over the base's."""
+    out = {"name": row["name"], FACTOR_KEY: row[FACTOR_KEY], "value": row[key], "base_value": base[key],
+           "steady": row["steady"], "base_steady": base["steady"], "wall_ratio": row["wall_s"] / base["wall_s"]}
+    for k in CSV_STEADY:
+        effect = row[k] - base[k]
+        cis = (row.get(f"{k}_ci95"), base.get(f"{k}_ci95"))
+        half = math.hypot(*cis) if None not in cis else None
+        out[f"{k}_effect"] = effect
+        out[f"{k}_effect_ci95"] = half
+        out[f"{k}_effect_percent"] = 100.0 * effect / abs(base[k]) if base[k] else None
+        out[f"{k}_within"] = None if half is None else abs(effect) <= half
+    return out
+
+
 def _write(sweep_dir: Path, params: Sequence[Param], combos: list[Combination], rows: dict) -> None:
     one_at_a_time = any(FACTOR_KEY in c.values for c in combos)
     columns = ["name", *([FACTOR_KEY] if one_at_a_time else []), *(p.key for p in params), "status"]
@@ -343,6 +370,12 @@ def _write(sweep_dir: Path, params: Sequence[Param], combos: list[Combination], 
     columns += ["steady", "wall_s", "run_dir", "error"]
     write_csv_atomic(sweep_dir / "sweep.csv", columns, [[rows[c.name].get(k) for k in columns] for c in combos])
     done = [rows[c.name] for c in combos if rows[c.name]["status"] == "finished"]
+    if one_at_a_time:
+        base = rows[combos[0].name]
+        key_of = {p.label: p.key for p in params}
+        effects = ([effect_row(base, r, key_of[r[FACTOR_KEY]]) for r in done if r[FACTOR_KEY] != "base"]
+                   if base["status"] == "finished" else [])
+        write_csv_atomic(sweep_dir / "convergence.csv", EFFECT_COLUMNS, [[e.get(k) for k in EFFECT_COLUMNS] for e in effects])
     keys = [(p.key, p.label) for p in params]
     if done and not one_at_a_time and SEED_KEY in (k for k, _ in keys):
         summaries = {r["name"]: json.loads((Path(r["run_dir"]) / "summary.json").read_text()) for r in done}
