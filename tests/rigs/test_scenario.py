@@ -164,3 +164,18 @@ def test_preflight_asks_for_an_active_box_two_passive_zones_ahead():
     need = s.contact_half_length() + 2.0 * passive_zone(s)
     assert need == pytest.approx(0.631, abs=1e-3)
     assert warned(need + 1e-6)[0] is False and warned(need - 1e-3)[0] is True
+
+
+def test_a_coupled_step_below_the_mass_scaling_target_is_allowed_with_a_warning():
+    """A time-step study halves run.dt with the tire unchanged: the FE step the tire is mass
+    scaled to, tire.mass_scaling_time_step, may then exceed run.dt (the FE takes one sub-step
+    per coupled step, ceil(dt / (0.8 dt_FE)) = 1).  Legal, and said when the target is more than
+    5 % longer than one sub-step needs, dt / 0.8: less added mass would give the same cost."""
+    from rutlab.rigs.soil_bin.preflight import preflight
+
+    def warned(dt, target):
+        s = scenario_from_dict({"run": {"dt": dt}, "tire": {"mass_scaling_time_step": target}})
+        return any(w.startswith("tire.mass_scaling_time_step") for w in preflight(s)["warnings"])
+
+    assert warned(4e-6, 5.5e-6) and warned(4e-6, 5.3e-6)
+    assert not warned(4e-6, 5.2e-6) and not warned(4e-6, 4e-6) and not warned(4e-6, 0.0)

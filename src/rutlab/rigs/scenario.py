@@ -518,9 +518,6 @@ def check_consistency(s: Scenario) -> None:
     if t.drive_start < t.load_start:
         raise InputError("test.drive_start", t.drive_start, f">= test.load_start = {t.load_start} s "
                          "(drive a loaded tire)")
-    if s.tire.mass_scaling_time_step and s.run.dt and s.tire.mass_scaling_time_step > s.run.dt:
-        raise InputError("tire.mass_scaling_time_step", s.tire.mass_scaling_time_step,
-                         f"<= run.dt = {s.run.dt} s (the FE step is a sub-step of the coupled step)")
     if s.bed.block_length > b.length:
         raise InputError("bed.block_length", s.bed.block_length, f"<= bin.length = {b.length:g} m (0: no blocks)")
     if 0.0 < s.bed.block_length < 6 * d_max:

@@ -205,6 +205,13 @@ def warnings(scenario, limits: dict, est: dict, memory: float) -> list[str]:
     if r.dt is not None and r.dt > STEP_MARGIN * limits["coupled_max_stable"]:
         out.append(f"run.dt = {r.dt:.3g} s is {r.dt / limits['coupled_max_stable']:.0%} of the stable limit "
                    f"{limits['coupled_max_stable']:.3g} s: denser force chains than the estimate assumes can blow up")
+    one_substep = est["dt_s"] / tire_test.FE_SUBSTEP_SAFETY
+    if t.mass_scaling_time_step > 1.05 * one_substep:       # 5 %: a target rounded up to a sub-step is fine
+        out.append(f"tire.mass_scaling_time_step = {t.mass_scaling_time_step:.3g} s is longer than one FE sub-step "
+                   f"per coupled step needs ({one_substep:.3g} s, the coupled step {est['dt_s']:.3g} s / "
+                   f"{tire_test.FE_SUBSTEP_SAFETY:g}): the tire carries mass scaled for a longer step than it takes "
+                   f"(right for a time-step study, which keeps the tire as it was; otherwise {one_substep:.3g} s adds "
+                   "less mass at the same cost)")
     if r.output_interval < 10.0 * est["dt_s"]:
         out.append(f"run.output_interval = {r.output_interval:g} s is under 10 steps: writing history.csv "
                    "will dominate the run time")
