@@ -179,3 +179,21 @@ def test_a_coupled_step_below_the_mass_scaling_target_is_allowed_with_a_warning(
 
     assert warned(4e-6, 5.5e-6) and warned(4e-6, 5.3e-6)
     assert not warned(4e-6, 5.2e-6) and not warned(4e-6, 4e-6) and not warned(4e-6, 0.0)
+
+
+def test_the_tire_can_be_refined_round_the_circumference_alone():
+    """tire.circumferential_elements keeps the cross-section of tire.elements and sets the count
+    round the tire: 2,500 elements give 36 x 2 x 2 x 2 x 1 (crown, shoulder, lower sidewall,
+    bead) x 5 layers = 36 x 14 x 5 = 2,520 hexahedra; 72 round the same section, 5,040."""
+    from rutlab.rigs.soil_bin import tire_test
+
+    coarse = tire_test.tire_parameters(scenario_from_dict({"tire": {"elements": 2500}}))
+    fine = tire_test.tire_parameters(scenario_from_dict({"tire": {"elements": 2500, "circumferential_elements": 72}}))
+    assert (coarse.circumferential_elements, coarse.section_count * coarse.layer_count, coarse.element_count) == (36, 70, 2520)
+    assert fine.circumferential_elements == 72 and fine.element_count == 5040
+    assert [getattr(fine, k) for k in ("crown_elements", "shoulder_elements", "lower_sidewall_elements",
+                                        "bead_elements", "rubber_layers")] == [2, 2, 2, 1, 2]
+    with pytest.raises(InputError, match="circumferential_elements"):
+        scenario_from_dict({"tire": {"circumferential_elements": 8}})
+    with pytest.raises(InputError, match="circumferential_elements"):
+        scenario_from_dict({"tire": {"circumferential_elements": 72, "mesh": "tire.inp"}})

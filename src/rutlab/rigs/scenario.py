@@ -298,6 +298,10 @@ class TireSection(_Section):
                                  "tire.mesh the mesh's width along the axle, which the file must match within 1 %")
     elements: int = Field(4320, ge=500, le=500000, description="approximate number of hexahedra of the generated "
                           "tire (not used with tire.mesh)")
+    circumferential_elements: int = Field(0, ge=0, le=2000, description="generated tire: elements round the "
+                                          "circumference (0: from tire.elements); with it, tire.elements sets the "
+                                          "cross-section only, so that the mesh can be refined round the tire alone "
+                                          "(a convergence study: 36 and 72 round the same section)")
     lug_count: int = Field(0, ge=0, le=200, description="generated tire: number of tread lugs round the tire (0: the "
                            "paper's smooth tread); the lugs are extra hexahedra of tread rubber on the tread's outer "
                            "faces (rutlab.fem.tire.lugs)")
@@ -372,6 +376,12 @@ class TireSection(_Section):
                 raise ValueError("tire.materials apply to a tire mesh file (tire.mesh) only")
         elif self.lug_count:
             raise ValueError("tire.lug_count applies to the generated tire; a tire.mesh file has its own tread")
+        elif self.circumferential_elements:
+            raise ValueError("tire.circumferential_elements applies to the generated tire; a tire.mesh file has its "
+                             "own elements")
+        if 0 < self.circumferential_elements < 12:
+            raise ValueError(f"tire.circumferential_elements = {self.circumferential_elements}: 0 (from tire.elements) "
+                             "or at least 12 (the generator's least)")
         sets = [m.set for m in self.materials]
         if len(set(sets)) < len(sets):
             raise ValueError(f"tire.materials name a set twice: {sorted(n for n in set(sets) if sets.count(n) > 1)}")

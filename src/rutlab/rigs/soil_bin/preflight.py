@@ -123,7 +123,8 @@ def estimate(scenario, limits: dict | None = None) -> dict:
 
     limits = limits or time_step_limits(scenario)
     g, b = scenario.gravel, scenario.bin
-    elements = tire_test.tire_mesh(scenario).mesh.element_count if scenario.tire.mesh else scenario.tire.elements
+    elements = (tire_test.tire_mesh(scenario).mesh.element_count if scenario.tire.mesh
+                else tire_test.tire_parameters(scenario).element_count)
     r_mean = 0.5 * (g.radius_min + g.radius_max)
     particles = PACKING * b.length * b.width * scenario.bed.height / (4.0 / 3.0 * math.pi * r_mean**3)
     per_particle = {k: t.sphere_count for k, t in unit_templates(g).items()}

@@ -129,10 +129,13 @@ class Rig:
 
 
 def tire_parameters(scenario) -> TireParameters:
+    """The generated tire's parameters: about ``tire.elements`` hexahedra, or that count's
+    cross-section with ``tire.circumferential_elements`` round the tire when it is set."""
     t = scenario.tire
-    return TireParameters.for_element_count(t.elements, outer_radius=t.outer_radius, section_width=t.section_width,
-                                            lug_count=t.lug_count, lug_height=t.lug_height, lug_width=t.lug_width,
-                                            lug_angle=math.radians(t.lug_angle))
+    p = TireParameters.for_element_count(t.elements, outer_radius=t.outer_radius, section_width=t.section_width,
+                                         lug_count=t.lug_count, lug_height=t.lug_height, lug_width=t.lug_width,
+                                         lug_angle=math.radians(t.lug_angle))
+    return replace(p, circumferential_elements=t.circumferential_elements) if t.circumferential_elements else p
 
 
 def set_materials(scenario) -> dict[str, SetMaterial] | None:
