@@ -4,6 +4,9 @@
   rotation M L / (E I), Euler-Bernoulli (exact for a constant moment), for elements of aspect
   ratio 1 and 10.  The stiffness form (QM = 0.1) is shown to miss it by the factor the module
   docstring derives.
+* Pure bending with n = 1-4 elements through the thickness: the hourglass modes hold exactly
+  1 / n^2 of the strain energy (E_hg / E_int = 1 / (n^2 - 1)), the closed form behind the
+  per-set hourglass energies of the tire (docs/fem-api.md).
 * Tip-loaded cantilever: P L^3 / (3 E I) + P L / (kappa G A), Timoshenko with kappa = 5/6 (a
   constant curvature per element converges as 1/n^2; 10 elements along, one through the thickness).
 * Objectivity: a rigid rotation of a bent element (objective SVK material) leaves its hourglass
@@ -201,3 +204,46 @@ def test_hourglass_force_is_the_gradient_of_the_hourglass_energy():
                 e.append(st.element_hourglass_energy[0])
             grad[a, i] = (e[0] - e[1]) / (2 * h)
     assert np.abs(-grad - f_hg).max() < 1e-6 * np.abs(f_hg).max()
+
+
+def _end_couple(mesh, moment):
+    """Consistent nodal forces at x = L of the bending stress sigma_xx = -M y / I (the linear
+    end traction of pure bending), 2-point Gauss over each bilinear face along y (exact)."""
+    f = np.zeros((mesh.node_count, 3))
+    tip = mesh.node_sets["x1"]
+    ys = np.unique(np.round(mesh.node_position[tip, 1], 12))
+    g = np.array([-1.0, 1.0]) / np.sqrt(3.0)
+    per_y = np.zeros(ys.size)
+    for k in range(ys.size - 1):
+        h = ys[k + 1] - ys[k]
+        for s in g:
+            y = 0.5 * (ys[k] + ys[k + 1]) + 0.5 * h * s
+            t = -moment * y / I_AREA * B * 0.5 * h          # traction x width x Gauss weight
+            per_y[k] += t * 0.5 * (1 - s)
+            per_y[k + 1] += t * 0.5 * (1 + s)
+    for n in tip:
+        k = np.argmin(np.abs(ys - mesh.node_position[n, 1]))
+        f[n, 0] = per_y[k] / 2.0                            # two nodes across the width
+    return f
+
+
+@pytest.mark.parametrize("n_thick", [1, 2, 3, 4])
+def test_pure_bending_holds_one_over_n_squared_of_its_energy_in_the_hourglass_modes(n_thick):
+    """Why a bending-dominated layer of one-point elements cannot meet the 10 % hourglass rule
+    (verification.md 5.3) unless it has at least 4 elements through its thickness: with the
+    strain epsilon = -kappa y exact (bending form, nu = 0), element i of n through the thickness
+    H carries its mean strain in its one-point internal energy, E kappa^2 y_i^2 h / 2 per unit
+    length and width, and the rest, E kappa^2 h^3 / 24, in its bending (hourglass) modes.  Summed:
+    E_hg / (E_int + E_hg) = n h^3 / H^3 = 1 / n^2 exactly, so E_hg / E_int = 1 / (n^2 - 1):
+    100 % at n = 1, 33 % at 2, 12.5 % at 3, 6.7 % at 4.  The total is the beam's M^2 L / (2 E I).
+    The moment is small (tip rotation 1.2e-4 rad) because the energies are those of the state:
+    the small-strain material is not objective, so a finite rotation would add its theta^2 strain."""
+    moment = 0.01
+    model, mesh = beam(10, "bending", n_thick=n_thick)
+    u = static_solution(model, _end_couple(mesh, moment))
+    st = init_state(model)
+    st.x[:] = st.x + u
+    S.stage_element_forces(model, st)
+    e_int, e_hg = st.element_internal_energy.sum(), st.element_hourglass_energy.sum()
+    assert e_int + e_hg == pytest.approx(moment ** 2 * L / (2 * E * I_AREA), rel=1e-6)
+    assert e_hg / (e_int + e_hg) == pytest.approx(1.0 / n_thick ** 2, rel=1e-6)
