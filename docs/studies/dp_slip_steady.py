@@ -5,8 +5,9 @@ ratios, the Janosi-Hanamoto fit of the gross traction and the Brixius curves.
     python docs/studies/dp_slip_steady.py SWEEP docs/img/dp_slip_steady.png
 
 Per run (``SWEEP/slip=*``, finished): over the window of its summary.json, the window means and
-the means of the 0.1 m travel blocks (six in a 0.6 m window), their standard deviation and
-standard error sd / sqrt(6).  Anchors:
+the means of its whole 0.1 m travel blocks (twelve in the 1.2 m window of examples/steady.toml),
+their standard deviation and standard error sd / sqrt(blocks).  Filled markers: runs steady by
+every criterion of summary.json; open markers: runs not shown steady (not results).  Anchors:
 
 * Brixius (1987) / ASAE D497 traction equations: GTR = 0.88 (1 - e^(-0.1 Bn)) (1 - e^(-7.5 s))
   + 0.04, MRR = 1 / Bn + 0.04 + 0.5 s / sqrt(Bn), NTR = GTR - MRR (NTR at 20 % slip 0.30 at
@@ -47,11 +48,13 @@ def run_row(d: Path) -> dict:
     h = np.genfromtxt(d / "history.csv", delimiter=",", names=True)
     t0, t1 = summary["steady"]["window_s"]
     w = (h["time_s"] >= t0) & (h["time_s"] <= t1)
-    block = np.floor((h["rim_x_m"][w] - h["rim_x_m"][w][0]) / 0.1 + 1e-9).astype(int)
-    nb = min(6, block.max() + 1)
+    travel = h["rim_x_m"][w] - h["rim_x_m"][w][0]
+    block = np.floor(travel / 0.1 + 1e-9).astype(int)
+    nb = int(np.floor(travel[-1] / 0.1 + 0.05))         # whole blocks (a last one within 5 mm counts)
     row = {"slip": summary["slip_set"],
            "contact_length": summary["steadiness"]["criteria"]["window_travel"]["contact_length_m"],
-           "steady": summary["steadiness"]["steady"], "wall_s": summary["wall_s"]}
+           "steady": summary["steadiness"]["steady"], "wall_s": summary["wall_s"],
+           "window_m": float(travel[-1])}
     for col, scale in (("vertical_force_N", 1.0), ("tractive_force_N", 1.0), ("torque_Nm", 1.0),
                        ("sinkage_m", 1e3), ("damper_force_N", 1.0)):
         v = h[col][w] * scale
@@ -89,11 +92,15 @@ def main(sweep: Path, figure: Path) -> None:
 
     fig, axs = plt.subplots(2, 2, figsize=(10, 7.5))
     ss = np.linspace(0.0, 0.6, 121)
+    steady = np.array([r["steady"] for r in rows])
     ax = axs[0, 0]
-    ax.errorbar(s, ntr, yerr=2 * dp_se / fz, fmt="o-", color="C0", capsize=3, label="rutlab NTR = DP / W")
-    ax.errorbar(s, gtr, yerr=2 * tq_se / (radius * fz), fmt="s-", color="C1", mfc="white", capsize=3,
+    ax.errorbar(s, ntr, yerr=2 * dp_se / fz, fmt="-", color="C0", capsize=3, label="rutlab NTR = DP / W")
+    ax.errorbar(s, gtr, yerr=2 * tq_se / (radius * fz), fmt="--", color="C1", capsize=3,
                 label="rutlab GTR = T / (R W)")
-    ax.plot(s, gtr - ntr, "^:", color="C3", ms=4, label="rutlab MRR = GTR - NTR")
+    ax.plot(s, gtr - ntr, ":", color="C3", label="rutlab MRR = GTR - NTR")
+    for y, color, marker in ((ntr, "C0", "o"), (gtr, "C1", "s"), (gtr - ntr, "C3", "^")):
+        ax.plot(s[steady], y[steady], marker, color=color, ms=5)
+        ax.plot(s[~steady], y[~steady], marker, color=color, ms=5, mfc="white")
     for bn, ls in ((10, ":"), (20, "--"), (50, "-.")):
         ax.plot(ss, brixius(ss, bn), ls, color="0.4", lw=1, label=f"Brixius NTR, Bn = {bn}")
     ax.axhline(0, color="k", lw=0.5)
@@ -103,7 +110,9 @@ def main(sweep: Path, figure: Path) -> None:
             (axs[0, 1], (dp, dp_sd, dp_se), "C0", "drawbar pull (N)", "(b) drawbar pull"),
             (axs[1, 0], (tq, tq_sd, tq_se), "C1", "drive torque (N m)", "(c) torque"),
             (axs[1, 1], (z, z_sd, z_se), "C2", "rim sinkage (mm)", "(d) sinkage (paper: 53.6 mm at 20 %, other gravel)")):
-        ax.errorbar(s, m, yerr=2 * se, fmt="o-", color=color, capsize=3, label="mean, +-2 SE of the 0.1 m blocks")
+        ax.errorbar(s, m, yerr=2 * se, fmt="-", color=color, capsize=3, label="mean, +-2 SE of the 0.1 m blocks")
+        ax.plot(s[steady], m[steady], "o", color=color, ms=5, label="steady")
+        ax.plot(s[~steady], m[~steady], "o", color=color, ms=5, mfc="white", label="not shown steady")
         ax.fill_between(s, m - sd, m + sd, color=color, alpha=0.15, label="+-1 sd of the 0.1 m blocks")
         ax.set(xlabel="slip", ylabel=ylabel, title=title)
         if ax is not axs[1, 1]:
@@ -112,8 +121,9 @@ def main(sweep: Path, figure: Path) -> None:
     for ax in axs.flat:
         ax.grid(lw=0.3)
         ax.title.set_fontsize("small")
-    fig.suptitle(f"{sweep.name}: one trajectory per slip, window the last 0.6 m of 0.8 m, not shown steady "
-                 "(trend intervals at n_eff about 3)", fontsize="small")
+    window = np.mean([r["window_m"] for r in rows])
+    fig.suptitle(f"{sweep.name}: one trajectory per slip on one bed, window the last {window:.1f} m of travel; "
+                 f"{steady.sum()} of {len(rows)} steady (filled), open: not shown steady", fontsize="small")
     fig.tight_layout()
     fig.savefig(figure, dpi=110)
 
