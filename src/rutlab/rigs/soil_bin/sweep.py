@@ -364,7 +364,7 @@ def effect_row(base: dict, row: dict, key: str) -> dict:
 
 
 def _write(sweep_dir: Path, params: Sequence[Param], combos: list[Combination], rows: dict) -> None:
-    one_at_a_time = any(FACTOR_KEY in c.values for c in combos)
+    one_at_a_time = any(FACTOR_KEY in rows[c.name] for c in combos)
     columns = ["name", *([FACTOR_KEY] if one_at_a_time else []), *(p.key for p in params), "status"]
     columns += [c for k in CSV_STEADY for c in (k, f"{k}_std", f"{k}_ci95")] + list(CSV_TRACTION)
     columns += ["steady", "wall_s", "run_dir", "error"]
