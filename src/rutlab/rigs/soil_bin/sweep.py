@@ -201,7 +201,7 @@ def plan(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenario_dir
         settings = [((), None)] + [(((p, t),), p) for p in params for t in p.texts]
     else:
         settings = [(tuple(zip(params, texts)), None) for texts in itertools.product(*(p.texts for p in params))]
-    combos, seen = [], set()
+    combos = []
     for setting, factor in settings:
         data = copy.deepcopy(base)
         for p, t in setting:
@@ -219,9 +219,6 @@ def plan(scenario: Scenario, params: Sequence[Param], sweep_dir, *, scenario_dir
                 continue                                  # the scenario's own value: the base run
             name = "base" if factor is None else f"{factor.label}={_text(values[factor.key])}"
             values[FACTOR_KEY] = "base" if factor is None else factor.label
-            if name in seen:
-                raise InputError("--param", name, "distinct values (two values give the same run directory)")
-            seen.add(name)
         else:
             name = "_".join(f"{p.label}={_text(values[p.key])}" for p in params)
         combos.append(Combination(name, values, s, sweep_dir / name, None, tuple(check["warnings"])))
@@ -344,8 +341,8 @@ EFFECT_COLUMNS = ("name", FACTOR_KEY, "value", "base_value",
 
 
 def effect_row(base: dict, row: dict, key: str) -> dict:
-    """The effect of a one-at-a-time run's factor (the swept ``key`` it varies) on each steady mean: ``<q>_effect`` = mean -
-    base mean, ``<q>_effect_ci95`` = sqrt(ci95^2 + ci95_base^2) (the 95 % half-width of the
+    """The effect of a one-at-a-time run's factor (the swept ``key`` it varies) on each steady
+    mean: ``<q>_effect`` = mean - base mean, ``<q>_effect_ci95`` = sqrt(ci95^2 + ci95_base^2) (the 95 % half-width of the
     difference of two independent window means, each from its batch means; None where either is
     unknown), ``<q>_effect_percent`` = 100 effect / |base mean|, ``<q>_within`` = |effect| <=
     effect_ci95 (the factor's effect is not resolved from the window noise: converged in it at
