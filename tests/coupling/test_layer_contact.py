@@ -81,6 +81,29 @@ def test_resting_sphere_sinks_to_the_layered_hertz_overlap():
     assert c["force"][0, 2] == pytest.approx(m * g, rel=1e-3)
 
 
+def test_overlap_peaks_are_the_deepest_overlaps_the_check_saw():
+    """The health check's peaks (``rutlab.coupling.health.check``): the resting sphere above sits at
+    the layered Hertz overlap, so the sphere-tire peak is that overlap / r (closed form, as in the
+    test above); no sphere-sphere or sphere-wall contact exists, so that peak stays -inf; a peak
+    is only ever raised."""
+    from rutlab.coupling.health import check
+
+    g, radius = 9.81, 0.05
+    soft = Material("gravel", young=1e7, poisson=0.3, density=2600.0, friction=0.5, restitution=0.1)
+    plate = Material("plate", young=1e7, poisson=0.3, restitution=0.1)
+    dem = one_sphere(radius, (0.375, 0.375, radius), material=soft, gravity=(0, 0, -g))
+    model, state = couple(dem, layered_plate(), "z1", material=plate, layer_substrate=("substrate",))
+    run(model, state, 0.3, 2e-5)
+    expected = layer_overlap(model.dem.body_mass[0] * g, model.coupling.pair_e_star[0], radius, H) / radius
+    peaks = np.full(2, -np.inf)
+    res = check(model, state, 2e-5, peaks=peaks)
+    assert peaks[0] == pytest.approx(expected, rel=1e-3) and res["surface_overlap"] == peaks[0]
+    assert peaks[1] == -np.inf
+    peaks[0] = 2.0 * expected
+    check(model, state, 2e-5, peaks=peaks)
+    assert peaks[0] == 2.0 * expected
+
+
 def test_without_a_substrate_the_contact_is_a_half_space():
     dem = one_sphere(0.05, (0.375, 0.375, 0.05))
     model, _ = couple(dem, layered_plate(), "z1")

@@ -89,6 +89,26 @@ def test_run_directory_contract(run):
 
 
 @pytest.mark.slow
+def test_overlap_peaks_in_history_and_summary(run):
+    """history.csv's overlap peaks (the health checks' deepest overlaps per output interval) lie
+    within the bounds the run held to (it finished), are recorded once the tire touches the
+    gravel, and summary.json reports their largest, when, and its share of the bound."""
+    scenario, summary, out = run
+    h = np.genfromtxt(out / "history.csv", delimiter=",", names=True)
+    tire, gravel = h["tire_overlap_peak"], h["overlap_peak"]
+    touching = (h["contacts"] > 0)[1:] & (h["contacts"] > 0)[:-1]      # through the whole interval
+    assert touching.sum() > 0.5 * h.size and np.isfinite(tire[1:][touching]).all() and np.isfinite(gravel).all()
+    assert np.nanmax(tire) <= scenario.tire.overlap_bound and gravel.max() <= scenario.run.overlap_bound
+    peaks = json.loads((out / "summary.json").read_text())["overlap_peaks"]
+    for column, bound in (("tire_overlap_peak", scenario.tire.overlap_bound),
+                          ("overlap_peak", scenario.run.overlap_bound)):
+        p = peaks[column]
+        i = int(np.nanargmax(h[column]))
+        assert p["peak"] == h[column][i] and p["time_s"] == h["time_s"][i]
+        assert p["bound"] == bound and p["share_of_bound"] == pytest.approx(p["peak"] / bound, rel=1e-12)
+
+
+@pytest.mark.slow
 def test_protocol_is_followed(run):
     scenario, summary, out = run
     rows = list(csv.DictReader((out / "history.csv").open()))

@@ -169,6 +169,7 @@ def _report_page(args) -> dict:
 
 
 def _result(summary: dict, out: Path) -> dict:
+    from rutlab.rigs.soil_bin.run import peak_warnings
     from rutlab.rigs.soil_bin.steadiness import failed
 
     st = summary["steady"]
@@ -176,6 +177,8 @@ def _result(summary: dict, out: Path) -> dict:
     if not report["steady"]:
         print("rutlab: warning: the steady window is not steady (summary.json 'steadiness'):\n  "
               + "\n  ".join(failed(report)), file=sys.stderr)
+    for w in peak_warnings(summary.get("overlap_peaks", {})):
+        print(f"rutlab: warning: {w}", file=sys.stderr)
     return {"run_dir": str(out), "steady": report["steady"], "vertical_force_N": st["vertical_force_N"]["mean"],
             "tractive_force_N": st["tractive_force_N"]["mean"], "torque_Nm": st["torque_Nm"]["mean"],
             "sinkage_m": st["sinkage_m"]["mean"], "steady_window_s": st["window_s"],

@@ -93,17 +93,27 @@ def surface_speed(model, state) -> float:
     return float(np.sqrt((v * v).sum(axis=1).max())) if nodes.size else 0.0
 
 
-def check(model, state, dt: float, bounds=None, *, update: bool = True) -> None:
-    """Sphere-segment overlap, then the DEM checks (see the module docstring)."""
+def check(model, state, dt: float, bounds=None, *, update: bool = True, peaks=None) -> dict:
+    """Sphere-segment overlap, then the DEM checks (see the module docstring).
+
+    Returns the DEM scan (``rutlab.dem.health.check``) with ``surface_overlap``, the deepest
+    sphere-segment overlap / r (-inf: no contact).  ``peaks`` (a float array of 2, or None) is
+    raised in place to the largest sphere-segment overlap (0) and the largest sphere-sphere or
+    sphere-wall overlap (1) seen, relative as against the bounds: how close a run came to them."""
     bounds = DEFAULT_BOUNDS if bounds is None else bounds
     dm, cs = model.dem, state.coupling
     n = cs.slots
     worst, d, k = worst_segment_overlap(cs.domain, n.count, n.delta, dm.sphere_radius)
+    if peaks is not None:
+        peaks[0] = max(peaks[0], worst)
     bound = bounds.dem.overlap if bounds.surface_overlap is None else bounds.surface_overlap
     if worst > bound:
         raise _segment_overlap(model, state, dt, worst, d, k, bound)
-    dem_health.check(dm, state.dem, dt, bounds.dem, extra_speed=max(surface_speed(model, state), bounds.drive_speed),
-                     update=update)
+    res = dem_health.check(dm, state.dem, dt, bounds.dem,
+                           extra_speed=max(surface_speed(model, state), bounds.drive_speed), update=update)
+    if peaks is not None:
+        peaks[1] = max(peaks[1], res["overlap"], res["wall_overlap"])
+    return {**res, "surface_overlap": float(worst)}
 
 
 def record(model, state, bounds=None) -> None:

@@ -114,10 +114,10 @@ def current_forces(model, state) -> None:
 
 
 def step(model, state, dt: float, *, allow_unsafe_dt: bool = False, check_every: int = CHECK_EVERY,
-         health: CouplingHealthBounds | None = None) -> None:
+         health: CouplingHealthBounds | None = None, peaks: np.ndarray | None = None) -> None:
     """Advance the coupled state by dt (s) in place (see the module docstring); health check
     (bounds ``health``) after the step when ``state.step_count`` is a multiple of
-    ``check_every``."""
+    ``check_every``, raising ``peaks`` (``rutlab.coupling.health.check``) to the overlaps it saw."""
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise InputError("dt", dt, "a time step > 0 s")
     check_every = dem_health.check_every_value(check_every)
@@ -128,7 +128,7 @@ def step(model, state, dt: float, *, allow_unsafe_dt: bool = False, check_every:
             coupling_health.record(model, state, health)
         _step(model, state, dt, allow_unsafe_dt)
         if check_every and state.step_count % check_every == 0:
-            coupling_health.check(model, state, dt, health)
+            coupling_health.check(model, state, dt, health, peaks=peaks)
         elif check_every and not dem_health.finite_motion(state.dem):
             coupling_health.check(model, state, dt, health, update=False)
 

@@ -297,7 +297,8 @@ def run_scenario(scenario, run_dir, *, scenario_dir: Path | None = None, stop_at
             model, state, rig = tire_test.build_rig(scenario, bed)
             session = {"bed": dict(bed.report, file=bed_path, setup_wall_s=time.perf_counter() - t_wall),
                        "frame": 0, "loop_wall_s": 0.0, "segments": 1, "timing": [], "warnings": check["warnings"],
-                       "tire_impulses": np.zeros(len(tire_test.IMPULSE_COLUMNS))}
+                       "tire_impulses": np.zeros(len(tire_test.IMPULSE_COLUMNS)),
+                       "overlap_peaks": _no_peaks()}
             history = {c: [] for c in tire_test.HISTORY_COLUMNS}
             series = PvdSeries(run_dir / "vtk" / "run.pvd")
             write_vtk(model, state, rig, run_dir / "vtk", series, 0)
@@ -357,6 +358,7 @@ def resume_run(run_dir, *, stop_at: float | None = None) -> dict:
         history.setdefault(c, [float("nan")] * len(history["time_s"]))
     session["segments"] += 1
     session.setdefault("tire_impulses", np.zeros(len(tire_test.IMPULSE_COLUMNS)))   # a checkpoint of an older rutlab
+    session.setdefault("overlap_peaks", _no_peaks())
     pvd = run_dir / "vtk" / "run.pvd"
     series = PvdSeries.load(pvd) if pvd.is_file() else PvdSeries(pvd)
     series.truncate_after(state.time)
@@ -416,12 +418,14 @@ class _TireTestLoop:
     def advance(self, state) -> None:
         tire_test.apply_damping(self.scenario, self.model, state)
         tire_test.add_impulses(self.scenario, self.model, state, self.rig.dt, self.session["tire_impulses"])
-        step(self.model, state, self.rig.dt, health=self.bounds)
+        step(self.model, state, self.rig.dt, health=self.bounds, peaks=self.session["overlap_peaks"])
 
     def output(self, state, k: int) -> None:
         now = time.perf_counter()
+        peaks = self.session["overlap_peaks"]
         row = tire_test.measure(self.scenario, self.model, state, self.rig, tire_test.previous_row(self.history),
-                                self.session["tire_impulses"])
+                                self.session["tire_impulses"], peaks)
+        peaks[:] = -np.inf                          # the next interval's peaks
         for c in tire_test.HISTORY_COLUMNS:
             self.history[c].append(row[c])
         active_region.update(self.scenario, self.model, state, self.rig.surface_height)
@@ -491,6 +495,38 @@ def _run_test(scenario, run_dir, model, state, rig, history, series, session, pr
 STEADY = "steady"
 """The reason a ``test.until_steady`` run ends before its longest travel."""
 
+PEAK_WARNING = 0.9
+"""A run whose overlap peak reached this share of its bound is told so in its summary's warnings."""
+
+
+def _no_peaks() -> np.ndarray:
+    """The overlap-peak accumulator of an output interval before any check (``tire_test.PEAK_COLUMNS``)."""
+    return np.full(len(tire_test.PEAK_COLUMNS), -np.inf)
+
+
+def _peak_summary(scenario, h: dict) -> dict:
+    """Per overlap peak column: the run's largest (None if no interval recorded one), when, its
+    bound (the scenario key's value) and the share of the bound it reached."""
+    out = {}
+    for column, key in zip(tire_test.PEAK_COLUMNS, tire_test.PEAK_BOUNDS):
+        v = h.get(column, np.zeros(0))
+        section, name = key.split(".")
+        bound = float(getattr(getattr(scenario, section), name))
+        if not np.isfinite(v).any():
+            out[column] = {"peak": None, "time_s": None, "bound": bound, "bound_key": key, "share_of_bound": None}
+            continue
+        i = int(np.nanargmax(v))
+        out[column] = {"peak": float(v[i]), "time_s": float(h["time_s"][i]), "bound": bound, "bound_key": key,
+                       "share_of_bound": float(v[i]) / bound}
+    return out
+
+
+def peak_warnings(peaks: dict) -> list[str]:
+    """One warning per overlap peak (summary.json "overlap_peaks") at :data:`PEAK_WARNING` of its bound or more."""
+    return [f"{c}: the deepest overlap reached {p['peak']:.3g} at t = {p['time_s']:.4g} s, "
+            f"{100 * p['share_of_bound']:.0f} % of {p['bound_key']} = {p['bound']:g} (the run stops beyond it)"
+            for c, p in peaks.items() if p["share_of_bound"] is not None and p["share_of_bound"] >= PEAK_WARNING]
+
 
 def _steady_now(scenario, history: dict, state) -> bool:
     """A ``test.until_steady`` run's test at a history row: its steady window is complete
@@ -528,6 +564,7 @@ def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
     rut = along & (y < 0.5 * half)
     berm = along & (y > 1.1 * half) & (y < 1.1 * half + 6 * r_mean)
     sink = stats["sinkage_m"]["mean"]
+    peaks = _peak_summary(scenario, h)
     summary = {
         "rutlab_version": rutlab.__version__, "scenario": scenario.run.name,
         "steady": stats, "steadiness": steady, "load_N": scenario.test.load, "slip_set": scenario.test.slip,
@@ -554,7 +591,8 @@ def _finish(scenario, run_dir, model, state, rig, history, session) -> dict:
         "threads": numba.get_num_threads(), "loop_wall_s": session["loop_wall_s"],
         "ms_per_step": 1e3 * session["loop_wall_s"] / max(state.step_count, 1),
         "bed": session["bed"], "wall_s": session["bed"]["setup_wall_s"] + session["loop_wall_s"],
-        "run_segments": session["segments"], "warnings": session["warnings"], "pid": os.getpid(),
+        "run_segments": session["segments"], "warnings": session["warnings"] + peak_warnings(peaks),
+        "overlap_peaks": peaks, "pid": os.getpid(),
         "ended": session.get("ended", "end of travel"), "until_steady": scenario.test.until_steady,
         "active_region": _active_summary(scenario, h, window, dm.body_count),
     }

@@ -51,7 +51,11 @@ Measured every ``run.output_interval`` (``HISTORY_COLUMNS``):
   carriage, as a soil-bin rig's vertical guidance has) and vanishes in the steady state, where
   v_z = 0: its steady-window mean is reported to show that it does not carry load; with
   ``test.damper_release`` it is released (0) from that time on, so that the whole load goes
-  through the gravel in the steady window.
+  through the gravel in the steady window;
+* overlap peaks: the deepest sphere-tire overlap / sphere radius (``tire_overlap_peak``) and the
+  deepest sphere-sphere or sphere-wall overlap / smaller radius (``overlap_peak``) that the health
+  checks saw during the output interval (every ``rutlab.dem.health.CHECK_EVERY`` steps), against
+  ``tire.overlap_bound`` and ``run.overlap_bound``: how close the run came to stopping.
 """
 
 from __future__ import annotations
@@ -88,7 +92,7 @@ HISTORY_COLUMNS = (
     "contacts", "kinetic_energy_J", "rim_impulse_x_Ns", "rim_angular_impulse_y_Nms",
     "active_particles", "frozen_tire_contacts", "terrain_torque_Nm",
     "terrain_impulse_x_Ns", "terrain_impulse_z_Ns", "terrain_angular_impulse_y_Nms", "damper_impulse_z_Ns",
-    "tire_momentum_x_Ns",
+    "tire_momentum_x_Ns", "tire_overlap_peak", "overlap_peak",
 )
 """Columns of history.csv (name_unit): physics only, so that the file is bit-identical between
 runs of the same scenario (the wall time per step goes to timing.csv)."""
@@ -98,6 +102,13 @@ IMPULSE_COLUMNS = ("terrain_impulse_x_Ns", "terrain_impulse_z_Ns", "terrain_angu
 """The running impulses of :func:`add_impulses` (the angular one: of the moment about the axle that
 ``terrain_torque_Nm`` reports, i.e. minus the y moment of the spheres' force on the tire), in the
 order of its ``impulses`` array."""
+
+PEAK_COLUMNS = ("tire_overlap_peak", "overlap_peak")
+"""History columns of the health checks' overlap peaks over each output interval, in the order of
+the ``peaks`` array of ``rutlab.coupling.health.check``; the bound of each is in :data:`PEAK_BOUNDS`."""
+
+PEAK_BOUNDS = ("tire.overlap_bound", "run.overlap_bound")
+"""The scenario key that bounds each of :data:`PEAK_COLUMNS`."""
 
 AVERAGED = (("terrain_force_x_N", 0), ("vertical_force_N", 1), ("terrain_torque_Nm", 2), ("damper_force_N", 3))
 """History columns that are interval averages of an impulse (its index in ``IMPULSE_COLUMNS``)."""
@@ -279,7 +290,7 @@ def pressure_at(scenario, t: float) -> float:
 
 
 def measure(scenario, model, state, rig: Rig, previous: dict | None = None,
-            impulses: np.ndarray | None = None) -> dict:
+            impulses: np.ndarray | None = None, peaks: np.ndarray | None = None) -> dict:
     """One history row (``HISTORY_COLUMNS``) at the current state.
 
     With ``previous`` (the last row, or :func:`previous_row`) the drawbar pull and the torque are
@@ -288,7 +299,8 @@ def measure(scenario, model, state, rig: Rig, previous: dict | None = None,
     not the sample of the last sub-step; with ``impulses`` too (the running impulses of
     :func:`add_impulses`) the loads they balance (``AVERAGED``) are averaged likewise.  Where
     ``previous`` lacks a running value (none given, or a row of an older rutlab) the row holds the
-    sample at the current step instead."""
+    sample at the current step instead.  ``peaks``: the health checks' overlap peaks over the
+    interval (``PEAK_COLUMNS``; NaN where none was seen or none given)."""
     fs, cs, ds, dm = state.fem, state.coupling, state.dem, model.dem
     b = model.fem.body_index("rim")
     impulse_x = float(fs.body_constraint_impulse[b, 0])
@@ -325,6 +337,8 @@ def measure(scenario, model, state, rig: Rig, previous: dict | None = None,
     }
     row.update(zip(IMPULSE_COLUMNS, map(float, impulses)) if impulses is not None
                else ((c, math.nan) for c in IMPULSE_COLUMNS))
+    row.update((c, float(v) if peaks is not None and math.isfinite(v) else math.nan)
+               for c, v in zip(PEAK_COLUMNS, peaks if peaks is not None else [math.nan] * len(PEAK_COLUMNS)))
     before = [previous.get(c, math.nan) for c in IMPULSE_COLUMNS] if span > 0.0 else [math.nan]
     if impulses is not None and all(map(math.isfinite, before)):
         for name, i in AVERAGED:
