@@ -14,7 +14,7 @@ import json
 import numpy as np
 import pytest
 
-from coupling_helpers import GRAVEL, couple, fixed_plate, one_sphere
+from coupling_helpers import GRAVEL, couple, fixed_plate, one_sphere, place
 from rutlab.contact.materials import Material
 from rutlab.core.errors import NumericalError
 from rutlab.coupling import run, step, time_step_estimates
@@ -125,3 +125,28 @@ def test_the_surface_overlap_bound_is_the_couplings_own():
         else:
             assert bound == 0.6 and state.dem.body_velocity[0, 2] > 0.0     # rebounded
         assert bounds.dem.overlap == 0.2
+
+
+def test_a_grain_pressed_through_the_tread_layer_stops_the_run():
+    """The surface bound may exceed one radius (up to 2, where the contact is lost); a sphere
+    pressed as deep as the soft layer under its segment is thick stops the check whatever the
+    bound: a 5 mm sphere 1.1 r deep in a 5 mm layer (test_layer_contact's plate) is 1.1 h deep."""
+    from rutlab.coupling.health import CouplingHealthBounds, check
+    from rutlab.core.errors import InputError
+    from rutlab.dem.health import HealthBounds
+    from test_layer_contact import H, layered_plate
+
+    radius = 0.005
+    dem = one_sphere(radius, (0.375, 0.375, radius), fixed=True)
+    model, state = couple(dem, layered_plate(), "z1", layer_substrate=("substrate",))
+    bounds = CouplingHealthBounds(HealthBounds(), surface_overlap=1.9)
+    place(model, state, (0.375, 0.375, radius - 0.9 * H))
+    check(model, state, 1e-6, bounds)                       # 0.9 h: a contact like any other
+    place(model, state, (0.375, 0.375, radius - 1.1 * H))
+    with pytest.raises(NumericalError) as info:
+        check(model, state, 1e-6, bounds)
+    err = info.value
+    assert err.quantity == "overlap / layer thickness" and err.bound == 1.0
+    assert err.value == pytest.approx(1.1, rel=1e-9) and "through the 0.005 m layer" in err.summary
+    with pytest.raises(InputError, match="health.surface_overlap"):
+        CouplingHealthBounds(HealthBounds(), surface_overlap=2.0)

@@ -87,9 +87,3 @@ def test_classification_on_a_unit_square(p, kind, local, q):
 def test_facet_behind_the_surface_has_negative_distance():
     k, _, _, _, _, _, _, _, _, nz, d = closest_point(UNIT, 0, 1, 2, 3, 0.5, 0.5, -0.01)
     assert k == FACET and nz == 1.0 and d == pytest.approx(-0.01)
-
-
-def test_surface_is_one_sided_at_edges_and_nodes():
-    # below the plane beyond an edge / a node: nothing (the neighbouring segment, if any, answers)
-    assert closest_point(UNIT, 0, 1, 2, 3, 1.3, 0.5, -0.1)[0] == NO_CONTACT
-    assert closest_point(UNIT, 0, 1, 2, 3, 1.3, 1.3, -0.1)[0] == NO_CONTACT

@@ -358,9 +358,10 @@ def test_force_along_the_true_normal_on_a_meshed_cylinder():
         assert c["force"].shape[0] == 1
         q = c["point"][0]
         f = c["force"][0]
-        # the closest point: brute force over all segments' closest points
+        # the closest point: brute force over all segments' closest points (the distance |d|: a
+        # segment on the far side has the centre behind its border, d < 0)
         from rutlab.coupling.inside_outside import closest_point
-        best = min(closest_point(seg_x, *sg, *p)[-1] for sg in model.coupling.topology.segment_nodes)
+        best = min(abs(closest_point(seg_x, *sg, *p)[-1]) for sg in model.coupling.topology.segment_nodes)
         assert np.linalg.norm(p - q) == pytest.approx(best, rel=1e-12)
         np.testing.assert_allclose(f / np.linalg.norm(f), (p - q) / np.linalg.norm(p - q), atol=1e-12)
         assert np.linalg.norm(f) == pytest.approx(K * (R - best) ** 1.5, rel=1e-10)

@@ -8,7 +8,19 @@ writing only its own rows; serial twins for small lists, so no thread-count swit
    overlap delta = r - d is positive and the centre is less than one radius behind the surface
    (d > -r).
 2. De-duplication (the double-hierarchy rule of ``reference/verification.md`` 4.2, applied per
-   member sphere, never per clump):
+   member sphere, never per clump).  First the candidates whose centre is behind the surface
+   (d < 0, overlap beyond one radius: a soft tread pressed in by a grain's corner), where the
+   contact is that of the interior point with the body's nearest surface point:
+   0. an edge or node candidate behind its segment (the centre behind a concave crease, where no
+      facet region holds it, ``closest_point`` step 3) is the contact only if the sphere has no
+      other candidate (no facet on either side, no edge or node in front: beside a convex ridge
+      a centre outside the body is behind the neighbour segment's border too), and then only the
+      nearest such one (the smallest overlap);
+   f. of two neighbouring facet candidates both behind their planes the deeper one is dropped:
+      only a convex ridge puts a centre behind two neighbouring facets inside both facet regions,
+      and inside a convex body the nearest face is the way out (the distance field of a convex
+      polytope), so the overlap does not jump up when the deeper facet's region is entered.
+   Neither rule acts on an overlap under one radius.  Then, for every contact:
    a. facet contacts are all kept (a concave corner legitimately has two or three);
    b. an edge contact is dropped if a kept facet contact lies on a segment holding that edge,
       or if the same global edge was already reported by the other segment;
@@ -267,6 +279,33 @@ def _sphere_contacts(s, spheres, bodies, fe, surface, pairs, cand, old, new, dt,
     r = rad[i]
     a0 = start[s]
     a1 = start[s + 1]
+    # 2.0 a border behind its segment counts only where nothing else holds the sphere, the nearest
+    # 2f. of two neighbouring facets with the centre behind both, the shallower
+    other = False
+    nearest = -1
+    for k in range(a0, a1):
+        if ckind[k] == NO_CONTACT:
+            continue
+        if ckind[k] != FACET and geom[k, 8] > r:
+            if nearest < 0 or geom[k, 8] < geom[nearest, 8]:
+                nearest = k
+        else:
+            other = True
+    for k in range(a0, a1):                 # marks in the weight column, so that no order matters
+        geom[k, 9] = 1.0
+        if ckind[k] == FACET and geom[k, 8] > r:
+            for m in range(a0, a1):
+                if (m != k and ckind[m] == FACET and r < geom[m, 8]
+                        and (geom[m, 8] < geom[k, 8] or (geom[m, 8] == geom[k, 8] and m < k))
+                        and _neighbours(seg_nodes, cseg[k], cseg[m])):
+                    geom[k, 9] = -1.0
+                    break
+    for k in range(a0, a1):
+        if ckind[k] == FACET:
+            if geom[k, 9] < 0.0:
+                ckind[k] = NO_CONTACT
+        elif ckind[k] != NO_CONTACT and geom[k, 8] > r and (other or k != nearest):
+            ckind[k] = NO_CONTACT
     # 2. de-duplication: edges against facets, then nodes against facets and edges
     for k in range(a0, a1):
         if ckind[k] != EDGE:

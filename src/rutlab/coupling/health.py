@@ -7,11 +7,16 @@ every ``check_every`` steps and after the last step of ``run``) raises
 1. **overlap** ("overlap", solver "coupling"): a sphere-segment contact overlaps by more than
    ``bounds.surface_overlap`` (default: the DEM bound ``bounds.dem.overlap``, 0.2, as for
    sphere-sphere contacts, see ``rutlab.dem.health``)
-   of the sphere radius, delta / r with delta = ``state.coupling.slots.delta``.  Named: the
-   sphere, its clump, the segment, its four FE nodes, the feature (facet / edge / node), the
-   contact point and normal.  A sphere this deep in the surface has been driven through it by
-   a time step too coarse for the sphere-surface collision (``time_step_estimates``), by a
-   surface too soft for the load, or it is about to pass through a thin mesh.
+   of the sphere radius, delta / r with delta = ``state.coupling.slots.delta``, or by as much
+   as the soft layer under its segment is thick (delta >= h, ``CouplingModel.segment_layer``:
+   the grain pressed through the tread onto the cords, where the layered Hertz law no longer
+   holds).  Named: the sphere, its clump, the segment, its four FE nodes, the feature (facet /
+   edge / node), the contact point and normal.  A sphere this deep in the surface has been
+   driven through it by a time step too coarse for the sphere-surface collision
+   (``time_step_estimates``), by a surface too soft for the load, or it is about to pass through
+   a thin mesh.  The bound may exceed one radius (below ``SURFACE_OVERLAP_LIMIT`` = 2): the
+   contact holds while the centre is less than one radius behind the surface
+   (``rutlab.coupling.forces``, rules 0 and 2f; ``tests/coupling/test_deep_contact.py``).
 2. the DEM checks of ``rutlab.dem.health`` (non-finite, sphere-sphere / sphere-wall overlap,
    energy growth), with the fastest FE surface node and ``bounds.drive_speed`` (a driver outside
    both solvers, the rig's actuator) counted as drives (a surface moving at v throws particles
@@ -39,6 +44,12 @@ from rutlab.dem import timestep as dem_timestep
 _KIND = {FACET: "facet", EDGE: "edge", NODE: "node"}
 
 
+SURFACE_OVERLAP_LIMIT = 2.0
+"""Sphere-segment overlaps are contacts up to 2 r (the centre one radius behind the surface,
+``rutlab.coupling.forces`` step 1): the largest bound ``CouplingHealthBounds.surface_overlap``
+may have."""
+
+
 @dataclass(frozen=True)
 class CouplingHealthBounds:
     """Bounds of the coupled step's health checks.
@@ -59,13 +70,33 @@ class CouplingHealthBounds:
     def __post_init__(self):
         require(isinstance(self.dem, dem_health.HealthBounds), "health.dem", self.dem, "a HealthBounds")
         require(self.surface_overlap is None or (isinstance(self.surface_overlap, (int, float))
-                                                 and 0.0 < self.surface_overlap < 1.0),
-                "health.surface_overlap", self.surface_overlap, "None or a relative overlap in (0, 1)")
+                                                 and 0.0 < self.surface_overlap < SURFACE_OVERLAP_LIMIT),
+                "health.surface_overlap", self.surface_overlap,
+                f"None or a relative overlap in (0, {SURFACE_OVERLAP_LIMIT:g}) (the contact is lost when the "
+                f"centre is one radius behind the surface)")
         require(isinstance(self.drive_speed, (int, float)) and math.isfinite(self.drive_speed)
                 and self.drive_speed >= 0.0, "health.drive_speed", self.drive_speed, "a speed >= 0 m/s")
 
 
 DEFAULT_BOUNDS = CouplingHealthBounds()
+
+
+@njit(cache=True)
+def worst_layer_share(domain, count, delta, segment, layer):
+    """Largest delta / h over the active sphere-segment contacts, h the layer thickness under the
+    contact's segment (0 where it is a half-space): (value, domain row, slot), (-inf, -1, -1) if
+    there are none.  Serial, in domain order (deterministic)."""
+    worst = -np.inf
+    wd = -1
+    wk = -1
+    for d in range(domain.shape[0]):
+        for k in range(count[d]):
+            o = delta[d, k] / layer[segment[d, k]]
+            if o > worst:
+                worst = o
+                wd = d
+                wk = k
+    return worst, wd, wk
 
 
 @njit(cache=True)
@@ -109,6 +140,11 @@ def check(model, state, dt: float, bounds=None, *, update: bool = True, peaks=No
     bound = bounds.dem.overlap if bounds.surface_overlap is None else bounds.surface_overlap
     if worst > bound:
         raise _segment_overlap(model, state, dt, worst, d, k, bound)
+    if model.coupling.layer_thickness is not None:
+        share, d, k = worst_layer_share(cs.domain, n.count, n.delta, n.segment, model.coupling.segment_layer)
+        if share >= 1.0:
+            raise _segment_overlap(model, state, dt, n.delta[d, k] / dm.sphere_radius[cs.domain[d]], d, k, bound,
+                                   layer=float(model.coupling.segment_layer[n.segment[d, k]]))
     res = dem_health.check(dm, state.dem, dt, bounds.dem,
                            extra_speed=max(surface_speed(model, state), bounds.drive_speed), update=update)
     if peaks is not None:
@@ -123,7 +159,9 @@ def record(model, state, bounds=None) -> None:
         dem_health.record(model.dem, state.dem, max(surface_speed(model, state), bounds.drive_speed))
 
 
-def _segment_overlap(model, state, dt, value, d, k, bound) -> NumericalError:
+def _segment_overlap(model, state, dt, value, d, k, bound, layer: float | None = None) -> NumericalError:
+    """The overlap failure of contact (d, k): ``value`` its overlap / r against ``bound``, or with
+    ``layer`` (m) its overlap as deep as the layer under its segment is thick."""
     dm, cm, cs, ds, fs = model.dem, model.coupling, state.coupling, state.dem, state.fem
     n = cs.slots
     s = int(cs.domain[d])
@@ -159,12 +197,17 @@ def _segment_overlap(model, state, dt, value, d, k, bound) -> NumericalError:
                  f"surface material {cm.material.name!r}, E = {cm.material.young:.3g} Pa)",
                  "raise the Young's modulus of the surface or gravel material, reduce the load or impact "
                  "speed, or raise health.surface_overlap if such overlaps are intended")
+    quantity, measured, limit, through = "overlap / sphere radius", float(value), float(bound), ""
+    if layer is not None:
+        delta = float(value) * float(dm.sphere_radius[s])
+        quantity, measured, limit = "overlap / layer thickness", delta / layer, 1.0
+        through = f", through the {layer:.3g} m layer of {cm.material.name!r} under it"
     return NumericalError(
-        f"coupling overlap: sphere {s} (clump {b}) is {value:.3g} of its radius deep in segment {seg} "
+        f"coupling overlap: sphere {s} (clump {b}) is {value:.3g} of its radius deep in segment {seg}{through} "
         f"(nodes {nodes.tolist()}) at t = {ds.time:.9g} s",
         what="overlap", solver="coupling", entity="sphere", index=s, position=point,
-        time=float(ds.time), step=int(state.step_count), quantity="overlap / sphere radius", value=float(value),
-        bound=float(bound), cause=cause[0], hint=cause[1],
+        time=float(ds.time), step=int(state.step_count), quantity=quantity, value=measured,
+        bound=limit, cause=cause[0], hint=cause[1],
         related={"body": b, "segment": seg, "segment_nodes": nodes.tolist(), "feature": _KIND.get(key % 3, "?"),
                  "normal": normal, "radius": float(dm.sphere_radius[s]), "approach_speed": approach,
                  "surface": cm.surface})

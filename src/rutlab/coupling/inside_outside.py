@@ -21,8 +21,14 @@ equations are garbled, e.g. eq. (1) crosses an edge with its own negative):
    (from node k to node k+1) is the clamped projection t = (p - P_k).e / |e|^2.  t strictly
    inside (0, 1) gives a PTE candidate, t at an end a PTN candidate; the normal is the line
    from the closest point to the centre, n = (p - q)/|p - q|, d = |p - q|.
-3. The closest of the candidates wins.  An edge or node result counts only if the centre is on
-   the outer side of the segment there ((p - q).n_surface(q) > 0): the surface is one-sided.
+3. The closest of the candidates wins.  An edge or node result with the centre on the outer
+   side of the segment there ((p - q).n_surface(q) > 0) has d = |p - q| and the normal from q to
+   the centre; with the centre behind the segment there it has d = -|p - q| and the normal from
+   the centre to q, n = (q - p)/|q - p|: the way out of the body through its nearest border point
+   (the centre of a sphere pressed more than its radius into a concave crease, where no facet
+   region holds it).  Whether such a point is inside the body is for the caller to decide from
+   all the segments around it (``rutlab.coupling.forces``, rule 0): from one segment alone the
+   centre behind its border may as well lie outside the body beside a convex ridge.
 
 Every result carries the (u, v) of the closest point, so the force goes to the nodes through the
 same bilinear shape functions for all three types (for an edge they reduce to the linear
@@ -105,7 +111,8 @@ def closest_point(x, n0, n1, n2, n3, px, py, pz):
     Returns (kind, local, u, v, qx, qy, qz, nx, ny, nz, d):
     kind FACET / EDGE / NODE / NO_CONTACT; local = 0 (facet), the edge k (node k -> k+1) or the
     node k (0..3); (u, v) of the closest point q; unit contact normal n (from the surface to p);
-    signed distance d of p from the surface along n (m).
+    signed distance d of p from the surface along n (m; negative behind it, for a facet and for
+    an edge or node alike).
     """
     p0x = x[n0, 0]
     p0y = x[n0, 1]
@@ -229,7 +236,7 @@ def closest_point(x, n0, n1, n2, n3, px, py, pz):
             qy = oy
             qz = oz
 
-    # 3. normal and signed distance; one-sided test for edge and node points
+    # 3. normal and signed distance; the side of an edge or node point from the segment's normal
     snx, sny, snz = _surface_normal(x, n0, n1, n2, n3, bu, bv)
     dx = px - qx
     dy = py - qy
@@ -238,6 +245,8 @@ def closest_point(x, n0, n1, n2, n3, px, py, pz):
         d = dx * snx + dy * sny + dz * snz
         return kind, local, bu, bv, qx, qy, qz, snx, sny, snz, d
     dist = math.sqrt(best)
-    if not (dist > 0.0 and dx * snx + dy * sny + dz * snz > 0.0):
+    if not dist > 0.0:
         return NO_CONTACT, local, bu, bv, qx, qy, qz, 0.0, 0.0, 0.0, dist
-    return kind, local, bu, bv, qx, qy, qz, dx / dist, dy / dist, dz / dist, dist
+    if dx * snx + dy * sny + dz * snz > 0.0:
+        return kind, local, bu, bv, qx, qy, qz, dx / dist, dy / dist, dz / dist, dist
+    return kind, local, bu, bv, qx, qy, qz, -dx / dist, -dy / dist, -dz / dist, -dist

@@ -16,7 +16,7 @@ from numba import njit
 from scipy.spatial import cKDTree
 
 from rutlab.core.errors import InputError
-from rutlab.coupling.inside_outside import NO_CONTACT, closest_point
+from rutlab.coupling.inside_outside import FACET, NO_CONTACT, closest_point
 from rutlab.fem.mesh import HEX_FACES
 
 NEAREST_FACES = 24
@@ -32,9 +32,9 @@ def _distances(x, faces, points, candidates):
             f = candidates[s, c]
             if f < 0:
                 continue
-            kind, _, _, _, qx, qy, qz, _, _, _, _ = closest_point(x, faces[f, 0], faces[f, 1], faces[f, 2],
+            kind, _, _, _, qx, qy, qz, _, _, _, d = closest_point(x, faces[f, 0], faces[f, 1], faces[f, 2],
                                                                  faces[f, 3], px, py, pz)
-            if kind == NO_CONTACT:
+            if kind == NO_CONTACT or (kind != FACET and d < 0.0):    # an edge or node facing away
                 continue
             out[s] = min(out[s], np.sqrt((px - qx) ** 2 + (py - qy) ** 2 + (pz - qz) ** 2))
     return out

@@ -360,9 +360,11 @@ class TireSection(_Section):
     tread_poisson: float = Field(0.49, gt=-1.0, lt=0.5, description="contact Poisson ratio of the tread, -")
     tread_friction: float = Field(0.8, ge=0.0, le=10.0, description="gravel-tire friction, -")
     tread_restitution: float = Field(0.3, ge=0.01, le=1.0, description="gravel-tire restitution, -")
-    overlap_bound: float = Field(0.8, gt=0.0, lt=1.0, description="health check: largest sphere-tire overlap "
-                                 "/ sphere radius before the run stops (soft tread rubber is indented deeply; the "
-                                 "facet contact holds until the centre is one radius behind the surface), -")
+    overlap_bound: float = Field(1.8, gt=0.0, lt=2.0, description="health check: largest sphere-tire overlap "
+                                 "/ sphere radius before the run stops (the contact holds until the centre is one "
+                                 "radius behind the surface, 2; the corner sphere of a cube of 8 carries its load "
+                                 "alone until 1.54 r deep into the soft tread, where its three neighbours touch; a "
+                                 "run also stops where a grain has pressed through the rubber layer to the cords), -")
 
     @model_validator(mode="after")
     def _check(self):
