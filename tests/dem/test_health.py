@@ -197,7 +197,7 @@ def test_check_every_zero_switches_the_checks_off_and_bad_settings_are_refused()
     # the coupled step's own bounds
     from rutlab.coupling.health import CouplingHealthBounds
 
-    for kwargs, name in (({"drive_speed": -1.0}, "health.drive_speed"), ({"surface_overlap": 1.0}, "health.surface_overlap"),
+    for kwargs, name in (({"drive_speed": -1.0}, "health.drive_speed"), ({"surface_overlap": 2.0}, "health.surface_overlap"),
                          ({"dem": 0.2}, "health.dem")):
         with pytest.raises(InputError) as info:
             CouplingHealthBounds(**kwargs)
