@@ -49,22 +49,17 @@ QUANTITIES = (("vertical_force_N", "vertical force", "N", 1.0), ("tractive_force
               ("torque_Nm", "torque", "N m", 1.0), ("sinkage_m", "sinkage", "mm", 1e3))
 
 
-def read_history(path: Path) -> dict:
-    with path.open() as f:
-        rows = list(csv.DictReader(f))
-    return {k: [float(r[k]) for r in rows] for k in rows[0]}
-
-
-def cut(history: dict, t_end: float) -> dict:
-    keep = np.asarray(history["time_s"]) <= t_end + 1e-12
-    return {k: list(np.asarray(v)[keep]) for k, v in history.items()}
+def cut(history: np.ndarray, t_end: float) -> dict:
+    """The history's columns up to t_end (s)."""
+    keep = history["time_s"] <= t_end + 1e-12
+    return {k: history[k][keep] for k in history.dtype.names}
 
 
 def travel_rows(run_dir: Path) -> list[dict]:
     summary = json.loads((run_dir / "summary.json").read_text())
     scenario = load_scenario(run_dir / "scenario.toml")
-    history = read_history(run_dir / "history.csv")
-    t, x = np.asarray(history["time_s"]), np.asarray(history["rim_x_m"])
+    history = np.genfromtxt(run_dir / "history.csv", delimiter=",", names=True)
+    t, x = history["time_s"], history["rim_x_m"]
     drive_end = scenario.test.drive_end
     x0 = float(np.interp(drive_end, t, x))
     length = summary["steadiness"]["criteria"]["window_travel"]["contact_length_m"]
